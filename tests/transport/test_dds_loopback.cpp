@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <map>
+#include <optional>
 #include <set>
 #include <thread>
 
@@ -111,7 +112,7 @@ TEST(DdsLoopback, ALateReaderGetsTheNewestWeightsOfEveryNetwork) {
   transport::WeightsSubscriber subscriber(late_actor);
   std::map<std::string, nn::ParameterSnapshot> newest;
   ASSERT_TRUE(waitFor([&] {
-    for (auto& [owner, s] : subscriber.take(100ms)) newest[owner] = s;
+    for (auto& r : subscriber.take(100ms)) newest[r.owner] = r.snapshot;
     return newest.size() == 2;
   }, 10s)) << "transient-local weights did not reach the late reader";
   EXPECT_EQ(newest["policy/Goal"].version, 3u);
@@ -146,14 +147,83 @@ TEST(DdsLoopback, TheShippedXmlProfileLoadsAndCarriesWeights) {
   transport::Participant a(o), b(o);
   transport::WeightsSubscriber subscriber(b);
   transport::WeightsPublisher publisher(a);
-  publisher.publish("policy/Safety", {7, "mlp 4-64t-64t-25i", std::vector<float>(100, 1.0f)});
-  std::vector<std::pair<std::string, nn::ParameterSnapshot>> got;
+  publisher.publish("policy/Safety", {7, "mlp 4-64t-64t-25i", std::vector<float>(100, 1.0f)}, 3);
+  std::vector<transport::ReceivedWeights> got;
   ASSERT_TRUE(waitFor([&] {
     for (auto& x : subscriber.take(100ms)) got.push_back(x);
     return !got.empty();
   }, 10s));
-  EXPECT_EQ(got[0].first, "policy/Safety");
-  EXPECT_EQ(got[0].second.version, 7u);
+  EXPECT_EQ(got[0].owner, "policy/Safety");
+  EXPECT_EQ(got[0].snapshot.version, 7u);
+  EXPECT_EQ(got[0].stage, 3u);
   o.profiles_file = "/nonexistent/profiles.xml";
   EXPECT_THROW(transport::Participant bad(o), transport::TransportError);
+}
+
+TEST(DdsLoopback, ALateProcessGetsTheCurrentRunControlAndEveryProcessesNewestStats) {
+  transport::TransportOptions o;
+  o.domain_id = testDomain() + 100;
+  transport::Participant coordinator(o);
+  transport::ControlPublisher control(coordinator);
+  transport::StatsPublisher stats(coordinator);
+  transport::RunControl c;
+  c.run = "run-a";
+  c.stage = 0;
+  c.learning_controller = "Safety";
+  control.publish(c);
+  c.stage = 1;
+  c.learning_controller = "Goal";
+  c.policy_versions = {{"Safety", 49}, {"Goal", 0}};
+  control.publish(c);
+  for (std::uint64_t k = 1; k <= 3; ++k) {
+    transport::ProcessStats s;
+    s.process = "actor-" + std::to_string(k % 2);
+    s.env_steps = 100 * k;
+    s.eval_success = 0.5;
+    s.finished = k == 3;
+    stats.publish(s);
+  }
+  transport::Participant late(o);
+  transport::ControlSubscriber control_in(late);
+  transport::StatsSubscriber stats_in(late);
+  std::optional<transport::RunControl> got;
+  ASSERT_TRUE(waitFor([&] {
+    if (auto x = control_in.take(100ms)) got = x;
+    return got.has_value();
+  }, 10s)) << "transient-local control did not reach the late process";
+  EXPECT_EQ(got->run, "run-a");
+  EXPECT_EQ(got->stage, 1u);
+  EXPECT_EQ(got->learning_controller, "Goal");
+  ASSERT_EQ(got->policy_versions.size(), 2u);
+  EXPECT_EQ(got->policy_versions[0], (std::pair<std::string, std::uint64_t>{"Safety", 49}));
+  EXPECT_FALSE(got->stop);
+  std::map<std::string, transport::ProcessStats> newest;
+  ASSERT_TRUE(waitFor([&] {
+    for (auto& s : stats_in.take(100ms)) newest[s.process] = s;
+    return newest.size() == 2;
+  }, 10s));
+  EXPECT_EQ(newest["actor-1"].env_steps, 300u);  // k = 3, the newest of its key
+  EXPECT_TRUE(newest["actor-1"].finished);
+  EXPECT_EQ(newest["actor-0"].env_steps, 200u);
+  EXPECT_EQ(newest["actor-0"].eval_success, 0.5);
+}
+
+TEST(DdsLoopback, BatchesCarryTheirStageAndAreAcknowledged) {
+  transport::TransportOptions o;
+  o.domain_id = testDomain() + 150;
+  transport::Participant a(o), b(o);
+  transport::TransitionSubscriber in(b);
+  transport::TransitionPublisher out(a, "actor-s");
+  ASSERT_TRUE(waitFor([&] { return out.matchedReaders() > 0; }, 10s));
+  out.publish(makeBatch(16, 1), 0);
+  out.publish(makeBatch(16, 2), 4);
+  EXPECT_TRUE(out.waitForAcknowledgments(10s));
+  std::vector<transport::ReceivedTransitions> got;
+  ASSERT_TRUE(waitFor([&] {
+    for (auto& r : in.take(50ms)) got.push_back(std::move(r));
+    return got.size() == 2;
+  }, 10s));
+  EXPECT_EQ(got[0].stage, 0u);
+  EXPECT_EQ(got[1].stage, 4u);
+  EXPECT_EQ(got[1].sequence, 1u);
 }

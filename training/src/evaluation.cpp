@@ -23,6 +23,22 @@ std::set<std::string> constraintConditions(const RunContext& run) {
 }
 }  // namespace
 
+EvalOptions periodicEvalOptions(const TrainConfig& config) {
+  EvalOptions eo;
+  eo.episodes = config.eval_episodes;
+  eo.seed = config.seed + 99991;
+  eo.with_pc = config.method == Method::Cbtrl;
+  return eo;
+}
+
+EvalOptions finalEvalOptions(const TrainConfig& config) {
+  EvalOptions eo;
+  eo.episodes = config.final_eval_episodes;
+  eo.with_pc = config.method == Method::Cbtrl;
+  eo.record_trajectories = 20;
+  return eo;
+}
+
 EvalResult evaluate(RunContext& run, const EvalOptions& options) {
   const auto& config = run.config;
   actors::ActorConfig ac;

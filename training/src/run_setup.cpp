@@ -61,6 +61,35 @@ std::unique_ptr<RunContext> makeRunContext(const TrainConfig& config) {
   return ctx;
 }
 
+actors::ActorConfig actorConfigFor(const TrainConfig& config, std::size_t stage_index, std::uint64_t seed) {
+  const StageConfig& stage = config.stages.at(stage_index);
+  const bool bt_method = config.method != Method::Standard;
+  actors::ActorConfig ac;
+  ac.num_envs = config.num_envs;
+  ac.setup = stage.setup;
+  ac.under_tree = bt_method && stage.under_tree;
+  ac.acting_controller = ac.under_tree ? "" : stage.controller;
+  ac.learning_controller = stage.controller;
+  for (const auto& s : config.stages) ac.reward_channels[s.controller] = s.reward;
+  ac.progress_constraints = config.method == Method::Cbtrl;
+  ac.mask_threshold = config.feasibility.threshold;
+  ac.penalty = config.method == Method::BtPenalty ? config.penalty : 0.0f;
+  ac.record_next_masks = config.algorithm == "dqn";
+  ac.seed = seed;
+  return ac;
+}
+
+std::uint64_t stageSeed(std::uint64_t seed, std::size_t stage) { return seed * 0x9E3779B97F4A7C15ULL + 131 * (stage + 1); }
+
+std::vector<int> constrainedNodes(const RunContext& run, const std::string& controller) {
+  std::vector<int> nodes;
+  if (!run.feasibility) return nodes;
+  for (const int node : run.learners.at(controller)->nodes()) {
+    if (run.feasibility->hasEstimator(node)) nodes.push_back(node);
+  }
+  return nodes;
+}
+
 void connectActor(actors::ActorLoop& actor, const RunContext& run) {
   for (const auto& [id, l] : run.learners) actor.setPolicy(id, &l->policy());
   if (run.feasibility) {

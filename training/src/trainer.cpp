@@ -2,10 +2,10 @@
 
 #include <chrono>
 #include <cmath>
-#include <fstream>
+#include <optional>
 
-#include "cbtrl/training/figures.h"
 #include "cbtrl/training/run_files.h"
+#include "cbtrl/training/run_recorder.h"
 
 namespace cbtrl::training {
 
@@ -13,8 +13,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 double secondsSince(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
-
-std::uint64_t stageSeed(std::uint64_t seed, std::size_t stage) { return seed * 0x9E3779B97F4A7C15ULL + 131 * (stage + 1); }
 
 }  // namespace
 
@@ -69,61 +67,36 @@ TrainSummary Trainer::run() {
   const auto start = Clock::now();
   auto ctx = makeRunContext(config_);
   RunContext& run = *ctx;
-  std::filesystem::create_directories(run_dir_);
-  writeFileAtomically(run_dir_ / "config.yaml", toYaml(run.config));
-  CsvWriter metrics(run_dir_ / "metrics.csv",
-                    {"stage", "controller", "env_steps", "controller_steps", "wall_seconds", "episodes",
-                     "episode_return", "success_rate", "violations", "eval_success_rate", "policy_version",
-                     "estimator_version", "estimator_loss", "feasibility_gamma", "approx_kl", "entropy",
-                     "clip_fraction", "mask_fallbacks"});
+  RunRecorder recorder(run.config, run_dir_);
 
-  const bool bt_method = config_.method != Method::Standard;
-  TrainSummary summary;
-  std::vector<StageCurve> curves;
   long total_env_steps = 0;
   for (std::size_t si = 0; si < config_.stages.size(); ++si) {
     const StageConfig& stage = config_.stages[si];
     const auto stage_start = Clock::now();
     learner::ControllerLearner& learner = *run.learners.at(stage.controller);
-    std::vector<int> constrained;  // this controller's nodes that have an estimator
-    if (bt_method) {
-      for (const int node : learner.nodes()) {
-        if (run.feasibility->hasEstimator(node)) constrained.push_back(node);
-      }
-      // Q_i is trained on all data so far before its controller starts.
-      for (const int node : constrained) run.feasibility->train(node, config_.feasibility.pretrain_updates);
-    }
+    const std::vector<int> constrained = constrainedNodes(run, stage.controller);
+    // Q_i is trained on all data so far before its controller starts.
+    for (const int node : constrained) run.feasibility->train(node, config_.feasibility.pretrain_updates);
 
-    actors::ActorConfig ac;
-    ac.num_envs = config_.num_envs;
-    ac.setup = stage.setup;
-    ac.under_tree = bt_method && stage.under_tree;
-    ac.acting_controller = ac.under_tree ? "" : stage.controller;
-    ac.learning_controller = stage.controller;
-    for (const auto& s : config_.stages) ac.reward_channels[s.controller] = s.reward;
-    ac.progress_constraints = config_.method == Method::Cbtrl;
-    ac.mask_threshold = config_.feasibility.threshold;
-    ac.penalty = config_.method == Method::BtPenalty ? config_.penalty : 0.0f;
-    ac.record_next_masks = config_.algorithm == "dqn";
-    ac.seed = stageSeed(config_.seed, si);
+    const actors::ActorConfig ac = actorConfigFor(config_, si, stageSeed(config_.seed, si));
     actors::ActorLoop actor(run.make_env, *run.analysis, ac);
     connectActor(actor, run);
 
     StageSummary ss;
     ss.controller = stage.controller;
-    curves.push_back({stage.controller, {}});
-    const bool evaluates = ac.under_tree || !bt_method;  // dedicated set-ups are not the task
+    recorder.beginStage(stage.controller);
+    const bool evaluates = ac.under_tree || config_.method == Method::Standard;  // dedicated set-ups are not the task
     long next_eval = config_.eval_every;
-    double last_eval = -1, est_loss = 0, est_gamma = 0;
+    double last_eval = -1;
+    std::optional<rl::FeasibilityStats> est;
     while (ss.controller_steps < stage.steps) {
       const rl::TransitionBatch batch = actor.collect(config_.rollout_steps);
       ss.env_steps += batch.size();
       for (int i = 0; i < batch.size(); ++i) ss.controller_steps += learner.nodes().count(batch.node[i]);
-      if (bt_method) {
+      if (run.feasibility) {
         run.feasibility->add(batch);
         for (const int node : constrained) {
-          const auto fs = run.feasibility->train(node, config_.feasibility.updates_per_collect);
-          est_loss = fs.loss, est_gamma = fs.gamma;
+          est = run.feasibility->train(node, config_.feasibility.updates_per_collect);
           actor.setEstimator(node, &run.feasibility->estimator(node), run.feasibility->version(node));
         }
       }
@@ -132,37 +105,23 @@ TrainSummary Trainer::run() {
       actor.setPolicyVersion(learner.version());
 
       const auto episodes = actor.takeFinishedEpisodes();
-      double ret = 0;
-      int successes = 0, fallbacks = 0;
-      for (const auto& e : episodes) {
-        ret += e.episode_return;
-        successes += e.success;
-        ss.violations += e.violations;
-        fallbacks += e.mask_fallbacks;
-      }
-      std::string eval_cell;
+      for (const auto& e : episodes) ss.violations += e.violations;
+      StepRecord step;
+      step.stage = si;
+      step.env_steps = total_env_steps + ss.env_steps;
+      step.controller_steps = ss.controller_steps;
+      step.violations = ss.violations;
+      step.episodes = &episodes;
       if (evaluates && ss.controller_steps >= next_eval) {
         next_eval += config_.eval_every;
-        EvalOptions eo;
-        eo.episodes = config_.eval_episodes;
-        eo.seed = config_.seed + 99991;
-        eo.with_pc = config_.method == Method::Cbtrl;
-        last_eval = evaluate(run, eo).success_rate;
-        eval_cell = formatNumber(last_eval);
+        last_eval = step.eval_success = evaluate(run, periodicEvalOptions(config_)).success_rate;
         if (last_eval >= config_.success_target && ss.steps_to_target < 0) ss.steps_to_target = ss.controller_steps;
       }
-      curves.back().points.push_back({ss.controller_steps, episodes.empty() ? std::nan("") : ret / static_cast<double>(episodes.size()),
-                                      eval_cell.empty() ? -1.0 : last_eval, ss.violations});
-      const std::uint64_t est_version = constrained.empty() ? 0 : run.feasibility->version(constrained.front());
-      const double n = static_cast<double>(std::max<std::size_t>(1, episodes.size()));
-      metrics.row({std::to_string(si), stage.controller, std::to_string(total_env_steps + ss.env_steps),
-                   std::to_string(ss.controller_steps), formatNumber(secondsSince(start)), std::to_string(episodes.size()),
-                   episodes.empty() ? "" : formatNumber(ret / n), episodes.empty() ? "" : formatNumber(successes / n),
-                   std::to_string(ss.violations), eval_cell, std::to_string(learner.version()),
-                   std::to_string(est_version), constrained.empty() ? "" : formatNumber(est_loss),
-                   constrained.empty() ? "" : formatNumber(est_gamma), ls.updated ? formatNumber(ls.ppo.approx_kl) : "",
-                   ls.updated ? formatNumber(ls.ppo.entropy) : "", ls.updated ? formatNumber(ls.ppo.clip_fraction) : "",
-                   std::to_string(fallbacks)});
+      step.policy_version = learner.version();
+      step.estimator_version = constrained.empty() ? 0 : run.feasibility->version(constrained.front());
+      step.estimator = est;
+      step.learner = &ls;
+      recorder.record(step);
       if (progress_) {
         Progress p;
         p.controller = stage.controller;
@@ -180,32 +139,10 @@ TrainSummary Trainer::run() {
     ss.final_success = last_eval;
     ss.wall_seconds = secondsSince(stage_start);
     total_env_steps += ss.env_steps;
-    summary.stages.push_back(ss);
+    recorder.endStage(ss);
     saveCheckpoints(run, run_dir_);
   }
-
-  EvalOptions final_options;
-  final_options.episodes = config_.final_eval_episodes;
-  final_options.with_pc = config_.method == Method::Cbtrl;
-  final_options.record_trajectories = 20;
-  summary.final_eval = evaluate(run, final_options);
-  summary.wall_seconds = secondsSince(start);
-  summary.env_steps = total_env_steps;
-  writeFileAtomically(run_dir_ / "train_summary.json", summary.toJson(run.config).dump(2) + "\n");
-  writeFileAtomically(run_dir_ / "eval.json", toJson(summary.final_eval).dump(2) + "\n");
-  writeFileAtomically(run_dir_ / "eval.md", toMarkdown(summary.final_eval));
-  const std::string title = toString(config_.method) + " seed " + std::to_string(config_.seed);
-  writeLearningCurves(run_dir_ / "plots", curves, title);
-  if (config_.env == "goal_reach_2d") {
-    writeTrajectories(run_dir_ / "plots" / "trajectories.png", summary.final_eval, title + ": EVALUATION TRAJECTORIES");
-    if (run.feasibility) {
-      for (const int node : run.feasibility->constraints()) {
-        writeFeasibilityMap(run_dir_ / "plots" / ("feasibility_node" + std::to_string(node) + ".png"), run, node,
-                            title + ": LEARNED FEASIBILITY OF C_" + std::to_string(node));
-      }
-    }
-  }
-  return summary;
+  return recorder.finish(run, total_env_steps);
 }
 
 }  // namespace cbtrl::training

@@ -29,6 +29,8 @@ namespace {
 
 constexpr const char* kTransitionsTopic = "cbtrl/transitions";
 constexpr const char* kWeightsTopic = "cbtrl/weights";
+constexpr const char* kControlTopic = "cbtrl/control";
+constexpr const char* kStatsTopic = "cbtrl/stats";
 
 // Local-only defaults when no XML profile is given: shared memory with a 32 MiB
 // segment (8 MB weights in a few ms; toolchain.md) and UDP restricted to
@@ -54,6 +56,7 @@ void copyIn(Seq& dst, const Vec& src) {
 }
 
 void waitUpTo(dds::WaitSet& waitset, std::chrono::milliseconds wait) {
+  if (wait.count() <= 0) return;
   dds::ConditionSeq active;
   const auto ms = wait.count();
   waitset.wait(active, eprosima::fastrtps::Duration_t(static_cast<int32_t>(ms / 1000),
@@ -68,7 +71,8 @@ struct Participant::Impl {
   dds::Subscriber* subscriber = nullptr;
   dds::Topic* transitions = nullptr;
   dds::Topic* weights = nullptr;
-  std::mutex mutex;
+  dds::Topic* control = nullptr;
+  dds::Topic* stats = nullptr;
 
   ~Impl() {
     if (participant) {
@@ -92,22 +96,92 @@ Participant::Participant(const TransportOptions& options) : impl_(std::make_uniq
   }
   impl_->participant = factory->create_participant(options.domain_id, qos);
   if (!impl_->participant) throw TransportError("cannot create a DDS participant on domain " + std::to_string(options.domain_id));
-  dds::TypeSupport transitions(new msg::TransitionBatchPubSubType());
-  dds::TypeSupport weights(new msg::NetworkWeightsPubSubType());
-  if (transitions.register_type(impl_->participant) != ReturnCode_t::RETCODE_OK ||
-      weights.register_type(impl_->participant) != ReturnCode_t::RETCODE_OK) {
-    throw TransportError("cannot register the message types");
-  }
-  impl_->transitions = impl_->participant->create_topic(kTransitionsTopic, transitions.get_type_name(), dds::TOPIC_QOS_DEFAULT);
-  impl_->weights = impl_->participant->create_topic(kWeightsTopic, weights.get_type_name(), dds::TOPIC_QOS_DEFAULT);
+  auto topic = [&](const char* name, dds::TopicDataType* type) {
+    dds::TypeSupport support(type);
+    if (support.register_type(impl_->participant) != ReturnCode_t::RETCODE_OK) {
+      throw TransportError(std::string("cannot register the message type of ") + name);
+    }
+    dds::Topic* t = impl_->participant->create_topic(name, support.get_type_name(), dds::TOPIC_QOS_DEFAULT);
+    if (!t) throw TransportError(std::string("cannot create the topic ") + name);
+    return t;
+  };
+  impl_->transitions = topic(kTransitionsTopic, new msg::TransitionBatchPubSubType());
+  impl_->weights = topic(kWeightsTopic, new msg::NetworkWeightsPubSubType());
+  impl_->control = topic(kControlTopic, new msg::RunControlPubSubType());
+  impl_->stats = topic(kStatsTopic, new msg::ProcessStatsPubSubType());
   impl_->publisher = impl_->participant->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
   impl_->subscriber = impl_->participant->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT);
-  if (!impl_->transitions || !impl_->weights || !impl_->publisher || !impl_->subscriber) {
-    throw TransportError("cannot create the DDS topics, publisher or subscriber");
-  }
+  if (!impl_->publisher || !impl_->subscriber) throw TransportError("cannot create the DDS publisher or subscriber");
 }
 
 Participant::~Participant() = default;
+
+namespace {
+
+// Writes, retrying while a reliable history is full (write() times out after
+// max_blocking_time): a sample is never dropped; gives up after about 10 minutes.
+template <class Msg>
+void writeWithRetry(dds::DataWriter* writer, Msg& sample, const std::string& what) {
+  for (int attempt = 0;; ++attempt) {
+    if (writer->write(&sample)) return;
+    if (attempt == 600) throw TransportError(what + " could not be written for 10 minutes");
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+}
+
+// Reliable, TRANSIENT_LOCAL, KEEP_LAST 1 per instance: the newest of each key
+// reaches late joiners (weights, control, statistics).
+dds::DataWriterQos durableWriterQos(dds::Publisher* publisher) {
+  dds::DataWriterQos qos = publisher->get_default_datawriter_qos();
+  qos.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
+  qos.durability().kind = dds::TRANSIENT_LOCAL_DURABILITY_QOS;
+  qos.history().kind = dds::KEEP_LAST_HISTORY_QOS;
+  qos.history().depth = 1;
+  return qos;
+}
+
+dds::DataReaderQos durableReaderQos(dds::Subscriber* subscriber) {
+  dds::DataReaderQos qos = subscriber->get_default_datareader_qos();
+  qos.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
+  qos.durability().kind = dds::TRANSIENT_LOCAL_DURABILITY_QOS;
+  qos.history().kind = dds::KEEP_LAST_HISTORY_QOS;
+  qos.history().depth = 1;
+  return qos;
+}
+
+dds::DataWriter* makeWriter(Participant& participant, dds::Topic* Participant::Impl::*topic, const dds::DataWriterQos& qos,
+                            const char* what) {
+  auto& p = participant.impl();
+  dds::DataWriter* writer = p.publisher->create_datawriter(p.*topic, qos);
+  if (!writer) throw TransportError(std::string("cannot create the ") + what + " writer");
+  return writer;
+}
+
+// A reader that its owner's thread waits on (data-available), never a listener.
+struct WaitingReader {
+  dds::DataReader* reader = nullptr;
+  dds::WaitSet waitset;
+
+  WaitingReader(Participant& participant, dds::Topic* Participant::Impl::*topic, const dds::DataReaderQos& qos,
+                const char* what) {
+    auto& p = participant.impl();
+    reader = p.subscriber->create_datareader(p.*topic, qos);
+    if (!reader) throw TransportError(std::string("cannot create the ") + what + " reader");
+    reader->get_statuscondition().set_enabled_statuses(dds::StatusMask::data_available());
+    waitset.attach_condition(reader->get_statuscondition());
+  }
+  /// Waits up to `wait`, then calls f(sample) for every valid sample available.
+  template <class Msg, class F>
+  void takeAll(Msg& sample, std::chrono::milliseconds wait, F&& f) {
+    waitUpTo(waitset, wait);
+    dds::SampleInfo info;
+    while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
+      if (info.valid_data) f(sample);
+    }
+  }
+};
+
+}  // namespace
 
 // ---- transitions ---------------------------------------------------------------
 
@@ -119,26 +193,25 @@ struct TransitionPublisher::Impl {
 };
 
 TransitionPublisher::TransitionPublisher(Participant& participant, std::string actor) : impl_(std::make_unique<Impl>()) {
-  auto& p = participant.impl();
-  dds::DataWriterQos qos = p.publisher->get_default_datawriter_qos();
+  dds::DataWriterQos qos = participant.impl().publisher->get_default_datawriter_qos();
   qos.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
   qos.reliability().max_blocking_time = {1, 0};
   qos.history().kind = dds::KEEP_ALL_HISTORY_QOS;
   qos.resource_limits().max_samples = 64;
   qos.resource_limits().max_instances = 1;
   qos.resource_limits().max_samples_per_instance = 64;
-  impl_->writer = p.publisher->create_datawriter(p.transitions, qos);
-  if (!impl_->writer) throw TransportError("cannot create the transitions writer");
+  impl_->writer = makeWriter(participant, &Participant::Impl::transitions, qos, "transitions");
   impl_->actor = std::move(actor);
 }
 
 TransitionPublisher::~TransitionPublisher() = default;
 
-void TransitionPublisher::publish(const rl::TransitionBatch& b) {
+void TransitionPublisher::publish(const rl::TransitionBatch& b, std::uint32_t stage) {
   checkTransitionBatch(b, "actor " + impl_->actor + " batch " + std::to_string(impl_->next));
   msg::TransitionBatch& m = impl_->sample;
   m.actor(impl_->actor);
   m.batch_seq(impl_->next);
+  m.stage(stage);
   m.observations(static_cast<std::uint32_t>(b.observations));
   m.mask_words(static_cast<std::uint32_t>(b.mask_words));
   copyIn(m.env(), b.env);
@@ -157,16 +230,17 @@ void TransitionPublisher::publish(const rl::TransitionBatch& b) {
   copyIn(m.next_conditions(), b.next_conditions);
   copyIn(m.policy_version(), b.policy_version);
   copyIn(m.estimator_version(), b.estimator_version);
-  // A full history makes write() time out after max_blocking_time: retry, never drop.
-  for (int attempt = 0;; ++attempt) {
-    if (impl_->writer->write(&m)) break;
-    if (attempt == 600) throw TransportError("actor " + impl_->actor + ": transitions could not be written for 10 minutes");
-    std::this_thread::sleep_for(std::chrono::milliseconds(1));
-  }
+  writeWithRetry(impl_->writer, m, "actor " + impl_->actor + ": transitions");
   ++impl_->next;
 }
 
 std::uint64_t TransitionPublisher::published() const { return impl_->next; }
+
+bool TransitionPublisher::waitForAcknowledgments(std::chrono::milliseconds limit) {
+  const auto ms = limit.count();
+  return impl_->writer->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(
+             static_cast<int32_t>(ms / 1000), static_cast<uint32_t>((ms % 1000) * 1000000))) == ReturnCode_t::RETCODE_OK;
+}
 
 int TransitionPublisher::matchedReaders() const {
   dds::PublicationMatchedStatus s;
@@ -174,35 +248,32 @@ int TransitionPublisher::matchedReaders() const {
   return s.current_count;
 }
 
+namespace {
+dds::DataReaderQos transitionsReaderQos(Participant& participant) {
+  dds::DataReaderQos qos = participant.impl().subscriber->get_default_datareader_qos();
+  qos.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
+  qos.history().kind = dds::KEEP_ALL_HISTORY_QOS;
+  return qos;
+}
+}  // namespace
+
 struct TransitionSubscriber::Impl {
-  dds::DataReader* reader = nullptr;
-  dds::WaitSet waitset;
+  explicit Impl(Participant& p) : in(p, &Participant::Impl::transitions, transitionsReaderQos(p), "transitions") {}
+  WaitingReader in;
   msg::TransitionBatch sample;
 };
 
-TransitionSubscriber::TransitionSubscriber(Participant& participant) : impl_(std::make_unique<Impl>()) {
-  auto& p = participant.impl();
-  dds::DataReaderQos qos = p.subscriber->get_default_datareader_qos();
-  qos.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
-  qos.history().kind = dds::KEEP_ALL_HISTORY_QOS;
-  impl_->reader = p.subscriber->create_datareader(p.transitions, qos);
-  if (!impl_->reader) throw TransportError("cannot create the transitions reader");
-  impl_->reader->get_statuscondition().set_enabled_statuses(dds::StatusMask::data_available());
-  impl_->waitset.attach_condition(impl_->reader->get_statuscondition());
-}
+TransitionSubscriber::TransitionSubscriber(Participant& participant) : impl_(std::make_unique<Impl>(participant)) {}
 
 TransitionSubscriber::~TransitionSubscriber() = default;
 
 std::vector<ReceivedTransitions> TransitionSubscriber::take(std::chrono::milliseconds wait) {
-  waitUpTo(impl_->waitset, wait);
   std::vector<ReceivedTransitions> out;
-  dds::SampleInfo info;
-  msg::TransitionBatch& m = impl_->sample;
-  while (impl_->reader->take_next_sample(&m, &info) == ReturnCode_t::RETCODE_OK) {
-    if (!info.valid_data) continue;
+  impl_->in.takeAll(impl_->sample, wait, [&](const msg::TransitionBatch& m) {
     ReceivedTransitions r;
     r.actor = m.actor();
     r.sequence = m.batch_seq();
+    r.stage = m.stage();
     rl::TransitionBatch& b = r.batch;
     b.observations = static_cast<int>(m.observations());
     b.mask_words = static_cast<int>(m.mask_words());
@@ -225,28 +296,17 @@ std::vector<ReceivedTransitions> TransitionSubscriber::take(std::chrono::millise
     // A malformed sample is an error naming its sender, never silently used.
     checkTransitionBatch(b, "received batch " + std::to_string(r.sequence) + " from actor " + r.actor);
     out.push_back(std::move(r));
-  }
+  });
   return out;
 }
 
 int TransitionSubscriber::matchedWriters() const {
   dds::SubscriptionMatchedStatus s;
-  impl_->reader->get_subscription_matched_status(s);
+  impl_->in.reader->get_subscription_matched_status(s);
   return s.current_count;
 }
 
 // ---- weights -------------------------------------------------------------------
-
-namespace {
-dds::DataWriterQos weightsWriterQos(dds::Publisher* publisher) {
-  dds::DataWriterQos qos = publisher->get_default_datawriter_qos();
-  qos.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
-  qos.durability().kind = dds::TRANSIENT_LOCAL_DURABILITY_QOS;
-  qos.history().kind = dds::KEEP_LAST_HISTORY_QOS;
-  qos.history().depth = 1;
-  return qos;
-}
-}  // namespace
 
 struct WeightsPublisher::Impl {
   dds::DataWriter* writer = nullptr;
@@ -254,60 +314,166 @@ struct WeightsPublisher::Impl {
 };
 
 WeightsPublisher::WeightsPublisher(Participant& participant) : impl_(std::make_unique<Impl>()) {
-  auto& p = participant.impl();
-  impl_->writer = p.publisher->create_datawriter(p.weights, weightsWriterQos(p.publisher));
-  if (!impl_->writer) throw TransportError("cannot create the weights writer");
+  impl_->writer = makeWriter(participant, &Participant::Impl::weights, durableWriterQos(participant.impl().publisher), "weights");
 }
 
 WeightsPublisher::~WeightsPublisher() = default;
 
-void WeightsPublisher::publish(const std::string& owner, const nn::ParameterSnapshot& s) {
+void WeightsPublisher::publish(const std::string& owner, const nn::ParameterSnapshot& s, std::uint32_t stage) {
   msg::NetworkWeights& m = impl_->sample;
   m.owner(owner);
   m.version(s.version);
   m.signature(s.signature);
+  m.stage(stage);
   copyIn(m.values(), s.values);
-  for (int attempt = 0;; ++attempt) {
-    if (impl_->writer->write(&m)) break;
-    if (attempt == 600) throw TransportError("weights of " + owner + " could not be written");
-    std::this_thread::sleep_for(std::chrono::milliseconds(1));
-  }
+  writeWithRetry(impl_->writer, m, "weights of " + owner);
 }
 
 struct WeightsSubscriber::Impl {
-  dds::DataReader* reader = nullptr;
-  dds::WaitSet waitset;
+  explicit Impl(Participant& p)
+      : in(p, &Participant::Impl::weights, durableReaderQos(p.impl().subscriber), "weights") {}
+  WaitingReader in;
   msg::NetworkWeights sample;
 };
 
-WeightsSubscriber::WeightsSubscriber(Participant& participant) : impl_(std::make_unique<Impl>()) {
-  auto& p = participant.impl();
-  dds::DataReaderQos qos = p.subscriber->get_default_datareader_qos();
-  qos.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
-  qos.durability().kind = dds::TRANSIENT_LOCAL_DURABILITY_QOS;
-  qos.history().kind = dds::KEEP_LAST_HISTORY_QOS;
-  qos.history().depth = 1;
-  impl_->reader = p.subscriber->create_datareader(p.weights, qos);
-  if (!impl_->reader) throw TransportError("cannot create the weights reader");
-  impl_->reader->get_statuscondition().set_enabled_statuses(dds::StatusMask::data_available());
-  impl_->waitset.attach_condition(impl_->reader->get_statuscondition());
-}
+WeightsSubscriber::WeightsSubscriber(Participant& participant) : impl_(std::make_unique<Impl>(participant)) {}
 
 WeightsSubscriber::~WeightsSubscriber() = default;
 
-std::vector<std::pair<std::string, nn::ParameterSnapshot>> WeightsSubscriber::take(std::chrono::milliseconds wait) {
-  waitUpTo(impl_->waitset, wait);
-  std::vector<std::pair<std::string, nn::ParameterSnapshot>> out;
-  dds::SampleInfo info;
-  msg::NetworkWeights& m = impl_->sample;
-  while (impl_->reader->take_next_sample(&m, &info) == ReturnCode_t::RETCODE_OK) {
-    if (!info.valid_data) continue;
-    nn::ParameterSnapshot s;
-    s.version = m.version();
-    s.signature = m.signature();
-    copyIn(s.values, m.values());
-    out.emplace_back(m.owner(), std::move(s));
+std::vector<ReceivedWeights> WeightsSubscriber::take(std::chrono::milliseconds wait) {
+  std::vector<ReceivedWeights> out;
+  impl_->in.takeAll(impl_->sample, wait, [&](const msg::NetworkWeights& m) {
+    ReceivedWeights r;
+    r.owner = m.owner();
+    r.stage = m.stage();
+    r.snapshot.version = m.version();
+    r.snapshot.signature = m.signature();
+    copyIn(r.snapshot.values, m.values());
+    out.push_back(std::move(r));
+  });
+  return out;
+}
+
+// ---- run control ---------------------------------------------------------------
+
+struct ControlPublisher::Impl {
+  dds::DataWriter* writer = nullptr;
+  msg::RunControl sample;
+};
+
+ControlPublisher::ControlPublisher(Participant& participant) : impl_(std::make_unique<Impl>()) {
+  impl_->writer = makeWriter(participant, &Participant::Impl::control, durableWriterQos(participant.impl().publisher), "control");
+}
+
+ControlPublisher::~ControlPublisher() = default;
+
+void ControlPublisher::publish(const RunControl& c) {
+  msg::RunControl& m = impl_->sample;
+  m.run(c.run);
+  m.stage(c.stage);
+  m.learning_controller(c.learning_controller);
+  m.stop(c.stop);
+  m.controllers().clear();
+  m.policy_versions().clear();
+  for (const auto& [controller, version] : c.policy_versions) {
+    m.controllers().push_back(controller);
+    m.policy_versions().push_back(version);
   }
+  writeWithRetry(impl_->writer, m, "run control");
+}
+
+struct ControlSubscriber::Impl {
+  explicit Impl(Participant& p) : in(p, &Participant::Impl::control, durableReaderQos(p.impl().subscriber), "control") {}
+  WaitingReader in;
+  msg::RunControl sample;
+};
+
+ControlSubscriber::ControlSubscriber(Participant& participant) : impl_(std::make_unique<Impl>(participant)) {}
+
+ControlSubscriber::~ControlSubscriber() = default;
+
+std::optional<RunControl> ControlSubscriber::take(std::chrono::milliseconds wait) {
+  std::optional<RunControl> newest;
+  impl_->in.takeAll(impl_->sample, wait, [&](const msg::RunControl& m) {
+    if (m.controllers().size() != m.policy_versions().size()) {
+      throw TransportError("run control of run " + m.run() + ": " + std::to_string(m.controllers().size()) +
+                           " controllers but " + std::to_string(m.policy_versions().size()) + " policy versions");
+    }
+    RunControl c;
+    c.run = m.run();
+    c.stage = m.stage();
+    c.learning_controller = m.learning_controller();
+    c.stop = m.stop();
+    for (std::size_t i = 0; i < m.controllers().size(); ++i) c.policy_versions.emplace_back(m.controllers()[i], m.policy_versions()[i]);
+    newest = std::move(c);
+  });
+  return newest;
+}
+
+// ---- statistics ----------------------------------------------------------------
+
+struct StatsPublisher::Impl {
+  dds::DataWriter* writer = nullptr;
+  msg::ProcessStats sample;
+};
+
+StatsPublisher::StatsPublisher(Participant& participant) : impl_(std::make_unique<Impl>()) {
+  impl_->writer = makeWriter(participant, &Participant::Impl::stats, durableWriterQos(participant.impl().publisher), "stats");
+}
+
+StatsPublisher::~StatsPublisher() = default;
+
+void StatsPublisher::publish(const ProcessStats& s) {
+  msg::ProcessStats& m = impl_->sample;
+  m.process(s.process);
+  m.run(s.run);
+  m.stage(s.stage);
+  m.env_steps(s.env_steps);
+  m.episodes(s.episodes);
+  m.successes(s.successes);
+  m.violations(s.violations);
+  m.policy_version(s.policy_version);
+  m.estimator_version(s.estimator_version);
+  m.batches_published(s.batches_published);
+  m.controller_steps(s.controller_steps);
+  m.stage_steps(s.stage_steps);
+  m.eval_success(s.eval_success);
+  m.steps_per_second(s.steps_per_second);
+  m.finished(s.finished);
+  writeWithRetry(impl_->writer, m, "statistics of " + s.process);
+}
+
+struct StatsSubscriber::Impl {
+  explicit Impl(Participant& p) : in(p, &Participant::Impl::stats, durableReaderQos(p.impl().subscriber), "stats") {}
+  WaitingReader in;
+  msg::ProcessStats sample;
+};
+
+StatsSubscriber::StatsSubscriber(Participant& participant) : impl_(std::make_unique<Impl>(participant)) {}
+
+StatsSubscriber::~StatsSubscriber() = default;
+
+std::vector<ProcessStats> StatsSubscriber::take(std::chrono::milliseconds wait) {
+  std::vector<ProcessStats> out;
+  impl_->in.takeAll(impl_->sample, wait, [&](const msg::ProcessStats& m) {
+    ProcessStats s;
+    s.process = m.process();
+    s.run = m.run();
+    s.stage = m.stage();
+    s.env_steps = m.env_steps();
+    s.episodes = m.episodes();
+    s.successes = m.successes();
+    s.violations = m.violations();
+    s.policy_version = m.policy_version();
+    s.estimator_version = m.estimator_version();
+    s.batches_published = m.batches_published();
+    s.controller_steps = m.controller_steps();
+    s.stage_steps = m.stage_steps();
+    s.eval_success = m.eval_success();
+    s.steps_per_second = m.steps_per_second();
+    s.finished = m.finished();
+    out.push_back(std::move(s));
+  });
   return out;
 }
 

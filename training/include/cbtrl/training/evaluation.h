@@ -38,6 +38,11 @@ struct EvalResult {
 
 EvalResult evaluate(RunContext& run, const EvalOptions& options);
 
+/// The evaluations while training (config.eval_episodes, masked for CBTRL) and
+/// the final one (config.final_eval_episodes, 20 recorded trajectories).
+EvalOptions periodicEvalOptions(const TrainConfig& config);
+EvalOptions finalEvalOptions(const TrainConfig& config);
+
 nlohmann::json toJson(const EvalResult& result);
 /// The paper-style table, as Markdown.
 std::string toMarkdown(const EvalResult& result);

@@ -25,6 +25,14 @@ struct RunContext {
   std::unique_ptr<feasibility::FeasibilityTrainer> feasibility;                 ///< null for standard RL
 };
 
+/// The actor set-up of stage `stage` (0-based) of the config: who acts, who
+/// learns, masks for CBTRL, the penalty for BT-Penalty.
+actors::ActorConfig actorConfigFor(const TrainConfig& config, std::size_t stage, std::uint64_t seed);
+/// The seed of a stage's actor in a single-process run.
+std::uint64_t stageSeed(std::uint64_t seed, std::size_t stage);
+/// The controller's nodes that have a feasibility estimator (none for standard RL).
+std::vector<int> constrainedNodes(const RunContext& run, const std::string& controller);
+
 /// Gives an actor the run's policies and estimators.
 void connectActor(actors::ActorLoop& actor, const RunContext& run);
 

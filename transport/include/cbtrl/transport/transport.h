@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -51,6 +52,7 @@ void checkTransitionBatch(const rl::TransitionBatch& batch, const std::string& w
 struct ReceivedTransitions {
   std::string actor;
   std::uint64_t sequence = 0;
+  std::uint32_t stage = 0;  ///< the run stage it was collected in
   rl::TransitionBatch batch;
 };
 
@@ -59,9 +61,11 @@ class TransitionPublisher {
  public:
   TransitionPublisher(Participant& participant, std::string actor);
   ~TransitionPublisher();
-  /// Sends one batch with the next sequence number.
-  void publish(const rl::TransitionBatch& batch);
+  /// Sends one batch, collected in `stage`, with the next sequence number.
+  void publish(const rl::TransitionBatch& batch, std::uint32_t stage = 0);
   std::uint64_t published() const;
+  /// Waits until every matched reader acknowledged every batch; false on timeout.
+  bool waitForAcknowledgments(std::chrono::milliseconds limit);
   /// Readers currently matched (for start-up: wait until the learner is there).
   int matchedReaders() const;
 
@@ -89,19 +93,97 @@ class WeightsPublisher {
  public:
   explicit WeightsPublisher(Participant& participant);
   ~WeightsPublisher();
-  void publish(const std::string& owner, const nn::ParameterSnapshot& snapshot);
+  /// `stage`: the run stage the network was made in (estimators: trained for it).
+  void publish(const std::string& owner, const nn::ParameterSnapshot& snapshot, std::uint32_t stage = 0);
 
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
 
+struct ReceivedWeights {
+  std::string owner;
+  std::uint32_t stage = 0;
+  nn::ParameterSnapshot snapshot;
+};
+
 class WeightsSubscriber {
  public:
   explicit WeightsSubscriber(Participant& participant);
   ~WeightsSubscriber();
-  /// (owner, snapshot) pairs received since the last call.
-  std::vector<std::pair<std::string, nn::ParameterSnapshot>> take(std::chrono::milliseconds wait);
+  /// Networks received since the last call.
+  std::vector<ReceivedWeights> take(std::chrono::milliseconds wait);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// What the run is doing; published by the learner, the run's coordinator.
+struct RunControl {
+  std::string run;  ///< run id: processes ignore control of other runs
+  std::uint32_t stage = 0;
+  std::string learning_controller;
+  bool stop = false;  ///< every stage is done: actors finish and report
+  /// Policy versions an actor must hold before it collects in this stage.
+  std::vector<std::pair<std::string, std::uint64_t>> policy_versions;
+};
+
+/// Reliable, TRANSIENT_LOCAL, KEEP_LAST 1: a late process gets the current stage.
+class ControlPublisher {
+ public:
+  explicit ControlPublisher(Participant& participant);
+  ~ControlPublisher();
+  void publish(const RunControl& control);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+class ControlSubscriber {
+ public:
+  explicit ControlSubscriber(Participant& participant);
+  ~ControlSubscriber();
+  /// The newest control received since the last call, if any.
+  std::optional<RunControl> take(std::chrono::milliseconds wait);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Progress of one process, for the launcher's view and the exactly-once checks.
+struct ProcessStats {
+  std::string process;  ///< "learner", "feasibility", "actor-0", ...
+  std::string run;
+  std::uint32_t stage = 0;
+  std::uint64_t env_steps = 0, episodes = 0, successes = 0, violations = 0;
+  std::uint64_t policy_version = 0, estimator_version = 0;
+  std::uint64_t batches_published = 0;  ///< actors
+  std::uint64_t controller_steps = 0, stage_steps = 0;  ///< learner: this stage's
+  double eval_success = -1;             ///< learner: last evaluation, -1 if none
+  double steps_per_second = 0;
+  bool finished = false;  ///< the process has sent everything and ends
+};
+
+/// Reliable, TRANSIENT_LOCAL, KEEP_LAST 1 per process.
+class StatsPublisher {
+ public:
+  explicit StatsPublisher(Participant& participant);
+  ~StatsPublisher();
+  void publish(const ProcessStats& stats);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+class StatsSubscriber {
+ public:
+  explicit StatsSubscriber(Participant& participant);
+  ~StatsSubscriber();
+  std::vector<ProcessStats> take(std::chrono::milliseconds wait);
 
  private:
   struct Impl;

@@ -1,0 +1,57 @@
+#pragma once
+// What a run writes as it trains and when it ends, shared by the single-process
+// Trainer and the distributed learner: config.yaml, metrics.csv (a row per
+// collect or received batch), the learning curves, train_summary.json, the final
+// evaluation (eval.json, eval.md) and the figures.
+
+#include <chrono>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "cbtrl/learner/controller_learner.h"
+#include "cbtrl/training/figures.h"
+#include "cbtrl/training/run_files.h"
+#include "cbtrl/training/trainer.h"
+
+namespace cbtrl::training {
+
+/// One collect of a stage (or one received batch).
+struct StepRecord {
+  std::size_t stage = 0;
+  long env_steps = 0;         ///< of the whole run so far
+  long controller_steps = 0;  ///< of this stage's controller
+  long violations = 0;        ///< cumulative, this stage
+  const std::vector<actors::EpisodeRecord>* episodes = nullptr;  ///< finished since the last record
+  double eval_success = -1;   ///< an evaluation at this point; -1: none
+  std::uint64_t policy_version = 0, estimator_version = 0;
+  std::optional<rl::FeasibilityStats> estimator;  ///< the last estimator update, if the stage has one
+  const learner::LearnerStats* learner = nullptr;
+};
+
+class RunRecorder {
+ public:
+  /// Creates run_dir, writes config.yaml and opens metrics.csv.
+  RunRecorder(const TrainConfig& config, std::filesystem::path run_dir);
+  const std::filesystem::path& runDir() const { return run_dir_; }
+  double elapsedSeconds() const;
+
+  void beginStage(const std::string& controller);
+  void record(const StepRecord& step);
+  void endStage(const StageSummary& stage);
+
+  /// The final evaluation of the run's controllers, then train_summary.json,
+  /// eval.json, eval.md and the plots.
+  TrainSummary finish(RunContext& run, long env_steps);
+
+ private:
+  TrainConfig config_;
+  std::filesystem::path run_dir_;
+  std::chrono::steady_clock::time_point start_;
+  CsvWriter metrics_;
+  std::vector<StageCurve> curves_;
+  TrainSummary summary_;
+};
+
+}  // namespace cbtrl::training

@@ -1,0 +1,75 @@
+#include "cbtrl/training/run_recorder.h"
+
+#include <cmath>
+
+namespace cbtrl::training {
+
+RunRecorder::RunRecorder(const TrainConfig& config, std::filesystem::path run_dir)
+    : config_(config),
+      run_dir_((std::filesystem::create_directories(run_dir), std::move(run_dir))),
+      start_(std::chrono::steady_clock::now()),
+      metrics_(run_dir_ / "metrics.csv",
+               {"stage", "controller", "env_steps", "controller_steps", "wall_seconds", "episodes", "episode_return",
+                "success_rate", "violations", "eval_success_rate", "policy_version", "estimator_version",
+                "estimator_loss", "feasibility_gamma", "approx_kl", "entropy", "clip_fraction", "mask_fallbacks"}) {
+  writeFileAtomically(run_dir_ / "config.yaml", toYaml(config_));
+}
+
+double RunRecorder::elapsedSeconds() const {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+}
+
+void RunRecorder::beginStage(const std::string& controller) { curves_.push_back({controller, {}}); }
+
+void RunRecorder::record(const StepRecord& step) {
+  const std::string& controller = config_.stages.at(step.stage).controller;
+  if (curves_.empty() || curves_.back().controller != controller) beginStage(controller);
+  double ret = 0;
+  int successes = 0, fallbacks = 0;
+  std::size_t n = 0;
+  if (step.episodes) {
+    for (const auto& e : *step.episodes) {
+      ret += e.episode_return;
+      successes += e.success;
+      fallbacks += e.mask_fallbacks;
+    }
+    n = step.episodes->size();
+  }
+  const double per = static_cast<double>(std::max<std::size_t>(1, n));
+  const bool has_eval = step.eval_success >= 0;
+  curves_.back().points.push_back({step.controller_steps, n ? ret / per : std::nan(""), step.eval_success, step.violations});
+  const bool updated = step.learner && step.learner->updated;
+  metrics_.row({std::to_string(step.stage), controller, std::to_string(step.env_steps), std::to_string(step.controller_steps),
+                formatNumber(elapsedSeconds()), std::to_string(n), n ? formatNumber(ret / per) : "",
+                n ? formatNumber(successes / per) : "", std::to_string(step.violations),
+                has_eval ? formatNumber(step.eval_success) : "", std::to_string(step.policy_version),
+                std::to_string(step.estimator_version), step.estimator ? formatNumber(step.estimator->loss) : "",
+                step.estimator ? formatNumber(step.estimator->gamma) : "",
+                updated ? formatNumber(step.learner->ppo.approx_kl) : "", updated ? formatNumber(step.learner->ppo.entropy) : "",
+                updated ? formatNumber(step.learner->ppo.clip_fraction) : "", std::to_string(fallbacks)});
+}
+
+void RunRecorder::endStage(const StageSummary& stage) { summary_.stages.push_back(stage); }
+
+TrainSummary RunRecorder::finish(RunContext& run, long env_steps) {
+  summary_.final_eval = evaluate(run, finalEvalOptions(config_));
+  summary_.wall_seconds = elapsedSeconds();
+  summary_.env_steps = env_steps;
+  writeFileAtomically(run_dir_ / "train_summary.json", summary_.toJson(run.config).dump(2) + "\n");
+  writeFileAtomically(run_dir_ / "eval.json", toJson(summary_.final_eval).dump(2) + "\n");
+  writeFileAtomically(run_dir_ / "eval.md", toMarkdown(summary_.final_eval));
+  const std::string title = toString(config_.method) + " seed " + std::to_string(config_.seed);
+  writeLearningCurves(run_dir_ / "plots", curves_, title);
+  if (config_.env == "goal_reach_2d") {
+    writeTrajectories(run_dir_ / "plots" / "trajectories.png", summary_.final_eval, title + ": EVALUATION TRAJECTORIES");
+    if (run.feasibility) {
+      for (const int node : run.feasibility->constraints()) {
+        writeFeasibilityMap(run_dir_ / "plots" / ("feasibility_node" + std::to_string(node) + ".png"), run, node,
+                            title + ": LEARNED FEASIBILITY OF C_" + std::to_string(node));
+      }
+    }
+  }
+  return summary_;
+}
+
+}  // namespace cbtrl::training
