@@ -5,6 +5,9 @@
 
 #include "cbtrl/analyze_command.h"
 #include "cbtrl/env_commands.h"
+#ifdef CBTRL_WITH_DISTRIBUTED
+#include "cbtrl/launch_command.h"
+#endif
 #include "cbtrl/summarize_command.h"
 #include "cbtrl/train_command.h"
 
@@ -29,6 +32,22 @@ int main(int argc, char** argv) {
   train_cmd->add_option("--seed", train_seed, "Override the config's seed");
   train_cmd->add_option("--out", train.out_dir, "Run directory (default runs/<env>/<method>-seed<N>)");
   train_cmd->add_flag("--quiet", train.quiet, "No progress line");
+
+#ifdef CBTRL_WITH_DISTRIBUTED
+  cbtrl::apps::LaunchCommandOptions launch;
+  std::uint64_t launch_seed = 0;
+  auto* launch_cmd = app.add_subcommand(
+      "launch", "Train a run with the distributed system on this machine: a learner, a feasibility trainer and N actors "
+                "as separate processes on one DDS domain");
+  launch_cmd->add_option("config", launch.config_path, "Config file")->required()->check(CLI::ExistingFile);
+  launch_cmd->add_option("--actors", launch.actors, "Actor processes")->check(CLI::Range(1, 64));
+  launch_cmd->add_option("--domain", launch.domain, "DDS domain id; give each concurrent run its own")->check(CLI::Range(0, 232));
+  launch_cmd->add_option("--seed", launch_seed, "Override the config's seed");
+  launch_cmd->add_option("--out", launch.out_dir, "Run directory (default runs/<env>/<method>-seed<N>-distributed)");
+  launch_cmd->add_option("--profiles", launch.profiles, "Fast DDS XML profiles (default: this host only)")->check(CLI::ExistingFile);
+  launch_cmd->add_flag("--quiet", launch.quiet, "No progress lines");
+
+#endif
 
   cbtrl::apps::EvalCommandOptions eval;
   auto* eval_cmd = app.add_subcommand("eval", "Evaluate a run on the full task and write eval.json / eval.md");
@@ -65,6 +84,12 @@ int main(int argc, char** argv) {
     if (train_cmd->count("--seed")) train.seed = train_seed;
     return cbtrl::apps::runTrain(train, std::cout, std::cerr);
   }
+#ifdef CBTRL_WITH_DISTRIBUTED
+  if (launch_cmd->parsed()) {
+    if (launch_cmd->count("--seed")) launch.seed = launch_seed;
+    return cbtrl::apps::runLaunch(launch, argv[0], std::cout, std::cerr);
+  }
+#endif
   if (eval_cmd->parsed()) return cbtrl::apps::runEval(eval, std::cout, std::cerr);
   if (info_cmd->parsed()) return cbtrl::apps::runEnvInfo(info_env, info_json, std::cout, std::cerr);
   if (summary_cmd->parsed()) return cbtrl::apps::runSummarize(summary_dir, std::cout, std::cerr);

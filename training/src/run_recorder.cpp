@@ -19,23 +19,26 @@ double RunRecorder::elapsedSeconds() const {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
 }
 
+EpisodeTotals EpisodeTotals::of(const std::vector<actors::EpisodeRecord>& episodes) {
+  EpisodeTotals t;
+  for (const auto& e : episodes) {
+    ++t.episodes;
+    t.successes += e.success;
+    t.mask_fallbacks += e.mask_fallbacks;
+    t.return_sum += e.episode_return;
+  }
+  return t;
+}
+
 void RunRecorder::beginStage(const std::string& controller) { curves_.push_back({controller, {}}); }
 
 void RunRecorder::record(const StepRecord& step) {
   const std::string& controller = config_.stages.at(step.stage).controller;
   if (curves_.empty() || curves_.back().controller != controller) beginStage(controller);
-  double ret = 0;
-  int successes = 0, fallbacks = 0;
-  std::size_t n = 0;
-  if (step.episodes) {
-    for (const auto& e : *step.episodes) {
-      ret += e.episode_return;
-      successes += e.success;
-      fallbacks += e.mask_fallbacks;
-    }
-    n = step.episodes->size();
-  }
-  const double per = static_cast<double>(std::max<std::size_t>(1, n));
+  const long n = step.episodes.episodes;
+  const double ret = step.episodes.return_sum, successes = static_cast<double>(step.episodes.successes);
+  const long fallbacks = step.episodes.mask_fallbacks;
+  const double per = static_cast<double>(std::max(1L, n));
   const bool has_eval = step.eval_success >= 0;
   curves_.back().points.push_back({step.controller_steps, n ? ret / per : std::nan(""), step.eval_success, step.violations});
   const bool updated = step.learner && step.learner->updated;

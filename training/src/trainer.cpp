@@ -111,7 +111,7 @@ TrainSummary Trainer::run() {
       step.env_steps = total_env_steps + ss.env_steps;
       step.controller_steps = ss.controller_steps;
       step.violations = ss.violations;
-      step.episodes = &episodes;
+      step.episodes = EpisodeTotals::of(episodes);
       if (evaluates && ss.controller_steps >= next_eval) {
         next_eval += config_.eval_every;
         last_eval = step.eval_success = evaluate(run, periodicEvalOptions(config_)).success_rate;

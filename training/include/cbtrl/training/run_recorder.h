@@ -17,13 +17,20 @@
 
 namespace cbtrl::training {
 
+/// Episodes finished since the last record.
+struct EpisodeTotals {
+  long episodes = 0, successes = 0, mask_fallbacks = 0;
+  double return_sum = 0;
+  static EpisodeTotals of(const std::vector<actors::EpisodeRecord>& episodes);
+};
+
 /// One collect of a stage (or one received batch).
 struct StepRecord {
   std::size_t stage = 0;
   long env_steps = 0;         ///< of the whole run so far
   long controller_steps = 0;  ///< of this stage's controller
   long violations = 0;        ///< cumulative, this stage
-  const std::vector<actors::EpisodeRecord>* episodes = nullptr;  ///< finished since the last record
+  EpisodeTotals episodes;     ///< finished since the last record
   double eval_success = -1;   ///< an evaluation at this point; -1: none
   std::uint64_t policy_version = 0, estimator_version = 0;
   std::optional<rl::FeasibilityStats> estimator;  ///< the last estimator update, if the stage has one

@@ -1,0 +1,60 @@
+#include "cbtrl/launch_command.h"
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+
+#include <nlohmann/json.hpp>
+
+#include "cbtrl/distributed/launcher.h"
+#include "cbtrl/training/train_config.h"
+
+namespace cbtrl::apps {
+
+namespace {
+// The process binaries are built next to cbtrl.
+std::filesystem::path ownDirectory(const char* argv0) {
+  std::error_code ec;
+  const auto self = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (!ec) return self.parent_path();
+  return std::filesystem::absolute(argv0).parent_path();
+}
+}  // namespace
+
+int runLaunch(const LaunchCommandOptions& options, const char* argv0, std::ostream& out, std::ostream& err) {
+  try {
+    const training::TrainConfig config = training::loadTrainConfig(options.config_path);
+    const std::uint64_t seed = options.seed.value_or(config.seed);
+    distributed::LaunchOptions o;
+    o.config_path = options.config_path;
+    o.actors = options.actors;
+    o.domain = options.domain;
+    o.seed = options.seed;
+    o.run_dir = options.out_dir.empty()
+                    ? "runs/" + config.env + "/" + training::toString(config.method) + "-seed" + std::to_string(seed) + "-distributed"
+                    : options.out_dir;
+    o.profiles = options.profiles;
+    o.bin_dir = ownDirectory(argv0);
+    o.progress = !options.quiet;
+    const int code = distributed::launch(o);
+    if (code == 0) {
+      std::ifstream in(o.run_dir / "eval.md");
+      out << in.rdbuf() << "\n";
+      std::ifstream summary_file(o.run_dir / "train_summary.json");
+      const auto summary = nlohmann::json::parse(summary_file);
+      for (const auto& [controller, s] : summary.at("controllers").items()) {
+        out << controller << ": " << s.at("controller_steps") << " controller steps, " << s.at("violations")
+            << " violations during training\n";
+      }
+      out << "wall time " << summary.at("wall_seconds") << " s; run directory " << o.run_dir.string() << "\n";
+    }
+    return code;
+  } catch (const std::exception& e) {
+    err << "cbtrl launch: error: " << e.what() << "\n";
+    return 1;
+  }
+}
+
+}  // namespace cbtrl::apps

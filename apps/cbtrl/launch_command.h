@@ -1,0 +1,22 @@
+#pragma once
+// `cbtrl launch CONFIG --actors N [--domain D] [--seed S] [--out DIR]`: the
+// distributed system on this machine (cbtrl/distributed/launcher.h).
+
+#include <iosfwd>
+#include <optional>
+#include <string>
+
+namespace cbtrl::apps {
+
+struct LaunchCommandOptions {
+  std::string config_path;
+  int actors = 2;
+  int domain = 0;
+  std::optional<std::uint64_t> seed;
+  std::string out_dir;  ///< default: runs/<env>/<method>-seed<N>-distributed
+  std::string profiles;
+  bool quiet = false;
+};
+int runLaunch(const LaunchCommandOptions& options, const char* argv0, std::ostream& out, std::ostream& err);
+
+}  // namespace cbtrl::apps

@@ -1,0 +1,29 @@
+#pragma once
+// `cbtrl launch`: the whole distributed system on one machine. Starts the
+// learner, the feasibility trainer and N actors as separate processes on one
+// DDS domain, shows one progress view, and stops them all. If a process dies,
+// says which and why, stops the others and fails; never leaves a process or a
+// shared-memory segment behind.
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+
+namespace cbtrl::distributed {
+
+struct LaunchOptions {
+  std::string config_path;
+  int actors = 2;
+  int domain = 0;
+  std::optional<std::uint64_t> seed;
+  std::filesystem::path run_dir;
+  std::string profiles;
+  std::filesystem::path bin_dir;  ///< where cbtrl-actor, cbtrl-learner, cbtrl-feasibility are
+  bool progress = true;           ///< one progress line a second on stderr
+};
+
+/// Returns the exit code: 0 when the run finished, 1 when a process failed, 130 when interrupted.
+int launch(const LaunchOptions& options);
+
+}  // namespace cbtrl::distributed

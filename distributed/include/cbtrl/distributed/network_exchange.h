@@ -1,0 +1,56 @@
+#pragma once
+// How a run's networks travel as NetworkWeights: a controller's k-th network as
+// "controller/<ID>/<k>", a node's estimator as "estimator/node<N>". The inbox
+// loads what arrives into a process's RunContext, a controller only once all its
+// networks of one version are there.
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "cbtrl/training/run_setup.h"
+#include "cbtrl/transport/transport.h"
+
+namespace cbtrl::distributed {
+
+void publishController(transport::WeightsPublisher& out, const learner::ControllerLearner& learner, std::uint32_t stage);
+void publishEstimator(transport::WeightsPublisher& out, const feasibility::FeasibilityTrainer& trainer, int node,
+                      std::uint32_t stage);
+
+class NetworkInbox {
+ public:
+  struct Accept {
+    bool controllers = true;
+    bool estimators = true;
+  };
+  NetworkInbox(training::RunContext& run, Accept accept);
+
+  /// Loads the network if it completes a newer version; false if it was ignored.
+  /// A network of unknown owner or wrong shape is an error naming it.
+  bool apply(const transport::ReceivedWeights& weights);
+
+  /// A version of the controller at least this new has been loaded.
+  bool hasPolicy(const std::string& controller, std::uint64_t version) const;
+  /// Newest loaded estimator version; 0 if none.
+  std::uint64_t estimatorVersion(int node) const;
+  /// The stage of the newest loaded estimator of the node; -1 if none yet.
+  long estimatorStage(int node) const;
+  /// Loaded versions so far, all networks (for the checks of the integration test).
+  std::uint64_t loads() const { return loads_; }
+
+ private:
+  training::RunContext& run_;
+  Accept accept_;
+  struct Pending {
+    std::uint64_t version = 0;
+    std::vector<nn::ParameterSnapshot> parts;
+    std::vector<bool> have;
+  };
+  std::map<std::string, Pending> pending_;
+  std::map<std::string, std::uint64_t> policy_versions_;
+  std::map<int, std::pair<std::uint64_t, long>> estimators_;  // node -> (version, stage)
+  std::uint64_t loads_ = 0;
+};
+
+}  // namespace cbtrl::distributed

@@ -1,0 +1,47 @@
+#pragma once
+// The processes of the distributed system (docs/distributed.md): actors, the
+// learner (the run's coordinator) and the feasibility trainer. Each reads the
+// same training config, joins one DDS domain and writes into one run directory.
+
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include "cbtrl/training/train_config.h"
+#include "cbtrl/transport/transport.h"
+
+namespace cbtrl::distributed {
+
+enum class Role { Actor, Learner, Feasibility };
+std::string binaryName(Role role);  ///< "cbtrl-actor", ...
+
+struct ProcessOptions {
+  std::string config_path;
+  std::string run_dir;
+  std::string run_id;  ///< control of other runs on the domain is ignored
+  std::string id;      ///< the process's name: "actor-0", "learner", "feasibility"
+  int domain = 0;
+  std::string profiles;  ///< Fast DDS XML profiles; empty: local-only defaults
+  std::optional<std::uint64_t> seed;
+  /// Learner, feasibility trainer: actors to wait for at the end (0: those seen).
+  /// Actors: how many share the run, for each one's share of a PPO batch.
+  int actors = 0;
+  int index = 0;   ///< actor: its index, for its seed
+};
+
+/// Parses the command line of `role` (--help prints the usage) and runs the process.
+/// Returns the exit code: 0 done, 1 error (printed with the process name), 130 stopped by a signal.
+int processMain(Role role, int argc, char** argv);
+
+/// SIGINT and SIGTERM request a clean stop; processes poll this.
+void installStopHandlers();
+bool stopRequested();
+
+training::TrainConfig loadProcessConfig(const ProcessOptions& options);
+transport::TransportOptions transportOptions(const ProcessOptions& options);
+
+int runActor(const ProcessOptions& options);
+int runLearner(const ProcessOptions& options);
+int runFeasibility(const ProcessOptions& options);
+
+}  // namespace cbtrl::distributed

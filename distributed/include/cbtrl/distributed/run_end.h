@@ -1,0 +1,37 @@
+#pragma once
+// The end of a distributed run: after the learner publishes stop, every actor
+// reports how many batches it published and ends; a consumer keeps taking
+// transitions until it has all of them, so that nothing in flight is lost.
+
+#include <chrono>
+#include <functional>
+#include <map>
+#include <string>
+
+#include "cbtrl/distributed/delivery_ledger.h"
+#include "cbtrl/transport/transport.h"
+
+namespace cbtrl::distributed {
+
+/// Actors' newest statistics, from the stats topic (learner and feasibility trainer left out).
+class ActorRoster {
+ public:
+  void update(transport::StatsSubscriber& in, std::chrono::milliseconds wait);
+  const std::map<std::string, transport::ProcessStats>& actors() const { return actors_; }
+  int finished() const;
+
+ private:
+  std::map<std::string, transport::ProcessStats> actors_;
+};
+
+bool isActorName(const std::string& process);
+
+/// Takes transitions (new ones go to `consume`, duplicates are counted by the
+/// ledger) until at least `expected_actors` actors have finished, every actor
+/// that sent anything has finished, and all their batches arrived. Returns an
+/// empty string when done, else what is missing after `limit`.
+std::string drainActors(transport::TransitionSubscriber& transitions, transport::StatsSubscriber& stats,
+                        DeliveryLedger& ledger, ActorRoster& roster, int expected_actors,
+                        const std::function<void(transport::ReceivedTransitions&&)>& consume, std::chrono::seconds limit);
+
+}  // namespace cbtrl::distributed

@@ -1,0 +1,151 @@
+// cbtrl-actor: environments under the tree, acting with the newest networks received.
+#include <chrono>
+#include <iostream>
+#include <memory>
+#include <set>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "cbtrl/distributed/network_exchange.h"
+#include "cbtrl/distributed/process.h"
+#include "cbtrl/training/run_files.h"
+
+namespace cbtrl::distributed {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using namespace std::chrono_literals;
+
+// Ready to collect in the control's stage: the required policy versions are
+// loaded and, under progress constraints, the learning controller's estimators
+// have been trained for this stage (so that no step is taken unmasked).
+bool readyFor(const transport::RunControl& control, const training::RunContext& run, const NetworkInbox& inbox) {
+  for (const auto& [controller, version] : control.policy_versions) {
+    if (!inbox.hasPolicy(controller, version)) return false;
+  }
+  if (run.config.method == training::Method::Cbtrl && run.learners.count(control.learning_controller)) {
+    for (const int node : training::constrainedNodes(run, control.learning_controller)) {
+      if (inbox.estimatorStage(node) < static_cast<long>(control.stage)) return false;
+    }
+  }
+  return true;
+}
+
+}  // namespace
+
+int runActor(const ProcessOptions& o) {
+  const training::TrainConfig config = loadProcessConfig(o);
+  auto ctx = training::makeRunContext(config);
+  training::RunContext& run = *ctx;
+
+  transport::Participant participant(transportOptions(o));
+  transport::TransitionPublisher transitions(participant, o.id);
+  transport::WeightsSubscriber weights_in(participant);
+  transport::ControlSubscriber control_in(participant);
+  transport::StatsPublisher stats_out(participant);
+  NetworkInbox inbox(run, {});
+
+  std::optional<transport::RunControl> control;
+  std::unique_ptr<actors::ActorLoop> actor;
+  std::uint32_t acting_stage = 0;
+  transport::ProcessStats stats;
+  stats.process = o.id;
+  stats.run = o.run_id;
+  const auto start = Clock::now();
+  auto last_stats = Clock::now() - 1s;
+  std::uint64_t transitions_sent = 0;
+  std::set<std::uint64_t> policy_versions_used;
+  // PPO is on-policy: per policy version an actor collects its share of one batch
+  // of the learning controller's transitions, then waits for the next version, so
+  // that the learner never receives data older than its policy lag.
+  const long share = config.algorithm == "ppo"
+                         ? (config.ppo.batch_transitions + std::max(1, o.actors) - 1) / std::max(1, o.actors)
+                         : 0;
+  std::uint64_t counted_version = ~std::uint64_t{0};
+  long learning_steps_at_version = 0;
+
+  auto publishStats = [&](bool finished) {
+    stats.batches_published = transitions.published();
+    stats.steps_per_second = static_cast<double>(stats.env_steps) /
+                             std::max(1e-9, std::chrono::duration<double>(Clock::now() - start).count());
+    stats.finished = finished;
+    stats_out.publish(stats);
+    last_stats = Clock::now();
+  };
+
+  while (!stopRequested()) {
+    if (auto c = control_in.take(actor ? 0ms : 50ms); c && c->run == o.run_id) control = std::move(c);
+    for (const auto& w : weights_in.take(0ms)) inbox.apply(w);
+    if (Clock::now() - last_stats > 500ms) publishStats(false);
+    if (!control) continue;
+    if (control->stop) break;
+    if (!readyFor(*control, run, inbox)) {
+      std::this_thread::sleep_for(5ms);
+      continue;
+    }
+    if (!actor || acting_stage != control->stage) {
+      if (control->stage >= config.stages.size()) {
+        throw std::runtime_error("run control names stage " + std::to_string(control->stage) + ", but the config has " +
+                                 std::to_string(config.stages.size()));
+      }
+      acting_stage = control->stage;
+      counted_version = ~std::uint64_t{0};
+      stats.episodes = stats.successes = stats.violations = stats.mask_fallbacks = 0;  // per stage
+      stats.episode_return_sum = 0;
+      const std::uint64_t seed = training::stageSeed(config.seed, acting_stage) ^ (0xA24BAED4963EE407ULL * (o.index + 1));
+      actor = std::make_unique<actors::ActorLoop>(run.make_env, *run.analysis, training::actorConfigFor(config, acting_stage, seed));
+      training::connectActor(*actor, run);
+    }
+    // The networks are loaded in place; only the versions recorded with each transition change here.
+    if (run.feasibility) {
+      for (const int node : run.feasibility->constraints()) {
+        actor->setEstimator(node, &run.feasibility->estimator(node), run.feasibility->version(node));
+      }
+    }
+    const learner::ControllerLearner& learning = *run.learners.at(config.stages[acting_stage].controller);
+    const std::uint64_t policy_version = learning.version();
+    if (policy_version != counted_version) counted_version = policy_version, learning_steps_at_version = 0;
+    if (share > 0 && learning_steps_at_version >= share) {
+      std::this_thread::sleep_for(1ms);  // wait for the learner's next version
+      continue;
+    }
+    actor->setPolicyVersion(policy_version);
+    policy_versions_used.insert(policy_version);
+    const rl::TransitionBatch batch = actor->collect(config.rollout_steps);
+    transitions.publish(batch, acting_stage);
+    for (int i = 0; i < batch.size(); ++i) learning_steps_at_version += static_cast<long>(learning.nodes().count(batch.node[i]));
+    transitions_sent += static_cast<std::uint64_t>(batch.size());
+    stats.env_steps += static_cast<std::uint64_t>(batch.size());
+    stats.stage = acting_stage;
+    stats.policy_version = policy_version;
+    stats.estimator_version = batch.size() ? batch.estimator_version.back() : 0;
+    for (const auto& e : actor->takeFinishedEpisodes()) {
+      ++stats.episodes;
+      stats.successes += e.success;
+      stats.violations += static_cast<std::uint64_t>(e.violations);
+      stats.mask_fallbacks += static_cast<std::uint64_t>(e.mask_fallbacks);
+      stats.episode_return_sum += e.episode_return;
+    }
+  }
+  // Everything sent must arrive: wait for the readers' acknowledgments, then report.
+  const bool acknowledged = transitions.waitForAcknowledgments(60s);
+  publishStats(true);
+  nlohmann::ordered_json j;
+  j["actor"] = o.id;
+  j["batches_published"] = transitions.published();
+  j["transitions_published"] = transitions_sent;
+  j["acknowledged"] = acknowledged;
+  j["env_steps"] = stats.env_steps;
+  j["episodes"] = stats.episodes;
+  j["networks_loaded"] = inbox.loads();
+  j["policy_versions_used"] = policy_versions_used;
+  j["stopped_by_signal"] = stopRequested();
+  training::writeFileAtomically(std::filesystem::path(o.run_dir) / "actors" / (o.id + ".json"), j.dump(2) + "\n");
+  // Stay long enough for the final statistics to reach the learner (transient-local, reliable).
+  std::this_thread::sleep_for(300ms);
+  return stopRequested() ? 130 : 0;
+}
+
+}  // namespace cbtrl::distributed

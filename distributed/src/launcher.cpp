@@ -1,0 +1,285 @@
+#include "cbtrl/distributed/launcher.h"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <csignal>
+#include <cstring>
+#include <deque>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <sstream>
+#include <thread>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "cbtrl/distributed/process.h"
+#include "cbtrl/distributed/run_end.h"
+#include "cbtrl/training/run_files.h"
+#include "cbtrl/training/train_config.h"
+#include "cbtrl/transport/transport.h"
+
+namespace cbtrl::distributed {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using namespace std::chrono_literals;
+
+struct Child {
+  std::string name;  // "learner", "feasibility", "actor-0", ...
+  std::string binary;
+  pid_t pid = -1;
+  bool running = false;
+  int status = 0;
+  std::filesystem::path log;
+};
+
+// fork + exec with the output in the child's log; the child dies with the launcher.
+pid_t spawn(const std::string& path, const std::vector<std::string>& args, const std::filesystem::path& log) {
+  const pid_t parent = ::getpid();
+  const pid_t pid = ::fork();
+  if (pid < 0) throw std::runtime_error(std::string("fork failed: ") + std::strerror(errno));
+  if (pid > 0) return pid;
+  ::prctl(PR_SET_PDEATHSIG, SIGTERM);
+  if (::getppid() != parent) ::_exit(127);
+  const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd >= 0) {
+    ::dup2(fd, STDOUT_FILENO);
+    ::dup2(fd, STDERR_FILENO);
+  }
+  std::vector<char*> argv;
+  argv.push_back(const_cast<char*>(path.c_str()));
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  ::execv(path.c_str(), argv.data());
+  std::fprintf(stderr, "cannot execute %s: %s\n", path.c_str(), std::strerror(errno));
+  ::_exit(127);
+}
+
+std::string describeExit(int status) {
+  if (WIFEXITED(status)) return "exit code " + std::to_string(WEXITSTATUS(status));
+  if (WIFSIGNALED(status)) {
+    const int sig = WTERMSIG(status);
+    const char* name = ::sigabbrev_np(sig);
+    return "killed by signal " + std::to_string(sig) + (name ? std::string(" (SIG") + name + ")" : "");
+  }
+  return "status " + std::to_string(status);
+}
+
+std::string lastLines(const std::filesystem::path& path, int n) {
+  std::ifstream in(path);
+  std::deque<std::string> lines;
+  for (std::string line; std::getline(in, line);) {
+    lines.push_back(line);
+    if (static_cast<int>(lines.size()) > n) lines.pop_front();
+  }
+  std::string out;
+  for (const auto& l : lines) out += "    | " + l + "\n";
+  return out;
+}
+
+// Processes killed by a signal leave their Fast DDS shared-memory segments in
+// /dev/shm; `fastdds shm clean` removes the segments no live process holds.
+void cleanSharedMemory() {
+  if (std::system("fastdds shm clean > /dev/null 2>&1") != 0) {
+    std::cerr << "cbtrl launch: 'fastdds shm clean' failed; stale segments may remain in /dev/shm" << std::endl;
+  }
+}
+
+volatile std::sig_atomic_t g_interrupted = 0;
+extern "C" void onLauncherSignal(int) { g_interrupted = 1; }
+
+std::string progressLine(const std::map<std::string, transport::ProcessStats>& all, const training::TrainConfig& config,
+                         int actors) {
+  std::ostringstream line;
+  const auto learner = all.find("learner");
+  if (learner != all.end()) {
+    const auto& s = learner->second;
+    const std::size_t stage = std::min<std::size_t>(s.stage, config.stages.size() - 1);
+    line << "stage " << s.stage + 1 << "/" << config.stages.size() << " " << config.stages[stage].controller << " "
+         << s.controller_steps << "/" << s.stage_steps << " steps";
+    if (s.eval_success >= 0) line << "  eval success " << s.eval_success;
+    line << "  violations " << s.violations << "  policy v" << s.policy_version;
+  } else {
+    line << "starting";
+  }
+  const auto feas = all.find("feasibility");
+  if (feas != all.end()) line << "  estimator v" << feas->second.estimator_version << " (" << feas->second.env_steps << " transitions)";
+  double rate = 0;
+  int reporting = 0;
+  for (const auto& [id, s] : all) {
+    if (!isActorName(id)) continue;
+    rate += s.steps_per_second;
+    ++reporting;
+  }
+  line << "  actors " << reporting << "/" << actors << " at " << static_cast<long>(rate) << " env steps/s";
+  return line.str();
+}
+
+}  // namespace
+
+int launch(const LaunchOptions& o) {
+  const training::TrainConfig config = training::loadTrainConfig(o.config_path);
+  const bool has_feasibility = config.method != training::Method::Standard;
+  if (o.actors < 1) throw std::runtime_error("cbtrl launch: --actors must be at least 1");
+  std::filesystem::create_directories(o.run_dir / "logs");
+  const std::string run_id = std::filesystem::absolute(o.run_dir).lexically_normal().string();
+
+  std::vector<std::string> common = {"--config", o.config_path, "--run-dir", o.run_dir.string(), "--domain",
+                                     std::to_string(o.domain), "--run-id", run_id};
+  if (o.seed) common.insert(common.end(), {"--seed", std::to_string(*o.seed)});
+  if (!o.profiles.empty()) common.insert(common.end(), {"--profiles", o.profiles});
+  std::vector<Child> children;
+  auto add = [&](const std::string& name, Role role, std::vector<std::string> extra) {
+    Child c;
+    c.name = name;
+    c.binary = (o.bin_dir / binaryName(role)).string();
+    if (!std::filesystem::exists(c.binary)) throw std::runtime_error("cbtrl launch: " + c.binary + " not found (build it first)");
+    c.log = o.run_dir / "logs" / (name + ".log");
+    std::vector<std::string> args = common;
+    args.insert(args.end(), extra.begin(), extra.end());
+    c.pid = spawn(c.binary, args, c.log);
+    c.running = true;
+    children.push_back(std::move(c));
+  };
+
+  struct sigaction sa {};
+  sa.sa_handler = onLauncherSignal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+
+  add("learner", Role::Learner, {"--actors", std::to_string(o.actors)});
+  if (has_feasibility) add("feasibility", Role::Feasibility, {"--actors", std::to_string(o.actors)});
+  for (int i = 0; i < o.actors; ++i) {
+    add("actor-" + std::to_string(i), Role::Actor, {"--id", "actor-" + std::to_string(i), "--index", std::to_string(i), "--actors", std::to_string(o.actors)});
+  }
+  {
+    nlohmann::ordered_json j;
+    j["config"] = o.config_path;
+    j["domain"] = o.domain;
+    j["run_id"] = run_id;
+    for (const auto& c : children) j["processes"][c.name] = {{"pid", c.pid}, {"binary", c.binary}, {"log", c.log.string()}};
+    training::writeFileAtomically(o.run_dir / "launch.json", j.dump(2) + "\n");
+  }
+  std::cerr << "cbtrl launch: " << children.size() << " processes on DDS domain " << o.domain << ", run directory "
+            << o.run_dir.string() << " (logs in " << (o.run_dir / "logs").string() << ")" << std::endl;
+
+  transport::TransportOptions t;
+  t.domain_id = o.domain;
+  t.profiles_file = o.profiles;
+  t.name = "cbtrl/launcher";
+  transport::Participant participant(t);
+  transport::StatsSubscriber stats_in(participant);
+  transport::ControlSubscriber control_in(participant);
+  std::map<std::string, transport::ProcessStats> stats;
+  bool run_stopping = false;  // the learner published stop: actors and the trainer may end now
+
+  auto signalAll = [&](int sig) {
+    for (const auto& c : children) {
+      if (c.running) ::kill(c.pid, sig);
+    }
+  };
+  auto reap = [&](bool block) {
+    for (auto& c : children) {
+      if (!c.running) continue;
+      int status = 0;
+      const pid_t r = ::waitpid(c.pid, &status, block ? 0 : WNOHANG);
+      if (r == c.pid) {
+        c.running = false;
+        c.status = status;
+      }
+    }
+  };
+  auto anyRunning = [&] {
+    for (const auto& c : children) {
+      if (c.running) return true;
+    }
+    return false;
+  };
+  // Stops every process: SIGTERM (a clean stop), then SIGKILL after the grace period.
+  bool killed = false;
+  auto stopAll = [&](std::chrono::seconds grace) {
+    signalAll(SIGTERM);
+    const auto end = Clock::now() + grace;
+    while (anyRunning() && Clock::now() < end) {
+      reap(false);
+      std::this_thread::sleep_for(20ms);
+    }
+    if (anyRunning()) {
+      signalAll(SIGKILL);
+      killed = true;
+      reap(true);
+    }
+  };
+
+  std::string failure;
+  bool learner_done = false;
+  const auto started = Clock::now();
+  auto last_line = Clock::now();
+  const auto learner_end_grace = 60s;
+  Clock::time_point learner_end{};
+  while (anyRunning()) {
+    for (auto& s : stats_in.take(100ms)) stats[s.process] = std::move(s);
+    if (const auto c = control_in.take(0ms); c && c->run == run_id && c->stop) run_stopping = true;
+    reap(false);
+    for (const auto& c : children) {
+      if (c.running) continue;
+      const bool ok = WIFEXITED(c.status) && WEXITSTATUS(c.status) == 0;
+      if (c.name == "learner" && ok) {
+        if (!learner_done) learner_end = Clock::now();
+        learner_done = true;
+        continue;
+      }
+      if (ok && (learner_done || run_stopping)) continue;
+      // Actors and the trainer end only after the learner's stop: earlier is a failure, unless interrupted.
+      if (failure.empty() && !g_interrupted) {
+        failure = c.name + " (" + binaryName(c.name == "learner" ? Role::Learner : c.name == "feasibility" ? Role::Feasibility : Role::Actor) +
+                  ", pid " + std::to_string(c.pid) + ") " + (ok ? "ended before the run was done" : "died: " + describeExit(c.status)) +
+                  "\n  last lines of " + c.log.string() + ":\n" + lastLines(c.log, 8);
+      }
+    }
+    if (!failure.empty() || g_interrupted) break;
+    if (learner_done && Clock::now() - learner_end > learner_end_grace) {
+      failure = "the learner finished, but some processes did not end within " + std::to_string(learner_end_grace.count()) + " s";
+      break;
+    }
+    if (o.progress && Clock::now() - last_line > 1s) {
+      std::cerr << "[" << static_cast<long>(std::chrono::duration<double>(Clock::now() - started).count()) << " s] "
+                << progressLine(stats, config, o.actors) << std::endl;
+      last_line = Clock::now();
+    }
+  }
+  if (anyRunning()) stopAll(15s);
+  reap(true);
+  for (const auto& c : children) {
+    if (WIFSIGNALED(c.status)) killed = true;
+  }
+  if (killed) cleanSharedMemory();
+  if (!failure.empty()) {
+    std::cerr << "cbtrl launch: " << failure << "cbtrl launch: stopped every other process; the run failed" << std::endl;
+    return 1;
+  }
+  if (g_interrupted) {
+    std::cerr << "cbtrl launch: interrupted; every process stopped (checkpoints of finished stages kept)" << std::endl;
+    return 130;
+  }
+  // A normal end: each process must have exited 0.
+  for (const auto& c : children) {
+    if (!(WIFEXITED(c.status) && WEXITSTATUS(c.status) == 0)) {
+      std::cerr << "cbtrl launch: " << c.name << " ended with " << describeExit(c.status) << "\n" << lastLines(c.log, 8);
+      return 1;
+    }
+  }
+  std::cerr << "cbtrl launch: done; " << (o.run_dir / "train_summary.json").string() << std::endl;
+  return 0;
+}
+
+}  // namespace cbtrl::distributed

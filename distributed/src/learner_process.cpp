@@ -1,0 +1,178 @@
+// cbtrl-learner: the run's coordinator. Runs the stages in order, trains the
+// stage's controller on the actors' transitions, publishes its versions, and
+// writes the same run directory as the single-process `cbtrl train`.
+#include <chrono>
+#include <deque>
+#include <iostream>
+#include <set>
+
+#include "cbtrl/distributed/delivery_ledger.h"
+#include "cbtrl/distributed/network_exchange.h"
+#include "cbtrl/distributed/process.h"
+#include "cbtrl/distributed/run_end.h"
+#include "cbtrl/training/run_recorder.h"
+
+namespace cbtrl::distributed {
+
+namespace {
+using Clock = std::chrono::steady_clock;
+using namespace std::chrono_literals;
+
+transport::RunControl controlFor(const training::RunContext& run, const std::string& run_id, std::uint32_t stage) {
+  transport::RunControl c;
+  c.run = run_id;
+  c.stage = stage;
+  c.learning_controller = run.config.stages.at(stage).controller;
+  for (const auto& [id, l] : run.learners) c.policy_versions.emplace_back(id, l->version());
+  return c;
+}
+}  // namespace
+
+int runLearner(const ProcessOptions& o) {
+  const training::TrainConfig config = loadProcessConfig(o);
+  auto ctx = training::makeRunContext(config);
+  training::RunContext& run = *ctx;
+  training::RunRecorder recorder(run.config, o.run_dir);
+
+  transport::Participant participant(transportOptions(o));
+  transport::TransitionSubscriber transitions(participant);
+  transport::WeightsPublisher weights_out(participant);
+  transport::WeightsSubscriber weights_in(participant);
+  transport::ControlPublisher control_out(participant);
+  transport::StatsPublisher stats_out(participant);
+  transport::StatsSubscriber stats_in(participant);
+  NetworkInbox estimators(run, {.controllers = false, .estimators = true});
+  DeliveryLedger ledger;
+  ActorRoster roster;
+
+  for (const auto& [id, l] : run.learners) publishController(weights_out, *l, 0);
+  transport::ProcessStats stats;
+  stats.process = "learner";
+  stats.run = o.run_id;
+  long total_env_steps = 0, stale_stage_batches = 0;
+  auto last_stats = Clock::now() - 1s;
+
+  std::deque<transport::ReceivedTransitions> received;  // taken, not yet learned from (kept across stages)
+  std::size_t si = 0;
+  for (; si < config.stages.size() && !stopRequested(); ++si) {
+    const training::StageConfig& stage = config.stages[si];
+    const auto stage_start = Clock::now();
+    learner::ControllerLearner& learner = *run.learners.at(stage.controller);
+    const std::vector<int> constrained = training::constrainedNodes(run, stage.controller);
+    control_out.publish(controlFor(run, o.run_id, static_cast<std::uint32_t>(si)));
+    std::cout << "learner: stage " << si << " (" << stage.controller << ", " << stage.steps << " steps)" << std::endl;
+
+    training::StageSummary ss;
+    ss.controller = stage.controller;
+    recorder.beginStage(stage.controller);
+    const bool evaluates = stage.under_tree || run.config.method == training::Method::Standard;
+    training::EpisodeTotals reported;  // the actors' totals of this stage at the last record
+    long next_eval = config.eval_every;
+    double last_eval = -1;
+    while (ss.controller_steps < stage.steps && !stopRequested()) {
+      for (const auto& w : weights_in.take(0ms)) estimators.apply(w);
+      roster.update(stats_in, 0ms);
+      if (received.empty()) {
+        for (auto& r : transitions.take(50ms)) {
+          if (ledger.record(r.actor, r.sequence)) received.push_back(std::move(r));  // a duplicate is never learned from twice
+        }
+      }
+      while (!received.empty() && ss.controller_steps < stage.steps) {
+        const transport::ReceivedTransitions r = std::move(received.front());
+        received.pop_front();
+        const rl::TransitionBatch& batch = r.batch;
+        total_env_steps += batch.size();
+        if (batch.size() > 0) ledger.noteVersions(r.actor, batch.policy_version.back(), batch.estimator_version.back());
+        if (r.stage != si) {  // collected before the actor saw this stage: kept by the feasibility trainer only
+          ++stale_stage_batches;
+          continue;
+        }
+        ss.env_steps += batch.size();
+        const float progress = std::min(1.0f, static_cast<float>(ss.controller_steps) / static_cast<float>(stage.steps));
+        const learner::LearnerStats ls = learner.learn(batch, progress);
+        ss.controller_steps += ls.transitions;  // stale ones (older than the policy lag) do not count
+        if (ls.updated) publishController(weights_out, learner, static_cast<std::uint32_t>(si));
+        training::StepRecord step;
+        step.stage = si;
+        step.env_steps = total_env_steps;
+        step.controller_steps = ss.controller_steps;
+        if (evaluates && ss.controller_steps >= next_eval) {
+          next_eval += config.eval_every;
+          last_eval = step.eval_success = training::evaluate(run, training::periodicEvalOptions(run.config)).success_rate;
+          if (last_eval >= config.success_target && ss.steps_to_target < 0) ss.steps_to_target = ss.controller_steps;
+        }
+        step.policy_version = learner.version();
+        step.estimator_version = constrained.empty() ? 0 : run.feasibility->version(constrained.front());
+        step.learner = &ls;
+        // Episodes and violations of this stage, as the actors report them.
+        training::EpisodeTotals now;
+        long violations = 0;
+        for (const auto& [id, s] : roster.actors()) {
+          if (s.stage != si) continue;
+          now.episodes += static_cast<long>(s.episodes);
+          now.successes += static_cast<long>(s.successes);
+          now.mask_fallbacks += static_cast<long>(s.mask_fallbacks);
+          now.return_sum += s.episode_return_sum;
+          violations += static_cast<long>(s.violations);
+        }
+        step.episodes = {now.episodes - reported.episodes, now.successes - reported.successes,
+                         now.mask_fallbacks - reported.mask_fallbacks, now.return_sum - reported.return_sum};
+        if (step.episodes.episodes < 0) step.episodes = {};  // an actor restarted: its counts began again
+        reported = now;
+        step.violations = violations;
+        ss.violations = std::max(ss.violations, violations);
+        recorder.record(step);
+      }
+      if (Clock::now() - last_stats > 500ms) {
+        stats.stage = static_cast<std::uint32_t>(si);
+        stats.env_steps = static_cast<std::uint64_t>(total_env_steps);
+        stats.controller_steps = static_cast<std::uint64_t>(ss.controller_steps);
+        stats.stage_steps = static_cast<std::uint64_t>(stage.steps);
+        stats.policy_version = learner.version();
+        stats.estimator_version = constrained.empty() ? 0 : run.feasibility->version(constrained.front());
+        stats.eval_success = last_eval;
+        stats.violations = static_cast<std::uint64_t>(ss.violations);
+        stats.steps_per_second = static_cast<double>(total_env_steps) / std::max(1e-9, recorder.elapsedSeconds());
+        stats_out.publish(stats);
+        last_stats = Clock::now();
+      }
+      if (config.stop_at_target && ss.steps_to_target >= 0) break;
+    }
+    ss.final_success = last_eval;
+    ss.wall_seconds = std::chrono::duration<double>(Clock::now() - stage_start).count();
+    recorder.endStage(ss);
+    publishController(weights_out, learner, static_cast<std::uint32_t>(si));
+    training::saveCheckpoints(run, o.run_dir);
+  }
+
+  transport::RunControl stop = controlFor(run, o.run_id, static_cast<std::uint32_t>(std::min(si, config.stages.size() - 1)));
+  stop.stop = true;
+  control_out.publish(stop);
+  const std::string missing = drainActors(transitions, stats_in, ledger, roster, o.actors,
+                                          [&](transport::ReceivedTransitions&& r) { total_env_steps += r.batch.size(); }, 60s);
+  for (const auto& r : received) total_env_steps += r.batch.size();
+  for (const auto& w : weights_in.take(0ms)) estimators.apply(w);
+  nlohmann::ordered_json delivery;
+  delivery["consumer"] = "learner";
+  delivery["complete"] = missing.empty();
+  delivery["missing"] = missing;
+  delivery["duplicates"] = ledger.duplicates();
+  delivery["batches_from_an_earlier_stage"] = stale_stage_batches;
+  delivery["actors"] = ledger.toJson();
+  training::writeFileAtomically(std::filesystem::path(o.run_dir) / "delivery" / "learner.json", delivery.dump(2) + "\n");
+  if (stopRequested()) {
+    std::cerr << "learner: stopped by a signal after stage " << si << "; checkpoints kept, no final evaluation" << std::endl;
+    return 130;
+  }
+  if (!missing.empty()) throw std::runtime_error("the run ended with transitions missing: " + missing);
+  training::saveCheckpoints(run, o.run_dir);  // with the newest estimators received
+  const training::TrainSummary summary = recorder.finish(run, total_env_steps);
+  stats.finished = true;
+  stats.eval_success = summary.final_eval.success_rate;
+  stats_out.publish(stats);
+  std::cout << "learner: done; final evaluation success " << summary.final_eval.success_rate << " over "
+            << summary.final_eval.episodes << " episodes" << std::endl;
+  return 0;
+}
+
+}  // namespace cbtrl::distributed

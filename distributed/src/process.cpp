@@ -1,0 +1,105 @@
+#include "cbtrl/distributed/process.h"
+
+#include <csignal>
+#include <filesystem>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+
+namespace cbtrl::distributed {
+
+namespace {
+volatile std::sig_atomic_t g_stop = 0;
+extern "C" void onStopSignal(int) { g_stop = 1; }
+}  // namespace
+
+std::string binaryName(Role role) {
+  switch (role) {
+    case Role::Actor: return "cbtrl-actor";
+    case Role::Learner: return "cbtrl-learner";
+    case Role::Feasibility: return "cbtrl-feasibility";
+  }
+  return "cbtrl-?";
+}
+
+void installStopHandlers() {
+  struct sigaction sa {};
+  sa.sa_handler = onStopSignal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
+bool stopRequested() { return g_stop != 0; }
+
+training::TrainConfig loadProcessConfig(const ProcessOptions& options) {
+  training::TrainConfig config = training::loadTrainConfig(options.config_path);
+  if (options.seed) config.seed = *options.seed;
+  return config;
+}
+
+transport::TransportOptions transportOptions(const ProcessOptions& options) {
+  transport::TransportOptions t;
+  t.domain_id = options.domain;
+  t.profiles_file = options.profiles;
+  t.name = "cbtrl/" + options.id;
+  return t;
+}
+
+int processMain(Role role, int argc, char** argv) {
+  const std::string name = binaryName(role);
+  ProcessOptions o;
+  CLI::App app;
+  switch (role) {
+    case Role::Actor:
+      app.description("An actor of a distributed cbtrl run: steps environments under the behaviour tree with the newest "
+                      "policies and estimators it has received, and publishes the transitions in batches.");
+      break;
+    case Role::Learner:
+      app.description("The learner of a distributed cbtrl run and its coordinator: runs the stages, trains each "
+                      "controller on the actors' transitions, publishes versioned weights, and writes the run directory "
+                      "(metrics, checkpoints, evaluation, plots).");
+      break;
+    case Role::Feasibility:
+      app.description("The feasibility trainer of a distributed cbtrl run: keeps the dataset of all transitions on disk "
+                      "(append-only), trains the estimators Q_i and publishes versioned estimators.");
+      break;
+  }
+  app.name(name);
+  app.add_option("--config", o.config_path, "training config (configs/<env>/<method>.yaml)")->required()->check(CLI::ExistingFile);
+  app.add_option("--run-dir", o.run_dir, "the run directory all processes write into")->required();
+  app.add_option("--domain", o.domain, "DDS domain id (0..232)")->check(CLI::Range(0, 232));
+  app.add_option("--run-id", o.run_id, "run id (default: the run directory's absolute path)");
+  app.add_option("--profiles", o.profiles, "Fast DDS XML profiles (default: shared memory + UDP on 127.0.0.1)");
+  std::uint64_t seed = 0;
+  auto* seed_opt = app.add_option("--seed", seed, "override the config's seed");
+  if (role == Role::Actor) {
+    app.add_option("--id", o.id, "this actor's name, unique in the run (default actor-<index>)");
+    app.add_option("--index", o.index, "this actor's index (seeds its environments)")->check(CLI::NonNegativeNumber);
+    app.add_option("--actors", o.actors, "actors in the run: each collects its share of a PPO batch per policy version")
+        ->check(CLI::NonNegativeNumber);
+  } else {
+    app.add_option("--actors", o.actors, "actors to wait for at the end (0: those that reported)")->check(CLI::NonNegativeNumber);
+  }
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  if (*seed_opt) o.seed = seed;
+  if (o.id.empty()) o.id = role == Role::Actor ? "actor-" + std::to_string(o.index) : role == Role::Learner ? "learner" : "feasibility";
+  if (o.run_id.empty()) o.run_id = std::filesystem::absolute(o.run_dir).lexically_normal().string();
+  installStopHandlers();
+  try {
+    switch (role) {
+      case Role::Actor: return runActor(o);
+      case Role::Learner: return runLearner(o);
+      case Role::Feasibility: return runFeasibility(o);
+    }
+  } catch (const std::exception& e) {
+    std::cerr << name << " " << o.id << ": error: " << e.what() << std::endl;
+  }
+  return 1;
+}
+
+}  // namespace cbtrl::distributed

@@ -1,0 +1,45 @@
+#include "cbtrl/distributed/run_end.h"
+
+namespace cbtrl::distributed {
+
+bool isActorName(const std::string& process) { return process != "learner" && process != "feasibility"; }
+
+void ActorRoster::update(transport::StatsSubscriber& in, std::chrono::milliseconds wait) {
+  for (auto& s : in.take(wait)) {
+    if (isActorName(s.process)) actors_[s.process] = std::move(s);
+  }
+}
+
+int ActorRoster::finished() const {
+  int n = 0;
+  for (const auto& [id, s] : actors_) n += s.finished;
+  return n;
+}
+
+std::string drainActors(transport::TransitionSubscriber& transitions, transport::StatsSubscriber& stats,
+                        DeliveryLedger& ledger, ActorRoster& roster, int expected_actors,
+                        const std::function<void(transport::ReceivedTransitions&&)>& consume, std::chrono::seconds limit) {
+  const auto deadline = std::chrono::steady_clock::now() + limit;
+  std::string missing;
+  for (;;) {
+    for (auto& r : transitions.take(std::chrono::milliseconds(20))) {
+      if (ledger.record(r.actor, r.sequence)) consume(std::move(r));
+    }
+    roster.update(stats, std::chrono::milliseconds(0));
+    missing.clear();
+    if (roster.finished() < expected_actors) {
+      missing = std::to_string(roster.finished()) + " of " + std::to_string(expected_actors) + " actors finished";
+    }
+    for (const auto& [id, s] : roster.actors()) {
+      if (!s.finished) missing += (missing.empty() ? "" : "; ") + id + " has not finished";
+      else if (!ledger.complete(id, s.batches_published)) {
+        missing += (missing.empty() ? "" : "; ") + id + ": " + std::to_string(ledger.received(id)) + " of " +
+                   std::to_string(s.batches_published) + " batches arrived";
+      }
+    }
+    if (missing.empty()) return missing;
+    if (std::chrono::steady_clock::now() > deadline) return missing;
+  }
+}
+
+}  // namespace cbtrl::distributed
