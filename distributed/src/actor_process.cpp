@@ -65,6 +65,14 @@ int runActor(const ProcessOptions& o) {
                          : 0;
   std::uint64_t counted_version = ~std::uint64_t{0};
   long learning_steps_at_version = 0;
+  // The estimators keep the single-process ratio of updates to data: an actor
+  // sends at most kBatchesPerEstimatorVersion batches, then waits for a newer
+  // estimator (trained on them) before it collects again.
+  constexpr int kBatchesPerEstimatorVersion = 2;
+  std::uint64_t estimator_versions_seen = ~std::uint64_t{0};
+  int batches_at_estimator_version = 0;
+  std::vector<int> constrained;
+  const int consumers = run.feasibility ? 2 : 1;  // the learner and the feasibility trainer
 
   auto publishStats = [&](bool finished) {
     stats.batches_published = transitions.published();
@@ -81,6 +89,12 @@ int runActor(const ProcessOptions& o) {
     if (Clock::now() - last_stats > 500ms) publishStats(false);
     if (!control) continue;
     if (control->stop) break;
+    // The transitions topic is volatile: a batch sent before a consumer's reader is
+    // matched would never reach it. Start only when the learner and the trainer are there.
+    if (transitions.matchedReaders() < consumers) {
+      std::this_thread::sleep_for(5ms);
+      continue;
+    }
     if (!readyFor(*control, run, inbox)) {
       std::this_thread::sleep_for(5ms);
       continue;
@@ -92,6 +106,7 @@ int runActor(const ProcessOptions& o) {
       }
       acting_stage = control->stage;
       counted_version = ~std::uint64_t{0};
+      constrained = training::constrainedNodes(run, config.stages[acting_stage].controller);
       stats.episodes = stats.successes = stats.violations = stats.mask_fallbacks = 0;  // per stage
       stats.episode_return_sum = 0;
       const std::uint64_t seed = training::stageSeed(config.seed, acting_stage) ^ (0xA24BAED4963EE407ULL * (o.index + 1));
@@ -107,14 +122,19 @@ int runActor(const ProcessOptions& o) {
     const learner::ControllerLearner& learning = *run.learners.at(config.stages[acting_stage].controller);
     const std::uint64_t policy_version = learning.version();
     if (policy_version != counted_version) counted_version = policy_version, learning_steps_at_version = 0;
-    if (share > 0 && learning_steps_at_version >= share) {
-      std::this_thread::sleep_for(1ms);  // wait for the learner's next version
+    std::uint64_t estimator_versions = 0;
+    for (const int node : constrained) estimator_versions += inbox.estimatorVersion(node);
+    if (estimator_versions != estimator_versions_seen) estimator_versions_seen = estimator_versions, batches_at_estimator_version = 0;
+    if ((share > 0 && learning_steps_at_version >= share) ||
+        (!constrained.empty() && batches_at_estimator_version >= kBatchesPerEstimatorVersion)) {
+      std::this_thread::sleep_for(1ms);  // wait for the learner's or the feasibility trainer's next version
       continue;
     }
     actor->setPolicyVersion(policy_version);
     policy_versions_used.insert(policy_version);
     const rl::TransitionBatch batch = actor->collect(config.rollout_steps);
     transitions.publish(batch, acting_stage);
+    ++batches_at_estimator_version;
     for (int i = 0; i < batch.size(); ++i) learning_steps_at_version += static_cast<long>(learning.nodes().count(batch.node[i]));
     transitions_sent += static_cast<std::uint64_t>(batch.size());
     stats.env_steps += static_cast<std::uint64_t>(batch.size());

@@ -14,7 +14,7 @@ namespace cbtrl::distributed {
 namespace {
 using Clock = std::chrono::steady_clock;
 using namespace std::chrono_literals;
-constexpr int kMaxUpdatesPerRound = 500;  // stay responsive to control while catching up
+constexpr int kMaxUpdatesPerRound = 5000;  // stay responsive to control while catching up
 }  // namespace
 
 int runFeasibility(const ProcessOptions& o) {

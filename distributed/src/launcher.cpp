@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/file.h>
 #include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -85,12 +86,41 @@ std::string lastLines(const std::filesystem::path& path, int n) {
   return out;
 }
 
-// Processes killed by a signal leave their Fast DDS shared-memory segments in
-// /dev/shm; `fastdds shm clean` removes the segments no live process holds.
-void cleanSharedMemory() {
-  if (std::system("fastdds shm clean > /dev/null 2>&1") != 0) {
-    std::cerr << "cbtrl launch: 'fastdds shm clean' failed; stale segments may remain in /dev/shm" << std::endl;
+// A Fast DDS shared-memory file is in use while its lock file is flock-ed by a
+// live process.
+bool lockHeld(const std::filesystem::path& lock) {
+  const int fd = ::open(lock.c_str(), O_RDWR | O_CLOEXEC);
+  if (fd < 0) return false;
+  const bool held = ::flock(fd, LOCK_EX | LOCK_NB) != 0;
+  ::close(fd);
+  return held;
+}
+
+// Processes killed by a signal leave their Fast DDS shared-memory files in
+// /dev/shm. Removes the participant segments whose lock no live process holds
+// (what `fastdds shm clean` does) and this domain's port segments that no live
+// process holds (those can be left without a lock file, which that tool misses).
+void cleanSharedMemory(int domain) {
+  const std::filesystem::path shm = "/dev/shm";
+  std::error_code ec;
+  const int first_port = 7400 + 250 * domain, end_port = first_port + 250;
+  std::vector<std::filesystem::path> remove;
+  for (const auto& e : std::filesystem::directory_iterator(shm, ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind("fastrtps_port", 0) == 0) {
+      const std::string digits = name.substr(13, name.find_first_not_of("0123456789", 13) - 13);
+      if (digits.empty() || digits.size() != name.size() - 13) continue;  // the port file itself, not its locks
+      const int port = std::stoi(digits);
+      if (port < first_port || port >= end_port) continue;
+      if (lockHeld(shm / (name + "_el")) || lockHeld(shm / (name + "_sl"))) continue;
+      for (const auto& f : {name, name + "_el", name + "_sl", "sem." + name + "_mutex"}) remove.push_back(shm / f);
+    } else if (name.rfind("fastrtps_", 0) == 0 && name.size() == 9 + 16 + 3 && name.ends_with("_el")) {
+      if (lockHeld(e.path())) continue;
+      remove.push_back(e.path());
+      remove.push_back(shm / name.substr(0, name.size() - 3));
+    }
   }
+  for (const auto& f : remove) std::filesystem::remove(f, ec);
 }
 
 volatile std::sig_atomic_t g_interrupted = 0;
@@ -176,9 +206,16 @@ int launch(const LaunchOptions& o) {
   t.domain_id = o.domain;
   t.profiles_file = o.profiles;
   t.name = "cbtrl/launcher";
-  transport::Participant participant(t);
-  transport::StatsSubscriber stats_in(participant);
-  transport::ControlSubscriber control_in(participant);
+  // The launcher's own participant, closed before the shared-memory clean-up.
+  struct View {
+    explicit View(const transport::TransportOptions& t) : participant(t), stats_in(participant), control_in(participant) {}
+    transport::Participant participant;
+    transport::StatsSubscriber stats_in;
+    transport::ControlSubscriber control_in;
+  };
+  auto view = std::make_unique<View>(t);
+  transport::StatsSubscriber& stats_in = view->stats_in;
+  transport::ControlSubscriber& control_in = view->control_in;
   std::map<std::string, transport::ProcessStats> stats;
   bool run_stopping = false;  // the learner published stop: actors and the trainer may end now
 
@@ -262,7 +299,8 @@ int launch(const LaunchOptions& o) {
   for (const auto& c : children) {
     if (WIFSIGNALED(c.status)) killed = true;
   }
-  if (killed) cleanSharedMemory();
+  view.reset();
+  if (killed) cleanSharedMemory(o.domain);
   if (!failure.empty()) {
     std::cerr << "cbtrl launch: " << failure << "cbtrl launch: stopped every other process; the run failed" << std::endl;
     return 1;

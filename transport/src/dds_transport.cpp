@@ -440,6 +440,8 @@ void StatsPublisher::publish(const ProcessStats& s) {
   m.eval_success(s.eval_success);
   m.steps_per_second(s.steps_per_second);
   m.finished(s.finished);
+  m.episode_return_sum(s.episode_return_sum);
+  m.mask_fallbacks(s.mask_fallbacks);
   writeWithRetry(impl_->writer, m, "statistics of " + s.process);
 }
 
@@ -472,6 +474,8 @@ std::vector<ProcessStats> StatsSubscriber::take(std::chrono::milliseconds wait) 
     s.eval_success = m.eval_success();
     s.steps_per_second = m.steps_per_second();
     s.finished = m.finished();
+    s.episode_return_sum = m.episode_return_sum();
+    s.mask_fallbacks = m.mask_fallbacks();
     out.push_back(std::move(s));
   });
   return out;

@@ -158,7 +158,9 @@ struct ProcessStats {
   std::string process;  ///< "learner", "feasibility", "actor-0", ...
   std::string run;
   std::uint32_t stage = 0;
-  std::uint64_t env_steps = 0, episodes = 0, successes = 0, violations = 0;
+  std::uint64_t env_steps = 0;
+  std::uint64_t episodes = 0, successes = 0, violations = 0, mask_fallbacks = 0;  ///< actors: this stage's
+  double episode_return_sum = 0;                                                 ///< actors: this stage's
   std::uint64_t policy_version = 0, estimator_version = 0;
   std::uint64_t batches_published = 0;  ///< actors
   std::uint64_t controller_steps = 0, stage_steps = 0;  ///< learner: this stage's

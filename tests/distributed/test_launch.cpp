@@ -1,0 +1,158 @@
+// The distributed system end to end: `cbtrl launch` starts a learner, a
+// feasibility trainer and two actors as separate processes on real Fast DDS
+// (shared memory + UDP on 127.0.0.1) on a domain of this test's own.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+
+namespace {
+
+// 210..229: clear of the transport tests' 10..209, so that the suites can run together.
+int testDomain(int offset) { return 210 + static_cast<int>((::getpid() + offset) % 20); }
+
+nlohmann::json readJson(const fs::path& p) {
+  std::ifstream in(p);
+  if (!in) throw std::runtime_error("missing " + p.string());
+  return nlohmann::json::parse(in);
+}
+
+fs::path freshDir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("cbtrl-launch-" + name + "-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  return dir;
+}
+
+// Runs a command, returns its exit code; its output goes to `log`.
+int run(const std::string& command, const fs::path& log) {
+  const int status = std::system((command + " > " + log.string() + " 2>&1").c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
+// Shared-memory port segments of a domain's participants (Fast DDS names them by port).
+std::vector<std::string> shmPortSegments(int domain) {
+  std::vector<std::string> found;
+  const int base = 7400 + 250 * domain;
+  for (const auto& e : fs::directory_iterator("/dev/shm")) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind("fastrtps_port", 0) != 0) continue;
+    const int port = std::atoi(name.c_str() + 13);
+    if (port >= base && port < base + 250) found.push_back(name);
+  }
+  return found;
+}
+
+}  // namespace
+
+TEST(Launch, TrainsAndEveryPublishedBatchReachesTheLearnerAndTheTrainerExactlyOnce) {
+  const fs::path dir = freshDir("run");
+  const int domain = testDomain(0);
+  const std::string cmd = std::string(CBTRL_CLI) + " launch " + CBTRL_SOURCE_DIR + "/tests/data/cbtrl_short.yaml --actors 2 --domain " +
+                          std::to_string(domain) + " --out " + dir.string();
+  const fs::path log = dir.string() + ".log";
+  ASSERT_EQ(run(cmd, log), 0) << slurp(log);
+
+  // The run directory of `cbtrl train`, plus the distributed system's own records.
+  for (const char* f : {"config.yaml", "metrics.csv", "train_summary.json", "eval.json", "eval.md", "plots/return.png",
+                        "plots/success.png", "plots/violations.png", "plots/trajectories.png", "plots/feasibility_node2.png",
+                        "checkpoints/Safety.ckpt", "checkpoints/Goal.ckpt", "checkpoints/estimator_node2.ckpt",
+                        "feasibility/transitions.log", "delivery/learner.json", "delivery/feasibility.json",
+                        "actors/actor-0.json", "actors/actor-1.json", "logs/learner.log", "launch.json"}) {
+    EXPECT_TRUE(fs::exists(dir / f)) << f;
+  }
+  const auto summary = readJson(dir / "train_summary.json");
+  EXPECT_GE(summary["controllers"]["Safety"]["controller_steps"].get<long>(), 16000);
+  EXPECT_GE(summary["controllers"]["Goal"]["controller_steps"].get<long>(), 16000);
+  EXPECT_EQ(readJson(dir / "eval.json")["episodes"].get<int>(), 40);
+
+  const auto learner = readJson(dir / "delivery/learner.json");
+  const auto trainer = readJson(dir / "delivery/feasibility.json");
+  EXPECT_TRUE(learner["complete"].get<bool>()) << learner.dump();
+  EXPECT_TRUE(trainer["complete"].get<bool>()) << trainer.dump();
+  EXPECT_EQ(learner["duplicates"].get<long>(), 0);
+  EXPECT_EQ(trainer["duplicates"].get<long>(), 0);
+  long published_total = 0;
+  for (const std::string actor : {"actor-0", "actor-1"}) {
+    const auto a = readJson(dir / "actors" / (actor + ".json"));
+    const long published = a["batches_published"].get<long>();
+    published_total += published;
+    EXPECT_GT(published, 10) << actor;
+    EXPECT_TRUE(a["acknowledged"].get<bool>()) << actor;
+    for (const auto* consumer : {&learner, &trainer}) {
+      const auto& got = (*consumer)["actors"][actor];
+      EXPECT_EQ(got["received"].get<long>(), published) << actor << " -> " << (*consumer)["consumer"];
+      EXPECT_EQ(got["contiguous"].get<long>(), published) << "sequence numbers 0.." << published - 1;
+      EXPECT_EQ(got["duplicates"].get<long>(), 0);
+      // New versions reached every actor: its transitions were acted with them.
+      EXPECT_GE(got["max_policy_version_used"].get<long>(), 4) << actor;
+      EXPECT_GE(got["max_estimator_version_used"].get<long>(), 2) << actor;
+    }
+    EXPECT_GE(a["policy_versions_used"].size(), 5u) << actor << ": policy versions advance";
+  }
+  EXPECT_EQ(trainer["log_records"].get<long>(), published_total) << "every batch is in the on-disk dataset once";
+
+  // The run directory is a run like any other: `cbtrl eval` reads it.
+  const fs::path eval_log = dir / "eval.log";
+  EXPECT_EQ(run(std::string(CBTRL_CLI) + " eval " + dir.string() + " --episodes 5 --with-pc", eval_log), 0) << slurp(eval_log);
+  const auto left = shmPortSegments(domain);
+  EXPECT_TRUE(left.empty()) << "shared-memory segments left behind, e.g. /dev/shm/" << (left.empty() ? "" : left.front());
+  fs::remove_all(dir);
+  fs::remove(log);
+}
+
+TEST(Launch, AProcessThatDiesIsNamedAndEveryOtherIsStoppedAndNothingIsLeftBehind) {
+  const fs::path dir = freshDir("kill");
+  const int domain = testDomain(7);
+  // The full-size config: long enough to kill an actor in the middle.
+  const std::string cmd = std::string(CBTRL_CLI) + " launch " + CBTRL_SOURCE_DIR + "/configs/goal_reach_2d/cbtrl.yaml --actors 2 --domain " +
+                          std::to_string(domain) + " --out " + dir.string();
+  const fs::path log = dir.string() + ".log";
+  int code = -1;
+  std::thread launcher([&] { code = run(cmd, log); });
+  // Wait until actor-1 is publishing, then kill it.
+  nlohmann::json launch;
+  const auto deadline = std::chrono::steady_clock::now() + 60s;
+  bool killed = false;
+  while (std::chrono::steady_clock::now() < deadline && !killed) {
+    std::this_thread::sleep_for(200ms);
+    if (!fs::exists(dir / "launch.json") || !fs::exists(dir / "metrics.csv")) continue;
+    std::ifstream metrics(dir / "metrics.csv");
+    std::string line;
+    int rows = 0;
+    while (std::getline(metrics, line)) ++rows;
+    if (rows < 5) continue;
+    launch = readJson(dir / "launch.json");
+    ::kill(launch["processes"]["actor-1"]["pid"].get<pid_t>(), SIGKILL);
+    killed = true;
+  }
+  launcher.join();
+  ASSERT_TRUE(killed) << "the run never started: " << slurp(log);
+  EXPECT_EQ(code, 1) << slurp(log);
+  const std::string out = slurp(log);
+  EXPECT_NE(out.find("actor-1 (cbtrl-actor, pid"), std::string::npos) << out;
+  EXPECT_NE(out.find("killed by signal 9"), std::string::npos) << out;
+  for (const auto& [name, p] : launch["processes"].items()) {
+    EXPECT_NE(::kill(p["pid"].get<pid_t>(), 0), 0) << name << " is still running";
+  }
+  const auto left = shmPortSegments(domain);
+  EXPECT_TRUE(left.empty()) << "shared-memory segments left behind, e.g. /dev/shm/" << (left.empty() ? "" : left.front());
+  fs::remove_all(dir);
+  fs::remove(log);
+}
