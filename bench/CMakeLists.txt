@@ -7,3 +7,8 @@ target_link_libraries(bench_nn PRIVATE cbtrl::nn cbtrl::rl benchmark::benchmark 
 add_executable(bench_env bench_env.cpp)
 target_link_libraries(bench_env PRIVATE cbtrl::actors cbtrl::env_goal_reach_2d cbtrl::btxml benchmark::benchmark cbtrl::options)
 target_compile_definitions(bench_env PRIVATE CBTRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+if(CBTRL_BUILD_TRANSPORT)
+  add_executable(bench_transport bench_transport.cpp)
+  target_link_libraries(bench_transport PRIVATE cbtrl::transport cbtrl::options)
+endif()
