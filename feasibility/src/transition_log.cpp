@@ -58,7 +58,7 @@ class Reader {
     const auto n = get<std::uint64_t>();
     if (n > static_cast<std::uint64_t>(end_ - p_) / sizeof(T)) fail("an array longer than its record");
     v.resize(n);
-    std::memcpy(v.data(), p_, n * sizeof(T));
+    if (n > 0) std::memcpy(v.data(), p_, n * sizeof(T));  // data() may be null when empty
     p_ += n * sizeof(T);
   }
   std::string string() {
