@@ -10,6 +10,7 @@
 #include "cbtrl/distributed/network_exchange.h"
 #include "cbtrl/distributed/process.h"
 #include "cbtrl/training/run_files.h"
+#include "cbtrl/training/run_recorder.h"
 
 namespace cbtrl::distributed {
 
@@ -55,7 +56,6 @@ int runActor(const ProcessOptions& o) {
   stats.run = o.run_id;
   const auto start = Clock::now();
   auto last_stats = Clock::now() - 1s;
-  std::uint64_t transitions_sent = 0;
   std::set<std::uint64_t> policy_versions_used;
   // PPO is on-policy: per policy version an actor collects its share of one batch
   // of the learning controller's transitions, then waits for the next version, so
@@ -135,19 +135,17 @@ int runActor(const ProcessOptions& o) {
     const rl::TransitionBatch batch = actor->collect(config.rollout_steps);
     transitions.publish(batch, acting_stage);
     ++batches_at_estimator_version;
-    for (int i = 0; i < batch.size(); ++i) learning_steps_at_version += static_cast<long>(learning.nodes().count(batch.node[i]));
-    transitions_sent += static_cast<std::uint64_t>(batch.size());
+    learning_steps_at_version += learning.ownSteps(batch);
     stats.env_steps += static_cast<std::uint64_t>(batch.size());
     stats.stage = acting_stage;
     stats.policy_version = policy_version;
     stats.estimator_version = batch.size() ? batch.estimator_version.back() : 0;
-    for (const auto& e : actor->takeFinishedEpisodes()) {
-      ++stats.episodes;
-      stats.successes += e.success;
-      stats.violations += static_cast<std::uint64_t>(e.violations);
-      stats.mask_fallbacks += static_cast<std::uint64_t>(e.mask_fallbacks);
-      stats.episode_return_sum += e.episode_return;
-    }
+    const training::EpisodeTotals episodes = training::EpisodeTotals::of(actor->takeFinishedEpisodes());
+    stats.episodes += static_cast<std::uint64_t>(episodes.episodes);
+    stats.successes += static_cast<std::uint64_t>(episodes.successes);
+    stats.violations += static_cast<std::uint64_t>(episodes.violations);
+    stats.mask_fallbacks += static_cast<std::uint64_t>(episodes.mask_fallbacks);
+    stats.episode_return_sum += episodes.return_sum;
   }
   // Everything sent must arrive: wait for the readers' acknowledgments, then report.
   const bool acknowledged = transitions.waitForAcknowledgments(60s);
@@ -155,7 +153,7 @@ int runActor(const ProcessOptions& o) {
   nlohmann::ordered_json j;
   j["actor"] = o.id;
   j["batches_published"] = transitions.published();
-  j["transitions_published"] = transitions_sent;
+  j["transitions_published"] = stats.env_steps;  // every step an actor takes is published
   j["acknowledged"] = acknowledged;
   j["env_steps"] = stats.env_steps;
   j["episodes"] = stats.episodes;

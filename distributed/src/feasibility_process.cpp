@@ -101,20 +101,13 @@ int runFeasibility(const ProcessOptions& o) {
       last_sync = Clock::now();
     }
   }
-  const std::string missing = drainActors(transitions, stats_in, ledger, roster, o.actors, consume, 60s);
+  const std::string missing = drainActors(transitions, stats_in, ledger, roster, o.actors, consume, drainLimit());
   log.sync();
   for (const int node : trainer.constraints()) {
     training::saveNetworks(dir / ("estimator_node" + std::to_string(node) + ".ckpt"), {trainer.snapshot(node)});
   }
-  nlohmann::ordered_json delivery;
-  delivery["consumer"] = "feasibility";
-  delivery["complete"] = missing.empty();
-  delivery["missing"] = missing;
-  delivery["duplicates"] = ledger.duplicates();
-  delivery["dataset_transitions"] = trainer.datasetSize();
-  delivery["log_records"] = log.records();
-  delivery["actors"] = ledger.toJson();
-  training::writeFileAtomically(std::filesystem::path(o.run_dir) / "delivery" / "feasibility.json", delivery.dump(2) + "\n");
+  writeDeliveryReport(o.run_dir, "feasibility", missing, ledger,
+                      {{"dataset_transitions", trainer.datasetSize()}, {"log_records", log.records()}});
   stats.finished = true;
   stats_out.publish(stats);
   if (stopRequested()) return 130;

@@ -278,8 +278,7 @@ int launch(const LaunchOptions& o) {
       if (ok && (learner_done || run_stopping)) continue;
       // Actors and the trainer end only after the learner's stop: earlier is a failure, unless interrupted.
       if (failure.empty() && !g_interrupted) {
-        failure = c.name + " (" + binaryName(c.name == "learner" ? Role::Learner : c.name == "feasibility" ? Role::Feasibility : Role::Actor) +
-                  ", pid " + std::to_string(c.pid) + ") " + (ok ? "ended before the run was done" : "died: " + describeExit(c.status)) +
+        failure = c.name + " (" + std::filesystem::path(c.binary).filename().string() + ", pid " + std::to_string(c.pid) + ") " + (ok ? "ended before the run was done" : "died: " + describeExit(c.status)) +
                   "\n  last lines of " + c.log.string() + ":\n" + lastLines(c.log, 8);
       }
     }

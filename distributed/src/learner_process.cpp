@@ -106,21 +106,21 @@ int runLearner(const ProcessOptions& o) {
         step.learner = &ls;
         // Episodes and violations of this stage, as the actors report them.
         training::EpisodeTotals now;
-        long violations = 0;
         for (const auto& [id, s] : roster.actors()) {
           if (s.stage != si) continue;
           now.episodes += static_cast<long>(s.episodes);
           now.successes += static_cast<long>(s.successes);
           now.mask_fallbacks += static_cast<long>(s.mask_fallbacks);
           now.return_sum += s.episode_return_sum;
-          violations += static_cast<long>(s.violations);
+          now.violations += static_cast<long>(s.violations);
         }
         step.episodes = {now.episodes - reported.episodes, now.successes - reported.successes,
-                         now.mask_fallbacks - reported.mask_fallbacks, now.return_sum - reported.return_sum};
+                         now.mask_fallbacks - reported.mask_fallbacks, now.return_sum - reported.return_sum,
+                         now.violations - reported.violations};
         if (step.episodes.episodes < 0) step.episodes = {};  // an actor restarted: its counts began again
         reported = now;
-        step.violations = violations;
-        ss.violations = std::max(ss.violations, violations);
+        step.violations = now.violations;
+        ss.violations = std::max(ss.violations, now.violations);
         recorder.record(step);
       }
       if (Clock::now() - last_stats > 500ms) {
@@ -149,17 +149,10 @@ int runLearner(const ProcessOptions& o) {
   stop.stop = true;
   control_out.publish(stop);
   const std::string missing = drainActors(transitions, stats_in, ledger, roster, o.actors,
-                                          [&](transport::ReceivedTransitions&& r) { total_env_steps += r.batch.size(); }, 60s);
+                                          [&](transport::ReceivedTransitions&& r) { total_env_steps += r.batch.size(); }, drainLimit());
   for (const auto& r : received) total_env_steps += r.batch.size();
   for (const auto& w : weights_in.take(0ms)) estimators.apply(w);
-  nlohmann::ordered_json delivery;
-  delivery["consumer"] = "learner";
-  delivery["complete"] = missing.empty();
-  delivery["missing"] = missing;
-  delivery["duplicates"] = ledger.duplicates();
-  delivery["batches_from_an_earlier_stage"] = stale_stage_batches;
-  delivery["actors"] = ledger.toJson();
-  training::writeFileAtomically(std::filesystem::path(o.run_dir) / "delivery" / "learner.json", delivery.dump(2) + "\n");
+  writeDeliveryReport(o.run_dir, "learner", missing, ledger, {{"batches_from_an_earlier_stage", stale_stage_batches}});
   if (stopRequested()) {
     std::cerr << "learner: stopped by a signal after stage " << si << "; checkpoints kept, no final evaluation" << std::endl;
     return 130;

@@ -1,5 +1,8 @@
 #include "cbtrl/distributed/run_end.h"
 
+#include "cbtrl/distributed/process.h"
+#include "cbtrl/training/run_files.h"
+
 namespace cbtrl::distributed {
 
 bool isActorName(const std::string& process) { return process != "learner" && process != "feasibility"; }
@@ -40,6 +43,20 @@ std::string drainActors(transport::TransitionSubscriber& transitions, transport:
     if (missing.empty()) return missing;
     if (std::chrono::steady_clock::now() > deadline) return missing;
   }
+}
+
+std::chrono::seconds drainLimit() { return stopRequested() ? std::chrono::seconds(5) : std::chrono::seconds(60); }
+
+void writeDeliveryReport(const std::filesystem::path& run_dir, const std::string& consumer, const std::string& missing,
+                         const DeliveryLedger& ledger, const nlohmann::ordered_json& extra) {
+  nlohmann::ordered_json j;
+  j["consumer"] = consumer;
+  j["complete"] = missing.empty();
+  j["missing"] = missing;
+  j["duplicates"] = ledger.duplicates();
+  for (const auto& [key, value] : extra.items()) j[key] = value;
+  j["actors"] = ledger.toJson();
+  training::writeFileAtomically(run_dir / "delivery" / (consumer + ".json"), j.dump(2) + "\n");
 }
 
 }  // namespace cbtrl::distributed

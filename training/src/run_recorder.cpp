@@ -26,6 +26,7 @@ EpisodeTotals EpisodeTotals::of(const std::vector<actors::EpisodeRecord>& episod
     t.successes += e.success;
     t.mask_fallbacks += e.mask_fallbacks;
     t.return_sum += e.episode_return;
+    t.violations += e.violations;
   }
   return t;
 }

@@ -92,7 +92,7 @@ TrainSummary Trainer::run() {
     while (ss.controller_steps < stage.steps) {
       const rl::TransitionBatch batch = actor.collect(config_.rollout_steps);
       ss.env_steps += batch.size();
-      for (int i = 0; i < batch.size(); ++i) ss.controller_steps += learner.nodes().count(batch.node[i]);
+      ss.controller_steps += learner.ownSteps(batch);
       if (run.feasibility) {
         run.feasibility->add(batch);
         for (const int node : constrained) {
@@ -104,14 +104,14 @@ TrainSummary Trainer::run() {
       const learner::LearnerStats ls = learner.learn(batch, progress);
       actor.setPolicyVersion(learner.version());
 
-      const auto episodes = actor.takeFinishedEpisodes();
-      for (const auto& e : episodes) ss.violations += e.violations;
+      const EpisodeTotals episodes = EpisodeTotals::of(actor.takeFinishedEpisodes());
+      ss.violations += episodes.violations;
       StepRecord step;
       step.stage = si;
       step.env_steps = total_env_steps + ss.env_steps;
       step.controller_steps = ss.controller_steps;
       step.violations = ss.violations;
-      step.episodes = EpisodeTotals::of(episodes);
+      step.episodes = episodes;
       if (evaluates && ss.controller_steps >= next_eval) {
         next_eval += config_.eval_every;
         last_eval = step.eval_success = evaluate(run, periodicEvalOptions(config_)).success_rate;

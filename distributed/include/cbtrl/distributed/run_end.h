@@ -4,6 +4,7 @@
 // transitions until it has all of them, so that nothing in flight is lost.
 
 #include <chrono>
+#include <filesystem>
 #include <functional>
 #include <map>
 #include <string>
@@ -33,5 +34,14 @@ bool isActorName(const std::string& process);
 std::string drainActors(transport::TransitionSubscriber& transitions, transport::StatsSubscriber& stats,
                         DeliveryLedger& ledger, ActorRoster& roster, int expected_actors,
                         const std::function<void(transport::ReceivedTransitions&&)>& consume, std::chrono::seconds limit);
+
+/// How long a consumer waits for the actors at the end: shorter when this process
+/// was told to stop (its peers are being stopped too, or have died).
+std::chrono::seconds drainLimit();
+
+/// run_dir/delivery/<consumer>.json: complete, what is missing, duplicates, the
+/// ledger per actor, and the consumer's own `extra` fields.
+void writeDeliveryReport(const std::filesystem::path& run_dir, const std::string& consumer, const std::string& missing,
+                         const DeliveryLedger& ledger, const nlohmann::ordered_json& extra);
 
 }  // namespace cbtrl::distributed

@@ -42,6 +42,12 @@ class ControllerLearner {
   const std::string& controller() const { return controller_; }
   /// Node indices whose transitions this controller learns from.
   const std::set<int>& nodes() const { return nodes_; }
+  /// Transitions of the batch acted by this controller's nodes.
+  long ownSteps(const rl::TransitionBatch& batch) const {
+    long n = 0;
+    for (const std::int32_t node : batch.node) n += static_cast<long>(nodes_.count(node));
+    return n;
+  }
 
   virtual const rl::Policy& policy() const = 0;
   /// Consumes this controller's transitions; `progress` in [0, 1] drives schedules.

@@ -21,6 +21,7 @@ namespace cbtrl::training {
 struct EpisodeTotals {
   long episodes = 0, successes = 0, mask_fallbacks = 0;
   double return_sum = 0;
+  long violations = 0;
   static EpisodeTotals of(const std::vector<actors::EpisodeRecord>& episodes);
 };
 
