@@ -9,6 +9,7 @@ target_link_libraries(bench_env PRIVATE cbtrl::actors cbtrl::env_goal_reach_2d c
 target_compile_definitions(bench_env PRIVATE CBTRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 if(CBTRL_BUILD_TRANSPORT)
-  add_executable(bench_transport bench_transport.cpp)
-  target_link_libraries(bench_transport PRIVATE cbtrl::transport cbtrl::options)
+  add_executable(bench_transport bench_transport.cpp bare_dds_pair.cpp)
+  target_link_libraries(bench_transport PRIVATE cbtrl::transport cbtrl::idl cbtrl::options)
+  target_compile_definitions(bench_transport PRIVATE CBTRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()

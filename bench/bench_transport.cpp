@@ -1,17 +1,22 @@
 // Transport figures on this host (docs/performance.md): transition-batch
 // throughput actor -> learner over the local-only transport, and the latency of
 // one policy-weights broadcast of the warehouse network size (37-256-256-6250).
+// Baselines: the same messages through a bare Fast DDS pair (bare_dds_pair.cpp),
+// and the transport between two processes instead of two threads.
 // A plain program rather than Google Benchmark: each figure needs two DDS
-// participants and a receiver thread.
+// participants and a receiver thread or process.
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <string>
 #include <thread>
 #include <vector>
 
+#include "bare_dds_pair.h"
 #include "cbtrl/transport/transport.h"
 
 using namespace cbtrl;
@@ -66,10 +71,44 @@ void transitionThroughput(int domain, int batch_transitions, int batches) {
   });
   const auto start = Clock::now();
   for (int k = 0; k < batches; ++k) out.publish(batch);
+  const double publish_s = std::chrono::duration<double>(Clock::now() - start).count();
   reader.join();
   const double s = std::chrono::duration<double>(Clock::now() - start).count();
-  std::printf("transitions: %d batches of %d: %.0f batches/s, %.2fM transitions/s, %.0f MB/s\n", batches, batch_transitions,
-              batches / s, batches * static_cast<double>(batch_transitions) / s / 1e6, batches * bytesOf(batch) / s / 1e6);
+  // The writer's history is bounded (64 batches): a slow reader holds the writer back.
+  std::printf("transitions: %d batches of %d: %.0f batches/s, %.2fM transitions/s, %.0f MB/s (the writer done after %.0f%%)\n",
+              batches, batch_transitions, batches / s, batches * static_cast<double>(batch_transitions) / s / 1e6,
+              batches * bytesOf(batch) / s / 1e6, 100 * publish_s / s);
+}
+
+// The publisher in a child process, the subscriber here: rate from the first to the last batch received.
+void transitionThroughputAcrossProcesses(int domain, int batch_transitions, int batches) {
+  const pid_t child = ::fork();
+  if (child == 0) {
+    transport::TransportOptions o;
+    o.domain_id = domain;
+    transport::Participant actor_side(o);
+    transport::TransitionPublisher out(actor_side, "bench");
+    while (out.matchedReaders() == 0) std::this_thread::sleep_for(5ms);
+    const rl::TransitionBatch batch = goalReachBatch(batch_transitions);
+    for (int k = 0; k < batches; ++k) out.publish(batch);
+    out.waitForAcknowledgments(60s);
+    ::_exit(0);
+  }
+  transport::TransportOptions o;
+  o.domain_id = domain;
+  transport::Participant learner_side(o);
+  transport::TransitionSubscriber in(learner_side);
+  int received = 0;
+  Clock::time_point first{};
+  while (received < batches) {
+    const int got = static_cast<int>(in.take(100ms).size());
+    if (got > 0 && received == 0) first = Clock::now();
+    received += got;
+  }
+  const double s = std::chrono::duration<double>(Clock::now() - first).count();
+  ::waitpid(child, nullptr, 0);
+  std::printf("transitions, separate processes: %d batches of %d: %.0f batches/s, %.2fM transitions/s\n", batches,
+              batch_transitions, (batches - 1) / s, (batches - 1) * static_cast<double>(batch_transitions) / s / 1e6);
 }
 
 void weightsLatency(int domain, int repeats) {
@@ -98,10 +137,20 @@ void weightsLatency(int domain, int repeats) {
 
 }  // namespace
 
-int main() {
-  const int domain = 230 + static_cast<int>(::getpid() % 2);
-  transitionThroughput(domain, 512, 2000);
-  transitionThroughput(domain, 64, 5000);
-  weightsLatency(domain, 20);
+int main(int argc, char** argv) {
+  // Optional: the one figure to measure (processes, transitions, weights, bare), e.g. under perf.
+  const std::string only = argc > 1 ? argv[1] : "";
+  auto wanted = [&](const char* name) { return only.empty() || only == name; };
+  const int domain = 230 + static_cast<int>(::getpid() % 2);  // and domain + 1 (<= 232)
+  if (wanted("processes")) transitionThroughputAcrossProcesses(domain, 512, 2000);  // first: fork before any DDS thread
+  if (wanted("transitions")) {
+    transitionThroughput(domain, 512, 2000);
+    transitionThroughput(domain, 64, 5000);
+  }
+  if (wanted("weights")) weightsLatency(domain, 20);
+  if (wanted("bare")) {  // last: loading the XML profile changes the factory's default participant QoS
+    const double bare = bareDdsTransitionRate(domain + 1, 512, 2000, CBTRL_SOURCE_DIR "/deploy/fastdds/local_profiles.xml");
+    std::printf("bare Fast DDS pair: 2000 batches of 512: %.0f batches/s, %.2fM transitions/s\n", bare, bare * 512 / 1e6);
+  }
   return 0;
 }
