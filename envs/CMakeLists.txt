@@ -6,4 +6,5 @@ target_link_libraries(cbtrl_envs INTERFACE cbtrl::bt)
 add_library(cbtrl::envs ALIAS cbtrl_envs)
 
 add_subdirectory(goal_reach_2d)
+add_subdirectory(warehouse)
 add_subdirectory(registry)

@@ -3,13 +3,15 @@
 #include <stdexcept>
 
 #include "cbtrl/envs/goal_reach_2d.h"
+#include "cbtrl/envs/warehouse.h"
 
 namespace cbtrl::envs {
 
-std::vector<std::string> environmentNames() { return {"goal_reach_2d"}; }
+std::vector<std::string> environmentNames() { return {"goal_reach_2d", "warehouse"}; }
 
 std::unique_ptr<Environment> makeEnvironment(const std::string& name) {
   if (name == "goal_reach_2d") return std::make_unique<GoalReach2d>();
+  if (name == "warehouse") return std::make_unique<Warehouse>();
   std::string known;
   for (const auto& n : environmentNames()) known += (known.empty() ? "" : ", ") + n;
   throw std::invalid_argument("unknown environment '" + name + "' (known: " + known + ")");

@@ -1,0 +1,104 @@
+#pragma once
+// The warehouse (../shared/specs/warehouse.md) on Bullet: a differential-drive
+// mobile manipulator collects an item from a pick table and places it on a
+// delivery table while a forklift drives through the aisles. 37 observations,
+// 6250 = 5^5 * 2 actions (mixed radix), conditions Safe, ItemPlaced, HaveItem,
+// AtGoal, NearItem. docs/warehouse.md documents every index, scale and choice.
+
+#include <array>
+#include <memory>
+#include <random>
+
+#include "cbtrl/envs/environment.h"
+#include "cbtrl/envs/forklift.h"
+#include "cbtrl/envs/warehouse_layout.h"
+
+namespace cbtrl::envs {
+
+struct WarehouseConstants {
+  static constexpr int kObservations = 37;
+  static constexpr int kActions = 6250;
+  static constexpr double kDt = 0.1;        ///< control step (10 Hz)
+  static constexpr int kSubsteps = 12;      ///< physics at 120 Hz
+  static constexpr double kBaseLength = 0.6, kBaseWidth = 0.5, kBaseHeight = 0.3, kBaseMass = 20, kTrack = 0.5;
+  static constexpr double kWheelSpeedStep = 0.5;  ///< m/s per level
+  static constexpr double kPivotHeight = 0.5;
+  static constexpr double kYawMax = 3.141592653589793, kPitchMin = -1.0, kPitchMax = 1.0, kExtMin = 0.2, kExtMax = 1.0;
+  static constexpr double kJointRateStep = 0.5, kExtRateStep = 0.25;  ///< rad/s, m/s per level
+  static constexpr double kItemSize = 0.3, kItemMass = 1.0;
+  static constexpr double kSuctionReach = 0.05;  ///< cup to the item's surface
+  static constexpr double kSafeDistance = 3.7, kNearItem = 1.95, kAtGoal = 1.5, kPlacedTolerance = 0.15;
+  static constexpr int kMoveSteps = 600, kGraspSteps = 200, kPlaceSteps = 200, kTaskSteps = 5000;
+
+  /// The five joint/wheel levels in {-2..2} and suction of action a.
+  struct Command {
+    int left = 0, right = 0, pitch = 0, yaw = 0, extension = 0;
+    bool suction = false;
+  };
+  static Command decode(int action);
+  static int encode(const Command& command);
+};
+
+class Warehouse final : public Environment {
+ public:
+  enum Condition : int { kSafe = 0, kItemPlaced = 1, kHaveItem = 2, kAtGoal = 3, kNearItem = 4 };
+  enum Reward : int { kMoveReward = 0, kGraspReward = 1, kPlaceReward = 2, kStandardReward = 3 };
+  enum class Setup { Task, TaskEvaluation, MoveToItem, Grasp, MoveToGoal, Place };
+
+  Warehouse();
+  ~Warehouse() override;
+
+  const EnvSpec& spec() const override { return spec_; }
+  void setSetup(const std::string& setup) override;
+  void reset(std::uint64_t seed, std::span<float> observation) override;
+  StepResult step(int action, std::span<float> observation, std::span<float> rewards) override;
+  bt::Valuation conditions() const override;
+  void logState(std::span<double> values) const override;
+  int elapsedSteps() const override { return steps_; }
+
+  // The state, in the warehouse frame (for tests and plots).
+  struct Pose {
+    double x = 0, y = 0, yaw = 0;
+  };
+  Pose base() const;
+  std::array<double, 3> armJoints() const { return {arm_yaw_, arm_pitch_, arm_ext_}; }  ///< yaw, pitch, extension
+  std::array<double, 3> endEffector() const;
+  std::array<double, 3> item() const;
+  Pose forklift() const;
+  bool attached() const { return attached_; }
+  const WarehouseLayout& layout() const { return layout_; }
+  Vec2 target() const;  ///< the centre of the target delivery table
+  int maxSteps() const;
+  /// Contacts of the last step.
+  bool hitForklift() const { return hit_forklift_; }
+  bool hitStatic() const { return hit_static_; }
+
+  /// Test hooks: move the base, set the arm, move the forklift far away or next to a point.
+  void placeBase(double x, double y, double yaw);
+  void setArm(double yaw, double pitch, double extension);
+  void placeForklift(double x, double y, double yaw, bool frozen);
+  void writeObservation(std::span<float> observation) const;
+
+ private:
+  struct World;
+  void startEpisode();
+  std::array<double, 3> endEffectorAt(const Pose& base, double yaw, double pitch, double ext) const;
+  double moveDistance() const;
+  bool itemPlaced() const;
+
+  EnvSpec spec_;
+  Setup setup_ = Setup::Task;
+  WarehouseLayout layout_;
+  std::unique_ptr<World> world_;
+  std::unique_ptr<Forklift> forklift_;
+  std::mt19937_64 rng_;
+  int target_table_ = 0, pick_table_ = 0;
+  double arm_yaw_ = 0, arm_pitch_ = 0, arm_ext_ = 0.2;
+  bool attached_ = false, suction_ = false, forklift_frozen_ = false;
+  std::array<double, 3> carry_offset_{};  // item centre - end effector, in the arm's yaw frame
+  std::array<double, 3> ee_velocity_{}, ee_angular_{};
+  bool hit_forklift_ = false, hit_static_ = false, arrived_ = false;
+  int steps_ = 0;
+};
+
+}  // namespace cbtrl::envs

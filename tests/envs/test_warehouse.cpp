@@ -1,0 +1,310 @@
+// The warehouse on Bullet (../shared/specs/warehouse.md): the action encoding, the
+// observation's frames and scales, driving and collisions, grasp and release,
+// placing, the forklift, the conditions' thresholds, and seeded determinism.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <vector>
+
+#include "cbtrl/envs/registry.h"
+#include "cbtrl/envs/warehouse.h"
+
+using namespace cbtrl::envs;
+using C = WarehouseConstants;
+
+namespace {
+
+constexpr double kPi = 3.141592653589793;
+int act(int left, int right, int pitch = 0, int yaw = 0, int ext = 0, bool suction = false) {
+  return C::encode({left, right, pitch, yaw, ext, suction});
+}
+
+struct Episode {
+  Warehouse env;
+  std::vector<float> obs = std::vector<float>(C::kObservations);
+  std::vector<float> rewards = std::vector<float>(4);
+  explicit Episode(const std::string& setup, std::uint64_t seed = 1) {
+    env.setSetup(setup);
+    env.reset(seed, obs);
+  }
+  StepResult step(int a) { return env.step(a, obs, rewards); }
+  bool condition(int bit) const { return env.conditions() >> bit & 1; }
+  void farForklift() { env.placeForklift(15, 0.9, 0, true); }  // frozen in the bottom aisle, far from most of the floor
+};
+
+// Arm joints that put the cup at world point p.
+std::array<double, 3> armFor(const Warehouse& env, std::array<double, 3> p) {
+  const auto b = env.base();
+  const double dx = p[0] - b.x, dy = p[1] - b.y, dz = p[2] - C::kPivotHeight;
+  const double ext = std::sqrt(dx * dx + dy * dy + dz * dz);
+  return {std::atan2(dy, dx) - b.yaw, std::asin(dz / ext), ext};
+}
+
+}  // namespace
+
+TEST(Warehouse, ActionsAreMixedRadixOverFiveLevelsAndSuction) {
+  const auto lowest = C::decode(0);
+  EXPECT_EQ(lowest.left, -2);
+  EXPECT_EQ(lowest.extension, -2);
+  EXPECT_FALSE(lowest.suction);
+  const auto highest = C::decode(6249);
+  EXPECT_EQ(highest.left, 2);
+  EXPECT_EQ(highest.right, 2);
+  EXPECT_EQ(highest.pitch, 2);
+  EXPECT_EQ(highest.yaw, 2);
+  EXPECT_EQ(highest.extension, 2);
+  EXPECT_TRUE(highest.suction);
+  // a = l + 5 r + 25 p + 125 y + 625 e + 3125 s with level indices 0..4.
+  const auto c = C::decode(3 + 5 * 1 + 25 * 4 + 125 * 0 + 625 * 2 + 3125);
+  EXPECT_EQ(c.left, 1);
+  EXPECT_EQ(c.right, -1);
+  EXPECT_EQ(c.pitch, 2);
+  EXPECT_EQ(c.yaw, -2);
+  EXPECT_EQ(c.extension, 0);
+  EXPECT_TRUE(c.suction);
+  for (int a = 0; a < C::kActions; ++a) ASSERT_EQ(C::encode(C::decode(a)), a);
+  EXPECT_THROW(C::decode(6250), std::out_of_range);
+  EXPECT_THROW(C::decode(-1), std::out_of_range);
+  Episode r("task");
+  EXPECT_THROW(r.step(6250), std::out_of_range);
+}
+
+TEST(Warehouse, ObservationsAreInTheBodyFrameScaledAndClipped) {
+  Episode r("task");
+  r.farForklift();
+  r.env.placeBase(6, 2.25, kPi / 2);  // facing +y
+  r.env.setArm(0, 0, 0.5);
+  r.step(act(0, 0));
+  const auto& o = r.obs;
+  ASSERT_EQ(o.size(), 37u);
+  // The cup 0.5 ahead of the base along its heading: body x, at the pivot height.
+  EXPECT_NEAR(o[1], 0.5, 1e-3);
+  EXPECT_NEAR(o[2], 0.0, 1e-3);
+  EXPECT_NEAR(o[3], C::kPivotHeight - (C::kBaseHeight / 2 + 0.01), 1e-3);
+  // (item - base) / 3 in the body frame, clipped to length 1.
+  const auto b = r.env.base();
+  const auto item = r.env.item();
+  const double wx = item[0] - b.x, wy = item[1] - b.y;
+  double bx = (std::cos(b.yaw) * wx + std::sin(b.yaw) * wy) / 3, by = (-std::sin(b.yaw) * wx + std::cos(b.yaw) * wy) / 3;
+  double bz = (item[2] - (C::kBaseHeight / 2 + 0.01)) / 3;
+  const double n = std::sqrt(bx * bx + by * by + bz * bz);
+  if (n > 1) bx /= n, by /= n, bz /= n;
+  EXPECT_NEAR(o[10], bx, 1e-3);
+  EXPECT_NEAR(o[11], by, 1e-3);
+  EXPECT_NEAR(o[12], bz, 1e-3);
+  // Base position / 18 in the warehouse frame; Euler angles / pi.
+  EXPECT_NEAR(o[31], 6.0 / 18, 1e-3);
+  EXPECT_NEAR(o[32], 2.25 / 18, 1e-3);
+  EXPECT_NEAR(o[36], 0.5, 1e-3);
+  for (int k = 1; k < 37; k += 3) {
+    EXPECT_LE(std::sqrt(o[k] * o[k] + o[k + 1] * o[k + 1] + o[k + 2] * o[k + 2]), 1.0 + 1e-5) << "vector at " << k;
+  }
+  EXPECT_EQ(o[0], 0.0f) << "nothing grasped";
+}
+
+TEST(Warehouse, TheBaseDrivesAndTurnsAsCommandedAndWallsStopIt) {
+  Episode r("task");
+  r.farForklift();
+  r.env.placeBase(15, 9, 0);  // the middle cross-aisle
+  for (int k = 0; k < 10; ++k) r.step(act(2, 2));  // both wheels +1 m/s for 1 s
+  EXPECT_NEAR(r.env.base().x, 16.0, 0.02);
+  EXPECT_NEAR(r.env.base().y, 9.0, 0.02);
+  r.env.placeBase(15, 9, 0);
+  for (int k = 0; k < 10; ++k) r.step(act(-1, 1));  // 0.5 m/s each way over a 0.5 m track: 2 rad/s
+  EXPECT_NEAR(r.env.base().yaw, 2.0, 0.02);
+  EXPECT_NEAR(r.env.base().x, 15.0, 0.02);
+  // Into the wall at x = 30: the base stops at it, and Move is penalised.
+  r.env.placeBase(29.0, 9.0, 0);
+  bool hit = false;
+  float move = 0;
+  for (int k = 0; k < 20; ++k) {
+    r.step(act(2, 2));
+    if (r.env.hitStatic()) hit = true, move = r.rewards[Warehouse::kMoveReward];
+  }
+  EXPECT_TRUE(hit);
+  EXPECT_LT(move, -0.05f);
+  EXPECT_LT(r.env.base().x, 30.0 - C::kBaseLength / 2 + 0.02);
+  EXPECT_GT(r.env.base().x, 30.0 - C::kBaseLength / 2 - 0.05);
+}
+
+TEST(Warehouse, SuctionGraspsAnItemWithinReachCarriesItAndReleasesIt) {
+  Episode r("Grasp", 3);
+  r.farForklift();
+  EXPECT_TRUE(r.condition(Warehouse::kNearItem)) << "the Grasp set-up starts next to the item";
+  EXPECT_FALSE(r.condition(Warehouse::kHaveItem));
+  const auto item = r.env.item();
+  // Out of reach (0.1 above the top): suction does not attach.
+  auto j = armFor(r.env, {item[0], item[1], item[2] + C::kItemSize / 2 + 0.1});
+  r.env.setArm(j[0], j[1], j[2]);
+  r.step(act(0, 0, 0, 0, 0, true));
+  EXPECT_FALSE(r.env.attached());
+  // On the top surface: it attaches, the grasp flag is set, Grasp gets its bonus and the set-up ends.
+  j = armFor(r.env, {item[0], item[1], item[2] + C::kItemSize / 2 + 0.02});
+  r.env.setArm(j[0], j[1], j[2]);
+  const StepResult grasped = r.step(act(0, 0, 0, 0, 0, true));
+  EXPECT_TRUE(r.env.attached());
+  EXPECT_TRUE(r.condition(Warehouse::kHaveItem));
+  EXPECT_EQ(r.obs[0], 1.0f);
+  EXPECT_GE(r.rewards[Warehouse::kGraspReward], 0.2f);
+  EXPECT_TRUE(grasped.terminated && grasped.success);
+  // Lifting carries it.
+  for (int k = 0; k < 5; ++k) r.step(act(0, 0, 2, 0, 0, true));
+  EXPECT_GT(r.env.item()[2], item[2] + 0.1);
+  // Turning the arm away and releasing: it falls to the floor.
+  for (int k = 0; k < 20; ++k) r.step(act(0, 0, 0, 2, 0, true));
+  r.step(act(0, 0));
+  EXPECT_FALSE(r.env.attached());
+  for (int k = 0; k < 30; ++k) r.step(act(0, 0));
+  EXPECT_NEAR(r.env.item()[2], C::kItemSize / 2, 0.03) << "on the floor";
+}
+
+TEST(Warehouse, AnItemReleasedOverThePlacingPointIsPlacedAndOneDroppedElsewhereIsPenalised) {
+  Episode r("Place", 5);
+  r.farForklift();
+  EXPECT_TRUE(r.condition(Warehouse::kHaveItem));
+  EXPECT_TRUE(r.condition(Warehouse::kAtGoal));
+  const Vec2 t = r.env.target();
+  // Carry the item (its centre 0.17 below the cup) to 1 cm above the placing point.
+  const auto j = armFor(r.env, {t.x, t.y, WarehouseLayout::kTableHeight + C::kItemSize + 0.03});
+  ASSERT_LE(j[2], C::kExtMax);
+  r.env.setArm(j[0], j[1], j[2]);
+  r.step(act(0, 0, 0, 0, 0, true));
+  StepResult s = r.step(act(0, 0));  // release
+  bool placed = false;
+  for (int k = 0; k < 40 && !s.terminated; ++k) s = r.step(act(0, 0));
+  placed = s.success;
+  EXPECT_TRUE(placed) << "item at " << r.env.item()[0] << ", " << r.env.item()[1] << ", " << r.env.item()[2];
+  EXPECT_TRUE(r.condition(Warehouse::kItemPlaced));
+
+  Episode d("Place", 5);
+  d.farForklift();
+  for (int k = 0; k < 20; ++k) d.step(act(0, 0, 0, 2, 0, true));  // swing the item away from the table
+  const StepResult dropped = d.step(act(0, 0));
+  EXPECT_TRUE(dropped.terminated);
+  EXPECT_FALSE(dropped.success);
+  EXPECT_LT(d.rewards[Warehouse::kPlaceReward], -0.2f);
+}
+
+TEST(Warehouse, TheForkliftDrivesItsRouteWithBoundedSpeedsAndPauses) {
+  std::mt19937_64 rng(7);
+  const auto layout = WarehouseLayout::training();
+  Forklift f(layout.forklift_route, rng);
+  int paused = 0, moving = 0;
+  for (int k = 0; k < 6000; ++k) {
+    f.advance(0.1, rng);
+    const double speed = std::hypot(f.velocity().x, f.velocity().y);
+    EXPECT_LE(speed, Forklift::kMaxSpeed + 1e-6);
+    EXPECT_GE(f.legSpeed(), Forklift::kMinSpeed);
+    (f.paused() ? paused : moving) += 1;
+    // It stays in the aisles: never over a shelf.
+    for (const auto& s : layout.shelves) {
+      ASSERT_GT(distanceToRectangle(f.position(), {s.x, s.y}, 0, s.size_x / 2, s.size_y / 2), 0.0) << k;
+    }
+  }
+  EXPECT_GT(paused, 50);
+  EXPECT_GT(moving, 3000);
+}
+
+TEST(Warehouse, SafeFollowsTheForkliftDistanceAndTheTaskStopsWhenItIsLost) {
+  Episode r("task");
+  r.env.placeBase(15, 9, 0);
+  r.env.placeForklift(15 + 3.8 + Forklift::kLength / 2, 9, 0, true);
+  r.step(act(0, 0));
+  EXPECT_TRUE(r.condition(Warehouse::kSafe)) << "footprint 3.8 away";
+  r.env.placeBase(15.2, 9, 0);
+  const StepResult s = r.step(act(0, 0));
+  EXPECT_FALSE(r.condition(Warehouse::kSafe)) << "footprint 3.6 away";
+  EXPECT_TRUE(s.terminated) << "an emergency stop";
+  EXPECT_FALSE(s.success);
+  // Driving into it is a collision, penalised in Move.
+  Episode c("MoveToItem");
+  c.env.placeBase(15, 9, 0);
+  c.env.placeForklift(15 + 0.3 + Forklift::kLength / 2 + 0.1, 9, 0, true);
+  bool hit = false;
+  for (int k = 0; k < 10 && !hit; ++k) {
+    c.step(act(2, 2));
+    hit = c.env.hitForklift();
+  }
+  EXPECT_TRUE(hit);
+  EXPECT_LE(c.rewards[Warehouse::kMoveReward], -0.3f);
+}
+
+TEST(Warehouse, NearItemAndAtGoalUseTheirThresholds) {
+  Episode r("task");
+  r.farForklift();
+  const Vec2 t = r.env.target();
+  const double side = t.x < 15 ? 1 : -1;
+  r.env.placeBase(t.x + side * (WarehouseLayout::kTableSize / 2 + 1.4), t.y, 0);
+  r.step(act(0, 0));
+  EXPECT_TRUE(r.condition(Warehouse::kAtGoal));
+  r.env.placeBase(t.x + side * (WarehouseLayout::kTableSize / 2 + 1.6), t.y, 0);
+  r.step(act(0, 0));
+  EXPECT_FALSE(r.condition(Warehouse::kAtGoal));
+  const auto item = r.env.item();
+  r.env.placeBase(item[0] + 1.9, item[1], kPi);
+  r.env.setArm(0, 0, C::kExtMin);  // the cup 1.7 from the item horizontally
+  r.step(act(0, 0));
+  const auto ee = r.env.endEffector();
+  const double d = std::sqrt(std::pow(ee[0] - item[0], 2) + std::pow(ee[1] - item[1], 2) + std::pow(ee[2] - item[2], 2));
+  EXPECT_EQ(r.condition(Warehouse::kNearItem), d <= 1.95) << d;
+  r.env.setArm(0, 0, 1.0);
+  r.step(act(0, 0));
+  EXPECT_TRUE(r.condition(Warehouse::kNearItem));
+}
+
+TEST(Warehouse, ASeededRolloutIsDeterministic) {
+  auto rollout = [](std::uint64_t seed, int warmup) {
+    Warehouse env;
+    std::vector<float> obs(37), rewards(4);
+    env.setSetup("task");
+    if (warmup) {  // another episode before: nothing may carry over
+      env.reset(99, obs);
+      for (int k = 0; k < warmup; ++k) env.step((k * 977) % 6250, obs, rewards);
+    }
+    env.reset(seed, obs);
+    std::uint64_t h = 1469598103934665603ULL, lcg = 12345;
+    for (int k = 0; k < 300; ++k) {
+      lcg = lcg * 6364136223846793005ULL + 1442695040888963407ULL;
+      const StepResult r = env.step(static_cast<int>(lcg >> 33) % 6250, obs, rewards);
+      for (const float x : obs) h = (h ^ std::hash<float>{}(x)) * 1099511628211ULL;
+      for (const float x : rewards) h = (h ^ std::hash<float>{}(x)) * 1099511628211ULL;
+      if (r.terminated) env.reset(seed + static_cast<std::uint64_t>(k), obs);
+    }
+    return h;
+  };
+  EXPECT_EQ(rollout(4, 0), rollout(4, 0));
+  EXPECT_EQ(rollout(4, 0), rollout(4, 57));
+  EXPECT_NE(rollout(4, 0), rollout(5, 0));
+}
+
+TEST(Warehouse, TheEvaluationLayoutIsNotTheTrainingLayout) {
+  const auto train = WarehouseLayout::training(), eval = WarehouseLayout::evaluation();
+  EXPECT_EQ(train.shelves.size(), eval.shelves.size());
+  EXPECT_NEAR(eval.shelves[1].y - train.shelves[1].y, 2.0, 1e-9) << "the second column shifted by +2";
+  EXPECT_NEAR(eval.shelves[0].y, train.shelves[0].y, 1e-9);
+  EXPECT_GT(eval.pick_tables[0].x, 15) << "pick and delivery sides swapped";
+  EXPECT_NEAR(eval.forklift_route[0].y, WarehouseLayout::kFloorY - train.forklift_route[0].y, 1e-9) << "mirrored in y";
+  Episode r("task_eval");
+  EXPECT_GT(r.env.item()[0], 15) << "the item starts on the right";
+  EXPECT_THROW(r.env.setSetup("bogus"), std::invalid_argument);
+  EXPECT_NE(makeEnvironment("warehouse"), nullptr);
+}
+
+TEST(Warehouse, EveryGraspAndPlaceStartCanReachItsItemOrPlacingPoint) {
+  for (std::uint64_t seed = 0; seed < 200; ++seed) {
+    Episode g("Grasp", seed);
+    const auto item = g.env.item();
+    const auto j = armFor(g.env, {item[0], item[1], item[2] + C::kItemSize / 2 + 0.02});
+    EXPECT_LE(j[2], C::kExtMax) << "Grasp seed " << seed << ": the item's top is out of reach";
+    EXPECT_LE(std::abs(j[1]), C::kPitchMax) << "Grasp seed " << seed;
+    EXPECT_TRUE(g.condition(Warehouse::kNearItem)) << "Grasp seed " << seed;
+    EXPECT_TRUE(g.condition(Warehouse::kSafe)) << "Grasp seed " << seed;
+    Episode p("Place", seed);
+    const Vec2 t = p.env.target();
+    // The cup above the placing point with the item (held 0.17 below it) just over the table.
+    const auto k = armFor(p.env, {t.x, t.y, WarehouseLayout::kTableHeight + C::kItemSize + 0.03});
+    EXPECT_LE(k[2], C::kExtMax) << "Place seed " << seed << ": the placing point is out of reach";
+    EXPECT_TRUE(p.condition(Warehouse::kAtGoal) && p.condition(Warehouse::kHaveItem)) << "Place seed " << seed;
+  }
+}
