@@ -46,6 +46,16 @@ ActorLoop::ActorLoop(const EnvFactory& make_env, const analysis::ConvergenceAnal
 
   conditions_ = std::make_unique<ConditionMap>(spec_, analysis_.tree());
   flat_node_ = config_.under_tree ? 0 : nodeOfController(config_.acting_controller);
+  if (!config_.under_tree && !config_.acting_node.empty()) {
+    flat_node_ = 0;
+    for (const auto& n : analysis_.progression()) {
+      if (n.name == config_.acting_node) flat_node_ = n.index;
+    }
+    if (flat_node_ == 0 || analysis_.progression()[flat_node_ - 1].controller != config_.acting_controller) {
+      throw std::invalid_argument("ActorLoop: '" + config_.acting_node + "' is not a node of controller '" +
+                                  config_.acting_controller + "'");
+    }
+  }
   node_of_action_.assign(analysis_.tree().actions().size(), 0);
   for (const auto& n : analysis_.progression()) node_of_action_[n.action] = n.index;
 
@@ -134,7 +144,8 @@ void ActorLoop::stepSlot(Slot& s, rl::TransitionBatch* out) {
   if (policy == policies_.end() || !policy->second) {
     throw std::logic_error("ActorLoop: no policy for controller '" + controller + "'");
   }
-  const int masked_node = config_.under_tree ? acting_node : 0;
+  // A flat set-up's controller is masked by the node it stands in for.
+  const int masked_node = acting_node;
   const bool fallback = maskFor(masked_node, s.obs, s.mask);
   if (fallback) ++s.episode.mask_fallbacks;
   const bool greedy = config_.greedy || controller != config_.learning_controller;

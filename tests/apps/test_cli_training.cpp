@@ -141,6 +141,35 @@ TEST_F(CliTraining, BadConfigsAndRunsAreNamedErrors) {
   EXPECT_NE(r.err.find("config.yaml"), std::string::npos) << r.err;
 }
 
+// The warehouse through the whole pipeline: the shared Move controller trains in
+// two stages, each masked and accounted by its own node; SelectNewItem is scripted;
+// evaluation runs on the evaluation layout. A tiny budget: this checks the wiring.
+TEST_F(CliTraining, TheWarehousePipelineRunsItsFourStagesWithASharedMoveController) {
+  const std::string config = std::string(CBTRL_SOURCE_DIR) + "/tests/data/warehouse_smoke.yaml";
+  const auto r = runCommand(kCli + " train " + config + " --quiet --out " + (dir / "wh").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json summary = json::parse(slurp(dir / "wh" / "train_summary.json"));
+  for (const char* key : {"Move/MoveToItem", "Grasp", "Move/MoveToGoal", "Place"}) {
+    ASSERT_TRUE(summary["controllers"].contains(key)) << key << " in " << summary["controllers"].dump();
+    EXPECT_GE(summary["controllers"][key]["controller_steps"].get<long>(), 512) << key;
+  }
+  const json eval = json::parse(slurp(dir / "wh" / "eval.json"));
+  EXPECT_EQ(eval["episodes"], 1);
+  for (const char* condition : {"Safe", "HaveItem", "AtGoal", "NearItem"}) EXPECT_TRUE(eval["violations"].contains(condition)) << condition;
+  EXPECT_TRUE(fs::exists(dir / "wh" / "checkpoints" / "Move.ckpt"));
+  EXPECT_NE(slurp(dir / "wh" / "config.yaml").find("node: MoveToGoal"), std::string::npos);
+  EXPECT_NE(slurp(dir / "wh" / "config.yaml").find("SelectNewItem: 1562"), std::string::npos);
+  // A node that is not the controller's is a named error.
+  fs::create_directories(dir);
+  std::string text = slurp(config);
+  text.replace(text.find("node: MoveToGoal"), 16, "node: Grasp");
+  text.replace(text.find("../../trees/warehouse.xml"), 25, std::string(CBTRL_SOURCE_DIR) + "/trees/warehouse.xml");
+  std::ofstream(dir / "bad_node.yaml") << text;
+  const auto bad = runCommand(kCli + " train " + (dir / "bad_node.yaml").string() + " --quiet --out " + (dir / "bad").string());
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.err.find("'Grasp' is not a node of controller 'Move'"), std::string::npos) << bad.err;
+}
+
 TEST(CliRollout, ReplaysActionsFromTheStartState) {
   const fs::path actions = fs::temp_directory_path() / "cbtrl_rollout_actions.txt";
   std::ofstream(actions) << "12\n24\n\n# a comment\n0\n";

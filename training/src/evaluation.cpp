@@ -43,7 +43,7 @@ EvalResult evaluate(RunContext& run, const EvalOptions& options) {
   const auto& config = run.config;
   actors::ActorConfig ac;
   ac.num_envs = 1;  // sequential episodes: no bias towards short ones, reproducible
-  ac.setup = "task";
+  ac.setup = config.eval_setup;
   ac.greedy = true;
   ac.seed = options.seed;
   ac.record_trajectories = options.record_trajectories;

@@ -47,12 +47,20 @@ std::unique_ptr<RunContext> makeRunContext(const TrainConfig& config) {
             ? learner::makeDqnLearner(stage.controller, nodes, obs, ctx->spec.actions, config.dqn, seed)
             : learner::makePpoLearner(stage.controller, nodes, obs, ctx->spec.actions, config.ppo, seed);
   }
+  for (const auto& [id, action] : config.scripted) {
+    if (ctx->learners.count(id)) throw std::runtime_error(config.source + ": controller '" + id + "' is both scripted and trained");
+    if (action >= ctx->spec.actions) {
+      throw std::runtime_error(config.source + ": scripted." + id + " is action " + std::to_string(action) + ", but " +
+                               config.env + " has " + std::to_string(ctx->spec.actions));
+    }
+    ctx->scripted[id] = std::make_unique<rl::FixedActionPolicy>(action);
+  }
   // Every controller the tree can run needs a policy: one without a stage is an error.
   if (config.method != Method::Standard) {
     for (const auto& n : ctx->analysis->progression()) {
-      if (!ctx->learners.count(n.controller)) {
+      if (!ctx->learners.count(n.controller) && !ctx->scripted.count(n.controller)) {
         throw std::runtime_error(config.source + ": the tree's controller '" + n.controller + "' (node " + n.name +
-                                 ") has no stage");
+                                 ") has no stage and is not scripted");
       }
     }
     ctx->feasibility = std::make_unique<feasibility::FeasibilityTrainer>(*ctx->analysis, obs, ctx->spec.actions,
@@ -69,6 +77,7 @@ actors::ActorConfig actorConfigFor(const TrainConfig& config, std::size_t stage_
   ac.setup = stage.setup;
   ac.under_tree = bt_method && stage.under_tree;
   ac.acting_controller = ac.under_tree ? "" : stage.controller;
+  ac.acting_node = ac.under_tree ? "" : stage.node;
   ac.learning_controller = stage.controller;
   for (const auto& s : config.stages) ac.reward_channels[s.controller] = s.reward;
   ac.progress_constraints = config.method == Method::Cbtrl;
@@ -92,6 +101,7 @@ std::vector<int> constrainedNodes(const RunContext& run, const std::string& cont
 
 void connectActor(actors::ActorLoop& actor, const RunContext& run) {
   for (const auto& [id, l] : run.learners) actor.setPolicy(id, &l->policy());
+  for (const auto& [id, p] : run.scripted) actor.setPolicy(id, p.get());
   if (run.feasibility) {
     for (const int node : run.feasibility->constraints()) {
       actor.setEstimator(node, &run.feasibility->estimator(node), run.feasibility->version(node));

@@ -126,11 +126,25 @@ TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& so
     s.get("under_tree", stage.under_tree);
     s.get("steps", stage.steps);
     s.get("reward", stage.reward);
+    s.get("node", stage.node);
     s.finish();
     if (stage.controller.empty()) throw std::runtime_error(source + ": stages[" + std::to_string(i) + "].controller is missing");
     requirePositive(s, "steps", stage.steps);
     if (stage.reward.empty()) stage.reward = stage.controller;
     c.stages.push_back(stage);
+  }
+
+  if (const YAML::Node scripted = r.raw("scripted")) {
+    if (!scripted.IsMap()) throw std::runtime_error(source + ": scripted must map controller IDs to action indices");
+    for (const auto& kv : scripted) {
+      const std::string id = kv.first.as<std::string>();
+      try {
+        c.scripted[id] = kv.second.as<int>();
+      } catch (const YAML::Exception&) {
+        throw std::runtime_error(source + ": scripted." + id + " must be an action index");
+      }
+      if (c.scripted[id] < 0) throw std::runtime_error(source + ": scripted." + id + " must be an action index >= 0");
+    }
   }
 
   MapReader ppo = r.child("ppo");
@@ -193,6 +207,7 @@ TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& so
 
   MapReader e = r.child("evaluation");
   e.get("episodes", c.eval_episodes);
+  e.get("setup", c.eval_setup);
   e.get("every", c.eval_every);
   e.get("final_episodes", c.final_eval_episodes);
   e.get("success_target", c.success_target);
@@ -229,9 +244,16 @@ std::string toYaml(const TrainConfig& c) {
   for (const auto& s : c.stages) {
     out << YAML::BeginMap << YAML::Key << "controller" << YAML::Value << s.controller << YAML::Key << "setup"
         << YAML::Value << s.setup << YAML::Key << "under_tree" << YAML::Value << s.under_tree << YAML::Key << "steps"
-        << YAML::Value << s.steps << YAML::Key << "reward" << YAML::Value << s.reward << YAML::EndMap;
+        << YAML::Value << s.steps << YAML::Key << "reward" << YAML::Value << s.reward;
+    if (!s.node.empty()) out << YAML::Key << "node" << YAML::Value << s.node;
+    out << YAML::EndMap;
   }
   out << YAML::EndSeq;
+  if (!c.scripted.empty()) {
+    out << YAML::Key << "scripted" << YAML::Value << YAML::BeginMap;
+    for (const auto& [id, action] : c.scripted) out << YAML::Key << id << YAML::Value << action;
+    out << YAML::EndMap;
+  }
   const auto& p = c.ppo;
   out << YAML::Key << "ppo" << YAML::Value << YAML::BeginMap << YAML::Key << "learning_rate" << YAML::Value
       << p.ppo.learning_rate << YAML::Key << "gamma" << YAML::Value << p.ppo.gamma << YAML::Key << "gae_lambda"
@@ -268,7 +290,7 @@ std::string toYaml(const TrainConfig& c) {
       << YAML::Value << f.pretrain_updates << YAML::Key << "updates_per_collect" << YAML::Value
       << f.updates_per_collect << YAML::Key << "threshold" << YAML::Value << f.threshold << YAML::EndMap;
   out << YAML::Key << "evaluation" << YAML::Value << YAML::BeginMap << YAML::Key << "episodes" << YAML::Value
-      << c.eval_episodes << YAML::Key << "every" << YAML::Value << c.eval_every << YAML::Key << "final_episodes"
+      << c.eval_episodes << YAML::Key << "setup" << YAML::Value << c.eval_setup << YAML::Key << "every" << YAML::Value << c.eval_every << YAML::Key << "final_episodes"
       << YAML::Value << c.final_eval_episodes << YAML::Key << "success_target" << YAML::Value << c.success_target
       << YAML::Key << "stop_at_target" << YAML::Value << c.stop_at_target << YAML::EndMap;
   out << YAML::EndMap;

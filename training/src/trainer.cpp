@@ -24,8 +24,14 @@ nlohmann::json TrainSummary::toJson(const TrainConfig& config) const {
   j["wall_seconds"] = wall_seconds;
   j["env_steps"] = env_steps;
   nlohmann::ordered_json controllers = nlohmann::ordered_json::object();
-  for (const auto& s : stages) {
-    controllers[s.controller] = {{"controller_steps", s.controller_steps},
+  std::map<std::string, int> stages_of;
+  for (const auto& s : config.stages) ++stages_of[s.controller];
+  for (std::size_t i = 0; i < stages.size(); ++i) {
+    const StageSummary& s = stages[i];
+    // A controller trained in several stages (the warehouse's Move) gets a key per stage.
+    const StageConfig& sc = config.stages.at(i);
+    const std::string key = stages_of[s.controller] > 1 ? s.controller + "/" + (sc.node.empty() ? sc.setup : sc.node) : s.controller;
+    controllers[key] = {{"controller_steps", s.controller_steps},
                                  {"env_steps", s.env_steps},
                                  {"violations", s.violations},
                                  {"steps_to_target", s.steps_to_target},

@@ -6,6 +6,21 @@
 
 namespace cbtrl::rl {
 
+ActionChoice FixedActionPolicy::act(std::span<const float>, std::span<const std::uint64_t> mask, std::mt19937_64&,
+                                    bool) const {
+  ActionChoice c;
+  c.action = action_;
+  const auto allowed = [&](int a) { return mask.empty() || ((mask[static_cast<std::size_t>(a) >> 6] >> (a & 63)) & 1U); };
+  if (allowed(action_)) return c;
+  for (std::size_t w = 0; w < mask.size(); ++w) {
+    if (mask[w]) {
+      c.action = static_cast<int>(w * 64) + std::countr_zero(mask[w]);
+      return c;
+    }
+  }
+  throw std::invalid_argument("FixedActionPolicy: the mask allows no action");
+}
+
 ActionChoice QPolicy::act(std::span<const float> observation, std::span<const std::uint64_t> mask,
                               std::mt19937_64& rng, bool greedy) const {
   const int actions = q_.outputs();

@@ -31,6 +31,9 @@ struct ActorConfig {
   /// acts at every step (a dedicated training set-up, or standard RL without a BT).
   bool under_tree = true;
   std::string acting_controller;
+  /// For a flat set-up, the node (by name) the acting controller stands in for,
+  /// when it serves several; default: its first node.
+  std::string acting_node;
   /// The controller whose actions are sampled; all others act greedily (frozen).
   std::string learning_controller;
   /// Controller ID -> reward channel of the environment; default: the same name.

@@ -22,6 +22,7 @@ struct RunContext {
   actors::EnvFactory make_env;
   envs::EnvSpec spec;
   std::map<std::string, std::unique_ptr<learner::ControllerLearner>> learners;  ///< by controller ID
+  std::map<std::string, std::unique_ptr<rl::Policy>> scripted;                  ///< hand-written controllers, by ID
   std::unique_ptr<feasibility::FeasibilityTrainer> feasibility;                 ///< null for standard RL
 };
 

@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -24,6 +25,9 @@ struct StageConfig {
   bool under_tree = true;      ///< false: the controller acts at every step (dedicated set-up)
   long steps = 100'000;        ///< transitions of this controller
   std::string reward;          ///< the environment's reward channel; default: the controller ID
+  /// A flat set-up's node (by name) when the controller serves several (the
+  /// warehouse's Move: MoveToItem or MoveToGoal); default: its first node.
+  std::string node;
 };
 
 struct FeasibilitySettings {
@@ -43,11 +47,15 @@ struct TrainConfig {
   int num_envs = 8;
   int rollout_steps = 64;  ///< steps per environment per collect
   std::vector<StageConfig> stages;
+  /// Hand-written controllers of the tree: each acts with one fixed action and is
+  /// never trained (the warehouse's SelectNewItem, which runs once the item is placed).
+  std::map<std::string, int> scripted;
   learner::PpoLearnerSettings ppo;
   learner::DqnLearnerSettings dqn;
   FeasibilitySettings feasibility;
   float penalty = 100.0f;  ///< BT-Penalty's P
   int eval_episodes = 50;  ///< periodic evaluations of the full task while training
+  std::string eval_setup = "task";  ///< the environment's set-up of evaluations (warehouse: task_eval)
   long eval_every = 10'000;  ///< controller steps between them
   int final_eval_episodes = 1000;
   double success_target = 0.95;  ///< "steps to reach" is measured against it

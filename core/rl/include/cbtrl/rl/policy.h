@@ -32,6 +32,18 @@ class ActorCriticPolicy final : public Policy {
   const ActorCritic& model_;
 };
 
+/// A hand-written controller: always the same action (the first allowed one if a
+/// mask forbids it); log-probability 0.
+class FixedActionPolicy final : public Policy {
+ public:
+  explicit FixedActionPolicy(int action) : action_(action) {}
+  ActionChoice act(std::span<const float> observation, std::span<const std::uint64_t> mask, std::mt19937_64& rng,
+                   bool greedy) const override;
+
+ private:
+  int action_;
+};
+
 /// Epsilon-greedy over the allowed actions of a Q-network (greedy: epsilon 0).
 class QPolicy final : public Policy {
  public:

@@ -1,0 +1,32 @@
+# The warehouse through the whole CBTRL pipeline at a tiny budget, for the
+# end-to-end test (tests/apps/test_cli_training.cpp): the four stages in
+# progression order, Move shared by two nodes (each stage names its node), the
+# hand-written SelectNewItem, evaluation on the evaluation layout. Not a result.
+method: cbtrl
+env: warehouse
+tree: ../../trees/warehouse.xml
+algorithm: ppo
+seed: 1
+num_envs: 4
+rollout_steps: 32
+stages:
+  - {controller: Move, setup: MoveToItem, node: MoveToItem, under_tree: false, steps: 512}
+  - {controller: Grasp, setup: Grasp, under_tree: false, steps: 512}
+  - {controller: Move, setup: MoveToGoal, node: MoveToGoal, under_tree: false, steps: 512}
+  - {controller: Place, setup: Place, under_tree: false, steps: 512}
+scripted: {SelectNewItem: 1562}   # all levels 0, suction off
+ppo:
+  batch_transitions: 256
+  epochs: 1
+  minibatch_size: 64
+  hidden: [256, 256]
+feasibility:
+  hidden: [64, 64]
+  pretrain_updates: 20
+  updates_per_collect: 2
+  anneal_updates: 20
+evaluation:
+  setup: task_eval
+  episodes: 1
+  every: 100000
+  final_episodes: 1
