@@ -3,6 +3,7 @@
 //   ./build/bench/bench_nn --benchmark_counters_tabular=true
 #include <benchmark/benchmark.h>
 
+#include "cbtrl/nn/adam.h"
 #include "cbtrl/nn/mlp.h"
 #include "cbtrl/rl/masked_categorical.h"
 
@@ -82,8 +83,20 @@ void BM_MaskedLogSoftmax(benchmark::State& state) {
 
 }  // namespace
 
+// One Adam step (gradient norm, clipping, moments, update) over the parameters
+// of the warehouse policy (37-256-256-6250: 1.68M) or the goal-reach one.
+void BM_AdamStep(benchmark::State& state) {
+  const auto n = static_cast<std::size_t>(state.range(0));
+  std::vector<float> params(n, 0.1f), grads(n);
+  for (std::size_t i = 0; i < n; ++i) grads[i] = 1e-3f * static_cast<float>(i % 97) - 0.04f;
+  nn::Adam adam(n, nn::AdamConfig{});
+  for (auto _ : state) benchmark::DoNotOptimize(adam.step(params, grads));
+  state.counters["params/s"] = benchmark::Counter(static_cast<double>(n), benchmark::Counter::kIsIterationInvariantRate);
+}
+
 BENCHMARK(BM_MlpForwardBackward)->Args({37, 256, 6250, 256})->Args({4, 64, 25, 256})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_EigenGemmSameFlops)->Args({37, 256, 6250, 256})->Args({4, 64, 25, 256})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MlpForwardOneSample)->Args({37, 256, 6250})->Args({4, 64, 25})->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_MaskedLogSoftmax)->Args({6250, 256})->Args({25, 256})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_AdamStep)->Arg(1681770)->Arg(6425)->Unit(benchmark::kMicrosecond);
 BENCHMARK_MAIN();

@@ -1,5 +1,7 @@
 #include "cbtrl/nn/adam.h"
 
+#include <Eigen/Core>
+
 #include <cmath>
 #include <stdexcept>
 
@@ -11,9 +13,10 @@ float Adam::step(std::span<float> parameters, std::span<const float> gradients) 
   if (parameters.size() != m_.size() || gradients.size() != m_.size()) {
     throw std::invalid_argument("Adam::step: expected " + std::to_string(m_.size()) + " parameters and gradients");
   }
-  double sq = 0;
-  for (const float g : gradients) sq += static_cast<double>(g) * g;
-  const float norm = static_cast<float>(std::sqrt(sq));
+  // Eigen's vectorised reductions and element-wise expressions: the element-wise
+  // update is exactly the scalar one; the norm sums in Eigen's (fixed) order.
+  const Eigen::Map<const Eigen::ArrayXf> g(gradients.data(), static_cast<Eigen::Index>(gradients.size()));
+  const float norm = std::sqrt(static_cast<float>(g.cast<double>().square().sum()));
   if (!std::isfinite(norm)) throw std::runtime_error("Adam::step: gradient is not finite");
   const float scale = (config_.max_grad_norm > 0 && norm > config_.max_grad_norm) ? config_.max_grad_norm / (norm + 1e-6f) : 1.0f;
 
@@ -23,12 +26,13 @@ float Adam::step(std::span<float> parameters, std::span<const float> gradients) 
   const float correction2 = 1.0f - static_cast<float>(std::pow(b2, static_cast<double>(t_)));
   const float step = config_.learning_rate / correction1;
   const float root2 = std::sqrt(correction2);
-  for (std::size_t i = 0; i < m_.size(); ++i) {
-    const float g = gradients[i] * scale;
-    m_[i] = b1 * m_[i] + (1 - b1) * g;
-    v_[i] = b2 * v_[i] + (1 - b2) * g * g;
-    parameters[i] -= step * m_[i] / (std::sqrt(v_[i]) / root2 + config_.epsilon);
-  }
+  Eigen::Map<Eigen::ArrayXf> m(m_.data(), static_cast<Eigen::Index>(m_.size()));
+  Eigen::Map<Eigen::ArrayXf> v(v_.data(), static_cast<Eigen::Index>(v_.size()));
+  Eigen::Map<Eigen::ArrayXf> p(parameters.data(), static_cast<Eigen::Index>(parameters.size()));
+  const auto scaled = g * scale;
+  m = b1 * m + (1 - b1) * scaled;
+  v = b2 * v + (1 - b2) * scaled * scaled;
+  p -= step * m / (v.sqrt() / root2 + config_.epsilon);
   return norm;
 }
 
