@@ -98,6 +98,21 @@ struct Warehouse::World {
                mass, t, group, mask);
   }
   bool isStatic(const btCollisionObject* o) const { return o->isStaticObject() && o != forklift && o != item; }
+
+  // Attached, the item is a kinematic body carried at the cup; released, dynamic again.
+  void setItemCarried(bool carried) {
+    world.removeRigidBody(item);
+    if (carried) {
+      item->setMassProps(0, btVector3(0, 0, 0));
+      item->setCollisionFlags(item->getCollisionFlags() | btCollisionObject::CF_KINEMATIC_OBJECT);
+      item->setActivationState(DISABLE_DEACTIVATION);
+    } else {
+      item->setCollisionFlags(item->getCollisionFlags() & ~btCollisionObject::CF_KINEMATIC_OBJECT);
+      item->setMassProps(static_cast<btScalar>(C::kItemMass), item_inertia);
+      item->setActivationState(ACTIVE_TAG);
+    }
+    world.addRigidBody(item, kGroupItem, kGroupGround | kGroupStatic | kGroupForklift);
+  }
 };
 
 Warehouse::Warehouse() : layout_(WarehouseLayout::training()) {
@@ -281,11 +296,7 @@ void Warehouse::startEpisode() {
     setArm(0, 0.3, 0.6);
     attached_ = suction_ = true;
     carry_offset_ = {0, 0, -(C::kItemSize / 2 + 0.02)};
-    w.world.removeRigidBody(w.item);
-    w.item->setMassProps(0, btVector3(0, 0, 0));
-    w.item->setCollisionFlags(w.item->getCollisionFlags() | btCollisionObject::CF_KINEMATIC_OBJECT);
-    w.item->setActivationState(DISABLE_DEACTIVATION);
-    w.world.addRigidBody(w.item, kGroupItem, kGroupGround | kGroupStatic | kGroupForklift);
+    w.setItemCarried(true);
     const V3 ee = endEffector();
     btTransform t;
     t.setIdentity();
@@ -436,19 +447,11 @@ StepResult Warehouse::step(int action, std::span<float> observation, std::span<f
       const double yw = base().yaw + arm_yaw_;
       const V3 d = sub(i, ee);
       carry_offset_ = {std::cos(yw) * d[0] + std::sin(yw) * d[1], -std::sin(yw) * d[0] + std::cos(yw) * d[1], d[2]};
-      w.world.removeRigidBody(w.item);
-      w.item->setMassProps(0, btVector3(0, 0, 0));
-      w.item->setCollisionFlags(w.item->getCollisionFlags() | btCollisionObject::CF_KINEMATIC_OBJECT);
-      w.item->setActivationState(DISABLE_DEACTIVATION);
-      w.world.addRigidBody(w.item, kGroupItem, kGroupGround | kGroupStatic | kGroupForklift);
+      w.setItemCarried(true);
     }
   } else if (!c.suction && attached_) {
     attached_ = false;
-    w.world.removeRigidBody(w.item);
-    w.item->setCollisionFlags(w.item->getCollisionFlags() & ~btCollisionObject::CF_KINEMATIC_OBJECT);
-    w.item->setMassProps(static_cast<btScalar>(C::kItemMass), w.item_inertia);
-    w.item->setActivationState(ACTIVE_TAG);
-    w.world.addRigidBody(w.item, kGroupItem, kGroupGround | kGroupStatic | kGroupForklift);
+    w.setItemCarried(false);
     w.item->setLinearVelocity(btVector3(static_cast<btScalar>(ee_velocity_[0]), static_cast<btScalar>(ee_velocity_[1]),
                                         static_cast<btScalar>(ee_velocity_[2])));
     const V3 i = item();
