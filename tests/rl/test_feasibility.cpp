@@ -52,7 +52,9 @@ std::vector<std::array<bool, 3>> exactFeasible() {
 
 }  // namespace
 
-TEST(FeasibilityEstimator, SignAgreesWithDynamicProgrammingIncludingTheSlope) {
+class FeasibilityAgainstDp : public ::testing::TestWithParam<bool> {};
+
+TEST_P(FeasibilityAgainstDp, SignAgreesWithDynamicProgrammingIncludingTheSlope) {
   const auto truth = exactFeasible();
   // A one-step check (l(x') > 0) would call 5 -> right and the slope cells 6, 7 safe.
   ASSERT_FALSE(truth[5][2]);
@@ -75,6 +77,7 @@ TEST(FeasibilityEstimator, SignAgreesWithDynamicProgrammingIncludingTheSlope) {
   config.gamma_end = 0.99f;
   config.anneal_updates = 2000;
   config.target_update_interval = 50;
+  config.double_q = GetParam();
   FeasibilityEstimator q(SlopeWorld::kCells, 3, config, 5);
   std::mt19937_64 rng(2);
   q.train(data, 3000, rng);
@@ -86,6 +89,37 @@ TEST(FeasibilityEstimator, SignAgreesWithDynamicProgrammingIncludingTheSlope) {
     for (int a = 0; a < 3; ++a) {
       EXPECT_EQ(values[a] >= 0, truth[s][a]) << "cell " << s << " action " << a << " Q = " << values[a];
     }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(PlainAndDoubleQ, FeasibilityAgainstDp, ::testing::Bool(),
+                         [](const ::testing::TestParamInfo<bool>& p) { return p.param ? "DoubleQ" : "PlainMax"; });
+
+TEST(FeasibilityEstimator, AStepOutOfTheSetGetsItsTargetWhateverTheNetworkSaysThere) {
+  // z is safe for ever (a self-loop, +1). x's only action leads to x', which is
+  // outside C (l = -1) but a hair away from z and never itself a source: the
+  // network's value there is its value at z, about +1. Bootstrapping on it would
+  // give Q(x, 0) about +1; the exact value is (1 - g) + g * (-1).
+  const std::vector<float> z{0.5f, 0.5f}, x{0.0f, 0.0f}, x_out{0.5f, 0.5001f};
+  FeasibilityDataset data(2);
+  data.add(z, 0, z, 1, 1, false);
+  data.add(x, 0, x_out, 1, -1, false);
+  FeasibilityConfig config;
+  config.hidden = {16, 16};
+  config.learning_rate = 3e-3f;
+  config.batch_size = 2;
+  config.gamma_start = config.gamma_end = 0.99f;
+  config.target_update_interval = 20;
+  for (const bool double_q : {false, true}) {
+    config.double_q = double_q;
+    FeasibilityEstimator q(2, 1, config, 4);
+    std::mt19937_64 rng(8);
+    q.train(data, 2000, rng);
+    std::vector<float> v(1);
+    q.qValues(x_out, v);
+    ASSERT_GT(v[0], 0.5f) << "the set-up: the network generalises from z to x'";
+    q.qValues(x, v);
+    EXPECT_NEAR(v[0], 0.01f - 0.99f, 0.05f) << "double_q " << double_q;
   }
 }
 

@@ -78,13 +78,26 @@ FeasibilityStats FeasibilityEstimator::train(const FeasibilityDataset& data, int
     const float g = gamma();
     const nn::Matrix& q = network_.forward(x_, cache_);
     const nn::Matrix& q_next = target_.forward(next_x_, target_cache_);
+    const nn::Matrix* q_next_online = config_.double_q ? &network_.forward(next_x_, online_next_cache_) : nullptr;
     d_q_.setZero(actions(), b);
     float loss = 0;
     for (int j = 0; j < b; ++j) {
       const int i = idx[j];
       const float l = static_cast<float>(data.label(i));
       // A terminal x' is absorbing: its value is the fixed point of the target, its label.
-      const float v_next = data.terminal(i) ? static_cast<float>(data.nextLabel(i)) : q_next.col(j).maxCoeff();
+      // Otherwise the bootstrap is capped by x''s own label: the exact V satisfies
+      // V(x') <= l(x'), so a step out of C gets its target -1 + 2(1 - gamma) at once
+      // instead of the network's (smooth, too high) guess just past the boundary.
+      const float next_label = static_cast<float>(data.nextLabel(i));
+      float v_bootstrap = 0;
+      if (q_next_online) {
+        Eigen::Index best = 0;
+        q_next_online->col(j).maxCoeff(&best);
+        v_bootstrap = q_next(best, j);
+      } else {
+        v_bootstrap = q_next.col(j).maxCoeff();
+      }
+      const float v_next = data.terminal(i) ? next_label : std::min(next_label, v_bootstrap);
       const float y = (1 - g) * l + g * std::min(l, v_next);
       const float diff = q(data.action(i), j) - y;
       loss += diff * diff;

@@ -32,6 +32,11 @@ struct FeasibilityConfig {
   /// (l(x) != l(x')): they are rare but decide where the boundary of C lies. The
   /// target is unchanged; only the sampling distribution is. 0: uniform.
   float boundary_fraction = 0.0f;
+  /// Double-Q bootstrap (van Hasselt et al. 2016): the online network picks
+  /// argmax_u' Q(x', u'), the target network values it. The plain max over 25 noisy
+  /// outputs is biased upwards, and along a long doomed chain (the slope) the bias
+  /// adds up to "feasible".
+  bool double_q = true;
 };
 
 /// Transitions for one constraint, stored column-wise. Labels are those of the
@@ -97,7 +102,7 @@ class FeasibilityEstimator {
   nn::Mlp network_, target_;
   nn::Adam adam_;
   long updates_ = 0;
-  nn::MlpCache cache_, target_cache_;
+  nn::MlpCache cache_, target_cache_, online_next_cache_;
   mutable nn::MlpCache query_cache_;
   nn::Matrix x_, next_x_, d_q_;
 };
