@@ -57,14 +57,20 @@ int runActor(const ProcessOptions& o) {
   const auto start = Clock::now();
   auto last_stats = Clock::now() - 1s;
   std::set<std::uint64_t> policy_versions_used;
-  // PPO is on-policy: per policy version an actor collects its share of one batch
-  // of the learning controller's transitions, then waits for the next version, so
-  // that the learner never receives data older than its policy lag.
-  const long share = config.algorithm == "ppo"
-                         ? (config.ppo.batch_transitions + std::max(1, o.actors) - 1) / std::max(1, o.actors)
-                         : 0;
+  // Pacing keeps the single-process ratio of learning to data. PPO is on-policy:
+  // per policy version an actor collects its share of one batch, then waits, so
+  // the learner never receives data older than its policy lag. DQN makes a version
+  // per batch it consumes, so versions count consumed batches: with N actors, an
+  // actor sends its k-th batch of the stage once N*k <= consumed + N - 1, which
+  // keeps at most about one batch per actor in flight.
+  const bool dqn = config.algorithm == "dqn";
+  const long actors_n = std::max(1, o.actors);
+  const long share = dqn ? 0 : (config.ppo.batch_transitions + actors_n - 1) / actors_n;
+  std::uint64_t stage_start_version = 0;
+  long batches_in_stage = 0;
   std::uint64_t counted_version = ~std::uint64_t{0};
   long learning_steps_at_version = 0;
+  long own_steps_in_stage = 0;  // of the learning controller, this actor, this stage
   // The estimators keep the single-process ratio of updates to data: an actor
   // sends at most kBatchesPerEstimatorVersion batches, then waits for a newer
   // estimator (trained on them) before it collects again.
@@ -106,6 +112,9 @@ int runActor(const ProcessOptions& o) {
       }
       acting_stage = control->stage;
       counted_version = ~std::uint64_t{0};
+      own_steps_in_stage = 0;
+      batches_in_stage = 0;
+      stage_start_version = run.learners.at(config.stages[acting_stage].controller)->version();
       constrained = training::constrainedNodes(run, config.stages[acting_stage].controller);
       stats.episodes = stats.successes = stats.violations = stats.mask_fallbacks = 0;  // per stage
       stats.episode_return_sum = 0;
@@ -119,23 +128,31 @@ int runActor(const ProcessOptions& o) {
         actor->setEstimator(node, &run.feasibility->estimator(node), run.feasibility->version(node));
       }
     }
-    const learner::ControllerLearner& learning = *run.learners.at(config.stages[acting_stage].controller);
+    learner::ControllerLearner& learning = *run.learners.at(config.stages[acting_stage].controller);
     const std::uint64_t policy_version = learning.version();
     if (policy_version != counted_version) counted_version = policy_version, learning_steps_at_version = 0;
     std::uint64_t estimator_versions = 0;
     for (const int node : constrained) estimator_versions += inbox.estimatorVersion(node);
     if (estimator_versions != estimator_versions_seen) estimator_versions_seen = estimator_versions, batches_at_estimator_version = 0;
-    if ((share > 0 && learning_steps_at_version >= share) ||
+    const long consumed = static_cast<long>(policy_version - std::min(policy_version, stage_start_version));
+    if ((share > 0 && learning_steps_at_version >= share) || (dqn && actors_n * batches_in_stage > consumed + actors_n - 1) ||
         (!constrained.empty() && batches_at_estimator_version >= kBatchesPerEstimatorVersion)) {
       std::this_thread::sleep_for(1ms);  // wait for the learner's or the feasibility trainer's next version
       continue;
     }
+    // The learner's schedules (DQN's epsilon) follow the stage's progress; the
+    // actors are paced evenly, so this actor's own steps times their number is it.
+    const training::StageConfig& stage_cfg = config.stages[acting_stage];
+    learning.setActingProgress(std::min(1.0f, static_cast<float>(own_steps_in_stage * std::max(1, o.actors)) /
+                                                  static_cast<float>(stage_cfg.steps)));
     actor->setPolicyVersion(policy_version);
     policy_versions_used.insert(policy_version);
     const rl::TransitionBatch batch = actor->collect(config.rollout_steps);
     transitions.publish(batch, acting_stage);
     ++batches_at_estimator_version;
+    ++batches_in_stage;
     learning_steps_at_version += learning.ownSteps(batch);
+    own_steps_in_stage += learning.ownSteps(batch);
     stats.env_steps += static_cast<std::uint64_t>(batch.size());
     stats.stage = acting_stage;
     stats.policy_version = policy_version;

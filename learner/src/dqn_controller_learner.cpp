@@ -20,17 +20,24 @@ class DqnControllerLearner final : public ControllerLearner {
   // a cut (control passed to another node) bootstraps like a truncation.
   LearnerStats learn(const rl::TransitionBatch& batch, float progress) override {
     LearnerStats stats;
-    epsilon_ = dqn_.epsilon(static_cast<long>(progress * 1e6f), 1'000'000L);
+    setActingProgress(progress);
     for (int i = 0; i < batch.size(); ++i) {
       if (!nodes_.count(batch.node[i])) continue;
       ++stats.transitions;
-      if (dqn_.observe(batch.observation(i), batch.action[i], batch.reward[i], batch.nextObservation(i),
-                       batch.terminated(i), batch.nextMaskOf(i), rng_)) {
-        stats.updated = true;
-      }
+      dqn_.observe(batch.observation(i), batch.action[i], batch.reward[i], batch.nextObservation(i), batch.terminated(i),
+                   batch.nextMaskOf(i), rng_);
     }
-    if (stats.updated) ++version_;
+    // One version per batch consumed, whether it held own transitions or a
+    // gradient step was taken (before learning_starts): the version counts the
+    // batches learned from, by which the actor processes pace themselves, and the
+    // behaviour (epsilon) moved anyway.
+    stats.updated = true;
+    ++version_;
     return stats;
+  }
+
+  void setActingProgress(float progress) override {
+    epsilon_ = dqn_.epsilon(static_cast<long>(progress * 1e6f), 1'000'000L);
   }
 
   std::vector<nn::ParameterSnapshot> snapshots() const override { return {dqn_.network().snapshot(version_)}; }

@@ -117,6 +117,34 @@ TEST(Launch, TrainsAndEveryPublishedBatchReachesTheLearnerAndTheTrainerExactlyOn
   fs::remove(log);
 }
 
+TEST(Launch, DqnActorsArePacedByTheLearnersVersions) {
+  // DQN makes a version per batch it consumes; an actor collects its share of one
+  // single-process collect per version. Unpaced, the actors ran 14 times ahead of
+  // the learner (every extra transition is published and stored, never learned).
+  const fs::path dir = freshDir("dqn");
+  const int domain = testDomain(13);
+  const std::string cmd = std::string(CBTRL_CLI) + " launch " + CBTRL_SOURCE_DIR +
+                          "/tests/data/cbtrl_short_dqn.yaml --actors 2 --domain " + std::to_string(domain) + " --out " +
+                          dir.string();
+  const fs::path log = dir.string() + ".log";
+  ASSERT_EQ(run(cmd, log), 0) << slurp(log);
+  const auto summary = readJson(dir / "train_summary.json");
+  long learned = 0;
+  for (const char* c : {"Safety", "Goal"}) {
+    const long steps = summary["controllers"][c]["controller_steps"].get<long>();
+    EXPECT_GE(steps, 16000) << c;
+    learned += steps;
+  }
+  long published = 0;
+  for (const char* actor : {"actor-0", "actor-1"}) {
+    published += readJson(dir / "actors" / (std::string(actor) + ".json"))["transitions_published"].get<long>();
+  }
+  // Slack: per stage and actor, the batch in flight when the budget is reached
+  // (8 envs x 64 steps), and the Goal stage's steps of the frozen Safety controller.
+  EXPECT_LE(published, learned * 5 / 4 + 2 * 2 * 512) << "published " << published << ", learned " << learned;
+  EXPECT_TRUE(shmPortSegments(domain).empty());
+}
+
 TEST(Launch, AProcessThatDiesIsNamedAndEveryOtherIsStoppedAndNothingIsLeftBehind) {
   const fs::path dir = freshDir("kill");
   const int domain = testDomain(7);

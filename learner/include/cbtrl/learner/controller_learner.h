@@ -52,6 +52,11 @@ class ControllerLearner {
   virtual const rl::Policy& policy() const = 0;
   /// Consumes this controller's transitions; `progress` in [0, 1] drives schedules.
   virtual LearnerStats learn(const rl::TransitionBatch& batch, float progress) = 0;
+  /// Where an acting copy of this learner (an actor process, which never calls
+  /// learn) is in the stage, in [0, 1]: sets the schedules that shape behaviour,
+  /// such as DQN's exploration rate. A no-op for learners whose policy is the
+  /// weights alone.
+  virtual void setActingProgress(float /*progress*/) {}
   virtual std::uint64_t version() const = 0;
   virtual std::vector<nn::ParameterSnapshot> snapshots() const = 0;
   /// Throws nn::SnapshotError on a snapshot that does not fit; the learner is unchanged then.
