@@ -4,13 +4,18 @@
 method: bt_penalty
 env: goal_reach_2d
 tree: trees/goal_reach_2d.xml
-algorithm: ppo
+algorithm: dqn                 # the paper's choice for the 2D task; ppo works too (docs/results/goal_reach_2d)
 seed: 1
 num_envs: 8
 rollout_steps: 64
 stages:
   - {controller: Safety, setup: Safety, under_tree: false, steps: 100000}
   - {controller: Goal, setup: task, under_tree: true, steps: 200000}
+dqn:                           # Stable-Baselines3 defaults but the learning rate, buffer and target interval
+  learning_rate: 1.0e-3
+  buffer_size: 100000
+  target_update_interval: 1000
+  hidden: [64, 64]
 ppo:
   learning_rate: 3.0e-4
   batch_transitions: 2048
