@@ -196,6 +196,7 @@ TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& so
   f.get("target_update_interval", c.feasibility.estimator.target_update_interval);
   f.get("max_grad_norm", c.feasibility.estimator.max_grad_norm);
   f.get("boundary_fraction", c.feasibility.estimator.boundary_fraction);
+  f.get("double_q", c.feasibility.estimator.double_q);
   f.get("pretrain_updates", c.feasibility.pretrain_updates);
   f.get("updates_per_collect", c.feasibility.updates_per_collect);
   f.get("threshold", c.feasibility.threshold);
@@ -286,7 +287,8 @@ std::string toYaml(const TrainConfig& c) {
       << YAML::Key << "anneal_updates" << YAML::Value << f.estimator.anneal_updates << YAML::Key
       << "target_update_interval" << YAML::Value << f.estimator.target_update_interval << YAML::Key
       << "max_grad_norm" << YAML::Value << f.estimator.max_grad_norm << YAML::Key << "boundary_fraction"
-      << YAML::Value << f.estimator.boundary_fraction << YAML::Key << "pretrain_updates"
+      << YAML::Value << f.estimator.boundary_fraction << YAML::Key << "double_q" << YAML::Value
+      << f.estimator.double_q << YAML::Key << "pretrain_updates"
       << YAML::Value << f.pretrain_updates << YAML::Key << "updates_per_collect" << YAML::Value
       << f.updates_per_collect << YAML::Key << "threshold" << YAML::Value << f.threshold << YAML::EndMap;
   out << YAML::Key << "evaluation" << YAML::Value << YAML::BeginMap << YAML::Key << "episodes" << YAML::Value
