@@ -37,6 +37,14 @@ int runFeasibility(const ProcessOptions& o) {
               << (log.droppedTailBytes() ? " (a torn last record dropped)" : "") << std::endl;
   }
 
+  // The prior dataset is another run's log: read, never appended to this one, so a
+  // restart adds it once again from the same file.
+  const training::PriorDataset prior = training::loadPriorDataset(run);
+  if (!prior.path.empty()) {
+    std::cout << "feasibility: prior dataset " << prior.path << ": " << prior.batches << " batches, " << prior.transitions
+              << " transitions" << std::endl;
+  }
+
   transport::Participant participant(transportOptions(o));
   transport::TransitionSubscriber transitions(participant);
   transport::WeightsPublisher weights_out(participant);

@@ -148,51 +148,79 @@ void writeAll(int fd, const std::uint8_t* data, std::size_t n, const std::filesy
 
 }  // namespace
 
-TransitionLog::TransitionLog(const std::filesystem::path& path, const ReplayFn& replay) : path_(path) {
+namespace {
+
+struct ParsedLog {
+  std::uint64_t good = 0;  ///< bytes up to the end of the last whole record (0: empty file)
+  std::uint64_t size = 0;
+  long records = 0;
+};
+
+// Parses the whole file; every whole record goes to `replay`.
+ParsedLog parseLog(const std::filesystem::path& path, const std::function<void(LoggedBatch&&)>& replay) {
   std::vector<std::uint8_t> contents;
   if (std::filesystem::exists(path)) {
     std::ifstream in(path, std::ios::binary);
     contents.assign(std::istreambuf_iterator<char>(in), {});
   }
-  std::uint64_t good = 0;
-  if (!contents.empty()) {
-    if (contents.size() < sizeof(kMagic) + 4 || std::memcmp(contents.data(), kMagic, sizeof(kMagic)) != 0) {
-      throw TransitionLogError(path.string() + ": not a cbtrl transition log (bad magic)");
-    }
-    std::uint32_t version;
-    std::memcpy(&version, contents.data() + sizeof(kMagic), 4);
-    if (version != kFormatVersion) {
-      throw TransitionLogError(path.string() + ": transition log format version " + std::to_string(version) +
-                               ", this build reads " + std::to_string(kFormatVersion));
-    }
-    good = sizeof(kMagic) + 4;
-    while (good < contents.size()) {
-      const std::uint64_t left = contents.size() - good;
-      std::uint64_t length = 0;
-      std::uint32_t crc = 0;
-      if (left < kRecordHeader) break;  // torn header
-      std::memcpy(&length, contents.data() + good, 8);
-      std::memcpy(&crc, contents.data() + good + 8, 4);
-      if (length > kMaxRecordBytes) {
-        throw TransitionLogError(path.string() + ": record at offset " + std::to_string(good) + " claims " +
-                                 std::to_string(length) + " bytes");
-      }
-      if (left - kRecordHeader < length) break;  // torn payload: the crash happened while appending it
-      const std::uint8_t* payload = contents.data() + good + kRecordHeader;
-      if (nn::crc32({payload, static_cast<std::size_t>(length)}) != crc) {
-        throw TransitionLogError(path.string() + ": record " + std::to_string(records_) + " at offset " +
-                                 std::to_string(good) + " fails its CRC check (the file is corrupt; left unchanged)");
-      }
-      LoggedBatch record = decode(payload, length, path.string() + ": record " + std::to_string(records_));
-      if (replay) replay(std::move(record));
-      ++records_;
-      good += kRecordHeader + length;
-    }
-    dropped_tail_ = contents.size() - good;
+  ParsedLog parsed;
+  parsed.size = contents.size();
+  if (contents.empty()) return parsed;
+  if (contents.size() < sizeof(kMagic) + 4 || std::memcmp(contents.data(), kMagic, sizeof(kMagic)) != 0) {
+    throw TransitionLogError(path.string() + ": not a cbtrl transition log (bad magic)");
   }
+  std::uint32_t version;
+  std::memcpy(&version, contents.data() + sizeof(kMagic), 4);
+  if (version != kFormatVersion) {
+    throw TransitionLogError(path.string() + ": transition log format version " + std::to_string(version) +
+                             ", this build reads " + std::to_string(kFormatVersion));
+  }
+  std::uint64_t good = sizeof(kMagic) + 4;
+  while (good < contents.size()) {
+    const std::uint64_t left = contents.size() - good;
+    std::uint64_t length = 0;
+    std::uint32_t crc = 0;
+    if (left < kRecordHeader) break;  // torn header
+    std::memcpy(&length, contents.data() + good, 8);
+    std::memcpy(&crc, contents.data() + good + 8, 4);
+    if (length > kMaxRecordBytes) {
+      throw TransitionLogError(path.string() + ": record at offset " + std::to_string(good) + " claims " +
+                               std::to_string(length) + " bytes");
+    }
+    if (left - kRecordHeader < length) break;  // torn payload: the crash happened while appending it
+    const std::uint8_t* payload = contents.data() + good + kRecordHeader;
+    if (nn::crc32({payload, static_cast<std::size_t>(length)}) != crc) {
+      throw TransitionLogError(path.string() + ": record " + std::to_string(parsed.records) + " at offset " +
+                               std::to_string(good) + " fails its CRC check (the file is corrupt; left unchanged)");
+    }
+    LoggedBatch record = decode(payload, length, path.string() + ": record " + std::to_string(parsed.records));
+    if (replay) replay(std::move(record));
+    ++parsed.records;
+    good += kRecordHeader + length;
+  }
+  parsed.good = good;
+  return parsed;
+}
+
+}  // namespace
+
+std::uint64_t readTransitionLog(const std::filesystem::path& path, const std::function<void(LoggedBatch&&)>& replay,
+                                long* records) {
+  if (!std::filesystem::exists(path)) throw TransitionLogError(path.string() + ": no such transition log");
+  const ParsedLog parsed = parseLog(path, replay);
+  if (records) *records = parsed.records;
+  return parsed.size - parsed.good;
+}
+
+TransitionLog::TransitionLog(const std::filesystem::path& path, const ReplayFn& replay) : path_(path) {
+  const ParsedLog parsed = parseLog(path, replay);
+  const bool empty = parsed.size == 0;
+  std::uint64_t good = parsed.good;
+  records_ = parsed.records;
+  dropped_tail_ = parsed.size - parsed.good;
   fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_CLOEXEC, 0644);
   if (fd_ < 0) throw TransitionLogError(path.string() + ": cannot open for writing: " + std::strerror(errno));
-  if (contents.empty()) {
+  if (empty) {
     std::vector<std::uint8_t> header(kMagic, kMagic + sizeof(kMagic));
     const auto* v = reinterpret_cast<const std::uint8_t*>(&kFormatVersion);
     header.insert(header.end(), v, v + 4);

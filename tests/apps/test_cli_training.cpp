@@ -23,8 +23,9 @@ std::string slurp(const fs::path& p) {
   return s.str();
 }
 
-// A CBTRL config with budgets small enough for a test (seconds).
-fs::path tinyConfig(const fs::path& dir, const std::string& method) {
+// A CBTRL config with budgets small enough for a test (seconds); `feasibility`
+// adds settings to its feasibility map.
+fs::path tinyConfig(const fs::path& dir, const std::string& method, const std::string& feasibility = "") {
   fs::create_directories(dir);
   const fs::path p = dir / (method + ".yaml");
   std::ofstream(p) << "method: " << method << "\ntree: " << CBTRL_SOURCE_DIR << R"(/trees/goal_reach_2d.xml
@@ -35,7 +36,8 @@ stages:
   - {controller: Safety, setup: Safety, under_tree: false, steps: 1500}
   - {controller: Goal, steps: 3000}
 ppo: {batch_transitions: 512, epochs: 2, hidden: [16, 16]}
-feasibility: {hidden: [16, 16], pretrain_updates: 100, updates_per_collect: 5, anneal_updates: 500}
+feasibility: {hidden: [16, 16], pretrain_updates: 100, updates_per_collect: 5, anneal_updates: 500)"
+                                                       << feasibility << R"(}
 evaluation: {episodes: 5, every: 1000, final_episodes: 20}
 )";
   return p;
@@ -139,6 +141,35 @@ TEST_F(CliTraining, BadConfigsAndRunsAreNamedErrors) {
   r = runCommand(kCli + " eval " + (dir / "empty").string());
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("config.yaml"), std::string::npos) << r.err;
+}
+
+// The paper's prior dataset: a BTRL run saves every transition it collected, and a
+// CBTRL run adds that log to its feasibility dataset before its first stage.
+TEST_F(CliTraining, ACbtrlRunTrainsItsFirstEstimatorOnABtrlRunsSavedDataset) {
+  const fs::path btrl = tinyConfig(dir / "b", "btrl", ", save_dataset: true");
+  auto r = runCommand(kCli + " train " + btrl.string() + " --quiet --out " + (dir / "btrl").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const fs::path log = dir / "btrl" / "feasibility" / "transitions.log";
+  ASSERT_TRUE(fs::exists(log));
+  const json btrl_summary = json::parse(slurp(dir / "btrl" / "train_summary.json"));
+  const auto log_bytes = fs::file_size(log);
+
+  const fs::path cbtrl = tinyConfig(dir / "c", "cbtrl", ", prior_dataset: " + log.string());
+  r = runCommand(kCli + " train " + cbtrl.string() + " --quiet --out " + (dir / "cbtrl").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json summary = json::parse(slurp(dir / "cbtrl" / "train_summary.json"));
+  ASSERT_TRUE(summary.contains("prior_dataset")) << summary.dump();
+  EXPECT_EQ(summary["prior_dataset"]["transitions"].get<long>(), btrl_summary["env_steps"].get<long>())
+      << "every transition BTRL collected (its evaluations are not training data)";
+  EXPECT_EQ(summary["prior_dataset"]["torn_bytes"].get<long>(), 0);
+  EXPECT_EQ(fs::file_size(log), log_bytes) << "the prior is read, never written";
+  EXPECT_FALSE(fs::exists(dir / "cbtrl" / "feasibility" / "transitions.log")) << "save_dataset is off by default";
+
+  // A missing prior is a named error.
+  tinyConfig(dir / "c", "cbtrl", ", prior_dataset: " + (dir / "nope.log").string());
+  r = runCommand(kCli + " train " + cbtrl.string() + " --quiet --out " + (dir / "bad").string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("nope.log: no such transition log"), std::string::npos) << r.err;
 }
 
 // The warehouse through the whole pipeline: the shared Move controller trains in

@@ -120,6 +120,30 @@ TEST_F(TransitionLogTest, ATornLastRecordIsDroppedAndTheRestKept) {
   EXPECT_EQ(readBack(path).size(), 2u);
 }
 
+TEST_F(TransitionLogTest, AReadOnlyReadOfAnotherRunsLogChangesNothing) {
+  // A prior dataset (another run's log) is read, never repaired: its torn tail is
+  // skipped and reported, and the file keeps every byte.
+  const fs::path path = dir_ / "transitions.log";
+  std::uintmax_t whole = 0;
+  {
+    feasibility::TransitionLog log(path, {});
+    log.append(makeRecord(0, 20));
+    log.append(makeRecord(1, 20));
+    whole = log.bytes();
+    log.append(makeRecord(2, 20));
+  }
+  fs::resize_file(path, whole + 40);  // the writer crashed inside the third append
+  std::vector<feasibility::LoggedBatch> got;
+  long records = 0;
+  const std::uint64_t torn = feasibility::readTransitionLog(path, [&](feasibility::LoggedBatch&& r) { got.push_back(std::move(r)); }, &records);
+  ASSERT_EQ(got.size(), 2u);
+  EXPECT_EQ(records, 2);
+  EXPECT_EQ(torn, 40u);
+  expectSame(makeRecord(1, 20), got[1]);
+  EXPECT_EQ(fs::file_size(path), whole + 40) << "read-only";
+  EXPECT_THROW(feasibility::readTransitionLog(dir_ / "missing.log", {}), feasibility::TransitionLogError);
+}
+
 TEST_F(TransitionLogTest, CorruptionIsAnErrorNamingTheFileAndOffsetAndTheFileIsUntouched) {
   const fs::path path = dir_ / "transitions.log";
   {

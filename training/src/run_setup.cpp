@@ -4,6 +4,7 @@
 
 #include "cbtrl/btxml/xml_loader.h"
 #include "cbtrl/envs/registry.h"
+#include "cbtrl/feasibility/transition_log.h"
 
 namespace cbtrl::training {
 
@@ -24,6 +25,28 @@ std::set<int> nodesOf(const analysis::ConvergenceAnalysis& analysis, const std::
   }
   if (nodes.empty()) nodes.insert(0);
   return nodes;
+}
+
+PriorDataset loadPriorDataset(RunContext& run) {
+  PriorDataset prior;
+  const std::string& configured = run.config.feasibility.prior_dataset;
+  if (configured.empty()) return prior;
+  if (!run.feasibility) {
+    throw std::runtime_error(run.config.source + ": feasibility.prior_dataset is set, but method " +
+                             toString(run.config.method) + " has no estimators");
+  }
+  prior.path = std::filesystem::absolute(resolvePath(configured, run.config.source)).lexically_normal().string();
+  prior.torn_bytes = feasibility::readTransitionLog(prior.path, [&](feasibility::LoggedBatch&& r) {
+    if (r.batch.observations != static_cast<int>(run.spec.observation_names.size())) {
+      throw std::runtime_error(prior.path + ": batch " + std::to_string(prior.batches) + " has " +
+                               std::to_string(r.batch.observations) + " observations, environment " + run.config.env +
+                               " has " + std::to_string(run.spec.observation_names.size()));
+    }
+    run.feasibility->add(r.batch);
+    ++prior.batches;
+    prior.transitions += r.batch.size();
+  });
+  return prior;
 }
 
 std::unique_ptr<RunContext> makeRunContext(const TrainConfig& config) {

@@ -200,6 +200,8 @@ TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& so
   f.get("pretrain_updates", c.feasibility.pretrain_updates);
   f.get("updates_per_collect", c.feasibility.updates_per_collect);
   f.get("threshold", c.feasibility.threshold);
+  f.get("save_dataset", c.feasibility.save_dataset);
+  f.get("prior_dataset", c.feasibility.prior_dataset);
   f.finish();
   if (!(c.feasibility.estimator.gamma_start > 0 && c.feasibility.estimator.gamma_end < 1 &&
         c.feasibility.estimator.gamma_start <= c.feasibility.estimator.gamma_end)) {
@@ -290,7 +292,9 @@ std::string toYaml(const TrainConfig& c) {
       << YAML::Value << f.estimator.boundary_fraction << YAML::Key << "double_q" << YAML::Value
       << f.estimator.double_q << YAML::Key << "pretrain_updates"
       << YAML::Value << f.pretrain_updates << YAML::Key << "updates_per_collect" << YAML::Value
-      << f.updates_per_collect << YAML::Key << "threshold" << YAML::Value << f.threshold << YAML::EndMap;
+      << f.updates_per_collect << YAML::Key << "threshold" << YAML::Value << f.threshold << YAML::Key
+      << "save_dataset" << YAML::Value << f.save_dataset << YAML::Key << "prior_dataset" << YAML::Value
+      << f.prior_dataset << YAML::EndMap;
   out << YAML::Key << "evaluation" << YAML::Value << YAML::BeginMap << YAML::Key << "episodes" << YAML::Value
       << c.eval_episodes << YAML::Key << "setup" << YAML::Value << c.eval_setup << YAML::Key << "every" << YAML::Value << c.eval_every << YAML::Key << "final_episodes"
       << YAML::Value << c.final_eval_episodes << YAML::Key << "success_target" << YAML::Value << c.success_target

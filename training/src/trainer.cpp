@@ -4,6 +4,7 @@
 #include <cmath>
 #include <optional>
 
+#include "cbtrl/feasibility/transition_log.h"
 #include "cbtrl/training/run_files.h"
 #include "cbtrl/training/run_recorder.h"
 
@@ -23,6 +24,10 @@ nlohmann::json TrainSummary::toJson(const TrainConfig& config) const {
   j["seed"] = config.seed;
   j["wall_seconds"] = wall_seconds;
   j["env_steps"] = env_steps;
+  if (!prior.path.empty()) {
+    j["prior_dataset"] = {{"path", prior.path}, {"batches", prior.batches}, {"transitions", prior.transitions},
+                          {"torn_bytes", prior.torn_bytes}};
+  }
   nlohmann::ordered_json controllers = nlohmann::ordered_json::object();
   std::map<std::string, int> stages_of;
   for (const auto& s : config.stages) ++stages_of[s.controller];
@@ -74,6 +79,14 @@ TrainSummary Trainer::run() {
   auto ctx = makeRunContext(config_);
   RunContext& run = *ctx;
   RunRecorder recorder(run.config, run_dir_);
+  recorder.notePrior(loadPriorDataset(run));
+  std::optional<feasibility::TransitionLog> dataset_log;
+  if (config_.feasibility.save_dataset && run.feasibility) {
+    std::filesystem::create_directories(run_dir_ / "feasibility");
+    std::filesystem::remove(run_dir_ / "feasibility" / "transitions.log");  // a fresh run: not appended to an old one
+    dataset_log.emplace(run_dir_ / "feasibility" / "transitions.log", feasibility::TransitionLog::ReplayFn{});
+  }
+  std::uint64_t logged_batches = 0;
 
   long total_env_steps = 0;
   for (std::size_t si = 0; si < config_.stages.size(); ++si) {
@@ -99,6 +112,7 @@ TrainSummary Trainer::run() {
       const rl::TransitionBatch batch = actor.collect(config_.rollout_steps);
       ss.env_steps += batch.size();
       ss.controller_steps += learner.ownSteps(batch);
+      if (dataset_log) dataset_log->append({"trainer", logged_batches++, static_cast<std::uint32_t>(si), batch});
       if (run.feasibility) {
         run.feasibility->add(batch);
         for (const int node : constrained) {

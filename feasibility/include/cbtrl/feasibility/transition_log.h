@@ -29,6 +29,12 @@ struct LoggedBatch {
   rl::TransitionBatch batch;
 };
 
+/// Reads a log without changing it (a prior dataset, another run's log): every
+/// whole record goes to `replay`, in order. A torn last record is skipped (its
+/// bytes are returned); a bad magic, format version or CRC throws as the log does.
+std::uint64_t readTransitionLog(const std::filesystem::path& path, const std::function<void(LoggedBatch&&)>& replay,
+                                long* records = nullptr);
+
 class TransitionLog {
  public:
   using ReplayFn = std::function<void(LoggedBatch&&)>;

@@ -52,6 +52,8 @@ class RunRecorder {
   /// The final evaluation of the run's controllers, then train_summary.json,
   /// eval.json, eval.md and the plots.
   TrainSummary finish(RunContext& run, long env_steps);
+  /// train_summary.json then says what the prior dataset added.
+  void notePrior(const PriorDataset& prior) { summary_.prior = prior; }
 
  private:
   TrainConfig config_;

@@ -43,6 +43,16 @@ std::filesystem::path resolvePath(const std::string& path, const std::string& co
 
 std::unique_ptr<RunContext> makeRunContext(const TrainConfig& config);
 
+/// What a prior dataset added to the feasibility trainer.
+struct PriorDataset {
+  std::string path;  ///< empty: none configured
+  long batches = 0, transitions = 0;
+  std::uint64_t torn_bytes = 0;  ///< a torn last record skipped (the writer crashed)
+};
+/// Adds config.feasibility.prior_dataset (if set) to run.feasibility. Throws if the
+/// method has no estimators or the log cannot be read (the error names the file).
+PriorDataset loadPriorDataset(RunContext& run);
+
 /// Node indices (1-based) of a controller; {0} for one the tree does not use.
 std::set<int> nodesOf(const analysis::ConvergenceAnalysis& analysis, const std::string& controller);
 

@@ -35,6 +35,13 @@ struct FeasibilitySettings {
   int pretrain_updates = 5000;   ///< before the stage of the node starts (all data so far)
   int updates_per_collect = 50;  ///< while the stage runs, on the growing dataset
   float threshold = 0.0f;        ///< U(x) = {u : Q(x,u) >= threshold}
+  /// Also write every collected batch to RUN/feasibility/transitions.log (the
+  /// distributed trainer always does), so that another run can use it as a prior.
+  bool save_dataset = false;
+  /// A transition log (another run's feasibility/transitions.log) added to the
+  /// dataset before the first stage: the paper trains CBTRL's first estimator on
+  /// data collected by BTRL. Relative: to the working directory, then the config's.
+  std::string prior_dataset;
 };
 
 struct TrainConfig {

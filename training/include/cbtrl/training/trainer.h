@@ -41,6 +41,7 @@ struct TrainSummary {
   double wall_seconds = 0;
   long env_steps = 0;
   EvalResult final_eval;
+  PriorDataset prior;  ///< what feasibility.prior_dataset added
   nlohmann::json toJson(const TrainConfig& config) const;
 };
 
