@@ -1,0 +1,37 @@
+# BTRL on the warehouse: the same stages and budgets as configs/warehouse/cbtrl.yaml
+# without masks; the estimators are trained as in CBTRL (for "w. pc") and every
+# transition is saved as the prior dataset of the CBTRL run.
+method: btrl
+env: warehouse
+tree: trees/warehouse.xml
+algorithm: ppo
+seed: 1
+num_envs: 8
+rollout_steps: 128
+stages:
+  - {controller: Move, setup: MoveToItem, node: MoveToItem, under_tree: false, steps: 60000}
+  - {controller: Grasp, setup: Grasp, under_tree: false, steps: 40000}
+  - {controller: Move, setup: MoveToGoal, node: MoveToGoal, under_tree: false, steps: 60000}
+  - {controller: Place, setup: Place, under_tree: false, steps: 40000}
+scripted: {SelectNewItem: 1562}   # all levels 0, suction off
+ppo:
+  learning_rate: 3.0e-4
+  batch_transitions: 2048
+  epochs: 4
+  minibatch_size: 256
+  hidden: [256, 256]
+feasibility:
+  hidden: [128, 128]
+  pretrain_updates: 2000
+  updates_per_collect: 4
+  gamma_start: 0.9
+  gamma_end: 0.99
+  anneal_updates: 2000
+  target_update_interval: 100
+  threshold: 0.0
+  save_dataset: true             # the prior dataset of configs/warehouse/cbtrl.yaml
+evaluation:
+  setup: task_eval
+  episodes: 10
+  every: 1000000
+  final_episodes: 100
