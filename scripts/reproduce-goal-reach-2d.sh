@@ -17,9 +17,7 @@ run_one() {
   local method=$1 seed=$2 dir="$out/$1/seed$2"
   "$cli" train "configs/goal_reach_2d/$method.yaml" --seed "$seed" --out "$dir" --quiet > "$dir.log" 2>&1
   if [[ $method == btrl || $method == bt_penalty ]]; then
-    cp "$dir/eval.json" "$dir/eval_plain.json"
-    "$cli" eval "$dir" --with-pc >> "$dir.log" 2>&1
-    cp "$dir/eval_plain.json" "$dir/eval.json"
+    "$cli" eval "$dir" --with-pc >> "$dir.log" 2>&1   # eval_with_pc.json / .md
   fi
 }
 mkdir -p "$out"/{cbtrl,btrl,bt_penalty,standard}

@@ -22,9 +22,7 @@ sed "s|prior_dataset: .*|prior_dataset: $out/btrl/seed1/feasibility/transitions.
 sed -i "s|^tree: trees/|tree: $PWD/trees/|" "$out/cbtrl.yaml"
 "$cli" train "$out/cbtrl.yaml" --seed 1 --out "$out/cbtrl/seed1" --quiet > "$out/cbtrl/seed1.log" 2>&1 &
 for m in btrl bt_penalty; do
-  cp "$out/$m/seed1/eval.json" "$out/$m/seed1/eval_plain.json"
-  "$cli" eval "$out/$m/seed1" --episodes "$episodes" --with-pc >> "$out/$m/seed1.log" 2>&1
-  cp "$out/$m/seed1/eval_plain.json" "$out/$m/seed1/eval.json"
+  "$cli" eval "$out/$m/seed1" --episodes "$episodes" --with-pc >> "$out/$m/seed1.log" 2>&1   # eval_with_pc.json / .md
 done
 wait
 "$cli" summarize "$out" > "$out/summary.md"

@@ -91,12 +91,10 @@ int runEval(const EvalCommandOptions& options, std::ostream& out, std::ostream& 
     const std::string md = training::toMarkdown(r);
     out << md;
     const std::string json = training::toJson(r).dump(2) + "\n";
-    training::writeFileAtomically(dir / "eval.json", json);
-    training::writeFileAtomically(dir / "eval.md", md);
-    if (options.with_pc) {
-      training::writeFileAtomically(dir / "eval_with_pc.json", json);
-      training::writeFileAtomically(dir / "eval_with_pc.md", md);
-    }
+    // "w. pc" is another evaluation of the same run: it never replaces the plain one.
+    const std::string stem = options.with_pc ? "eval_with_pc" : "eval";
+    training::writeFileAtomically(dir / (stem + ".json"), json);
+    training::writeFileAtomically(dir / (stem + ".md"), md);
     if (config.env == "goal_reach_2d") {
       training::writeTrajectories(dir / "plots" / (options.with_pc ? "eval_trajectories_with_pc.png" : "eval_trajectories.png"),
                                   r, r.method + (options.with_pc ? " W. PC" : "") + ": EVALUATION TRAJECTORIES");

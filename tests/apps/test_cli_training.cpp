@@ -114,9 +114,11 @@ TEST_F(CliTraining, TrainWritesACompleteRunDirectoryAndEvalReproducesIt) {
   const auto table = runCommand(kCli + " summarize " + (dir / "table").string());
   ASSERT_EQ(table.exit_code, 0) << table.err;
   EXPECT_NE(table.out.find("| cbtrl | 1 | "), std::string::npos) << table.out;
+  const std::string plain = slurp(run / "eval.json");
   const auto pc = runCommand(kCli + " eval " + run.string() + " --episodes 10 --with-pc");
   ASSERT_EQ(pc.exit_code, 0) << pc.err;
   EXPECT_EQ(json::parse(slurp(run / "eval_with_pc.json"))["with_pc"], true);
+  EXPECT_EQ(slurp(run / "eval.json"), plain) << "the plain evaluation is kept";
   EXPECT_NE(pc.out.find("cbtrl w. pc"), std::string::npos);
 }
 
