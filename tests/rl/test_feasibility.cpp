@@ -123,6 +123,64 @@ TEST(FeasibilityEstimator, AStepOutOfTheSetGetsItsTargetWhateverTheNetworkSaysTh
   }
 }
 
+TEST(FeasibilityEstimator, AFactoredHeadSumsOneOutputPerFactorLevel) {
+  FeasibilityConfig config;
+  config.hidden = {8};
+  config.action_factors = {5, 3, 2};  // a = a0 + 5 (a1 + 3 a2)
+  FeasibilityEstimator q(2, 30, config, 7);
+  EXPECT_EQ(q.actions(), 30);
+  EXPECT_EQ(q.network().outputs(), 10);
+  const std::vector<float> x{0.3f, -0.7f};
+  std::vector<float> values(30);
+  q.qValues(x, values);
+  nn::MlpCache cache;
+  const nn::Matrix head = q.network().forward(Eigen::Map<const nn::Matrix>(x.data(), 2, 1), cache);
+  for (int a = 0; a < 30; ++a) {
+    EXPECT_NEAR(values[a], head(a % 5, 0) + head(5 + (a / 5) % 3, 0) + head(8 + a / 15, 0), 1e-5f) << a;
+  }
+  nn::Matrix batch(2, 2), out;
+  batch << 0.3f, 0.1f, -0.7f, 0.2f;
+  q.qValues(batch, out);
+  ASSERT_EQ(out.rows(), 30);
+  for (int a = 0; a < 30; ++a) EXPECT_FLOAT_EQ(out(a, 0), values[a]);
+  config.action_factors = {5, 5};
+  EXPECT_THROW(FeasibilityEstimator(2, 30, config, 7), std::invalid_argument) << "25 is not 30";
+}
+
+TEST(FeasibilityEstimator, AFactoredHeadLearnsTheSlopeWorldWithADropFactor) {
+  // SlopeWorld's three moves times a second factor: keep (1) or drop (0) what is
+  // carried; a drop is a violation (the unsafe cell) whatever the move.
+  const auto truth = exactFeasible();
+  const auto next = [](int s, int a) { return a / 3 == 0 ? SlopeWorld::kUnsafe : SlopeWorld::next(s, a % 3); };
+  FeasibilityDataset data(SlopeWorld::kCells);
+  for (int s = 0; s < SlopeWorld::kCells; ++s) {
+    for (int a = 0; a < 6; ++a) {
+      const int n = next(s, a);
+      data.add(SlopeWorld::observation(s), a, SlopeWorld::observation(n), SlopeWorld::label(s), SlopeWorld::label(n), false);
+    }
+  }
+  FeasibilityConfig config;
+  config.hidden = {32, 32};
+  config.learning_rate = 3e-3f;
+  config.batch_size = 60;
+  config.gamma_start = 0.9f;
+  config.gamma_end = 0.99f;
+  config.anneal_updates = 2000;
+  config.target_update_interval = 50;
+  config.action_factors = {3, 2};
+  FeasibilityEstimator q(SlopeWorld::kCells, 6, config, 5);
+  std::mt19937_64 rng(2);
+  q.train(data, 3000, rng);
+  std::vector<float> values(6);
+  for (int s = 0; s < SlopeWorld::kCells; ++s) {
+    q.qValues(SlopeWorld::observation(s), values);
+    for (int a = 0; a < 6; ++a) {
+      const bool feasible = a / 3 == 1 && truth[s][a % 3];
+      EXPECT_EQ(values[a] >= 0, feasible) << "cell " << s << " action " << a << " Q = " << values[a];
+    }
+  }
+}
+
 TEST(FeasibilityEstimator, TerminalNextStatesAreAbsorbingWithTheirOwnLabel) {
   // One state, two actions: 0 ends in a terminal success (label +1), 1 in a
   // terminal failure (label -1). Targets: (1-g)*1 + g*min(1, +-1).

@@ -197,6 +197,7 @@ TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& so
   f.get("max_grad_norm", c.feasibility.estimator.max_grad_norm);
   f.get("boundary_fraction", c.feasibility.estimator.boundary_fraction);
   f.get("double_q", c.feasibility.estimator.double_q);
+  f.get("action_factors", c.feasibility.estimator.action_factors);
   f.get("pretrain_updates", c.feasibility.pretrain_updates);
   f.get("updates_per_collect", c.feasibility.updates_per_collect);
   f.get("threshold", c.feasibility.threshold);
@@ -290,7 +291,8 @@ std::string toYaml(const TrainConfig& c) {
       << "target_update_interval" << YAML::Value << f.estimator.target_update_interval << YAML::Key
       << "max_grad_norm" << YAML::Value << f.estimator.max_grad_norm << YAML::Key << "boundary_fraction"
       << YAML::Value << f.estimator.boundary_fraction << YAML::Key << "double_q" << YAML::Value
-      << f.estimator.double_q << YAML::Key << "pretrain_updates"
+      << f.estimator.double_q << YAML::Key << "action_factors" << YAML::Value << YAML::Flow
+      << f.estimator.action_factors << YAML::Key << "pretrain_updates"
       << YAML::Value << f.pretrain_updates << YAML::Key << "updates_per_collect" << YAML::Value
       << f.updates_per_collect << YAML::Key << "threshold" << YAML::Value << f.threshold << YAML::Key
       << "save_dataset" << YAML::Value << f.save_dataset << YAML::Key << "prior_dataset" << YAML::Value

@@ -37,13 +37,70 @@ std::span<const float> FeasibilityDataset::nextObservation(int i) const {
   return {next_x_.data() + static_cast<std::size_t>(i) * observations_, static_cast<std::size_t>(observations_)};
 }
 
+namespace {
+
+int headOutputs(int actions, const std::vector<int>& factors) {
+  if (factors.empty()) return actions;
+  long product = 1;
+  int sum = 0;
+  for (const int n : factors) {
+    if (n < 2) throw std::invalid_argument("FeasibilityConfig::action_factors: every factor must be at least 2");
+    product *= n;
+    sum += n;
+  }
+  if (product != actions) {
+    throw std::invalid_argument("FeasibilityConfig::action_factors: their product is " + std::to_string(product) +
+                                ", the environment has " + std::to_string(actions) + " actions");
+  }
+  return sum;
+}
+
+}  // namespace
+
 FeasibilityEstimator::FeasibilityEstimator(int observations, int actions, const FeasibilityConfig& config,
                                            std::uint64_t seed)
     : config_(config),
-      network_(nn::mlpSpec(observations, config.hidden, actions, config.activation, 1.0f), seed),
+      actions_(actions),
+      network_(nn::mlpSpec(observations, config.hidden, headOutputs(actions, config.action_factors), config.activation,
+                           1.0f),
+               seed),
       target_(network_),
       adam_(network_.parameters().size(),
-            nn::AdamConfig{config.learning_rate, 0.9f, 0.999f, 1e-8f, config.max_grad_norm}) {}
+            nn::AdamConfig{config.learning_rate, 0.9f, 0.999f, 1e-8f, config.max_grad_norm}) {
+  int offset = 0;
+  for (const int n : config_.action_factors) {
+    factor_offsets_.push_back(offset);
+    offset += n;
+  }
+}
+
+float FeasibilityEstimator::factoredValue(const nn::Matrix& outputs, int a, int j) const {
+  float v = 0;
+  for (std::size_t d = 0; d < config_.action_factors.size(); ++d) {
+    const int n = config_.action_factors[d];
+    v += outputs(factor_offsets_[d] + a % n, j);
+    a /= n;
+  }
+  return v;
+}
+
+void FeasibilityEstimator::expand(const nn::Matrix& outputs, int j, std::span<float> q) const {
+  if (config_.action_factors.empty()) {
+    for (int a = 0; a < actions_; ++a) q[a] = outputs(a, j);
+    return;
+  }
+  // Mixed radix, first factor fastest: fill by doubling up one factor at a time.
+  std::size_t filled = 1;
+  q[0] = 0;
+  for (std::size_t d = 0; d < config_.action_factors.size(); ++d) {
+    const int n = config_.action_factors[d];
+    for (int k = n - 1; k >= 0; --k) {
+      const float v = outputs(factor_offsets_[d] + k, j);
+      for (std::size_t i = 0; i < filled; ++i) q[k * filled + i] = q[i] + v;
+    }
+    filled *= static_cast<std::size_t>(n);
+  }
+}
 
 float FeasibilityEstimator::gamma() const {
   const float progress =
@@ -79,29 +136,48 @@ FeasibilityStats FeasibilityEstimator::train(const FeasibilityDataset& data, int
     const nn::Matrix& q = network_.forward(x_, cache_);
     const nn::Matrix& q_next = target_.forward(next_x_, target_cache_);
     const nn::Matrix* q_next_online = config_.double_q ? &network_.forward(next_x_, online_next_cache_) : nullptr;
-    d_q_.setZero(actions(), b);
+    const bool factored = !config_.action_factors.empty();
+    d_q_.setZero(network_.outputs(), b);
     float loss = 0;
     for (int j = 0; j < b; ++j) {
       const int i = idx[j];
       const float l = static_cast<float>(data.label(i));
+      // max_u' Q(x', u'): per factor when the head is factored (the sum's max is the
+      // sum of the maxes); double-Q picks with the online network, values with the target.
+      float v_bootstrap = 0;
+      const auto best = [&](Eigen::Index from, Eigen::Index n) {
+        Eigen::Index k = 0;
+        if (q_next_online) {
+          q_next_online->col(j).segment(from, n).maxCoeff(&k);
+        } else {
+          q_next.col(j).segment(from, n).maxCoeff(&k);
+        }
+        return q_next(from + k, j);
+      };
+      if (factored) {
+        for (std::size_t d = 0; d < config_.action_factors.size(); ++d) v_bootstrap += best(factor_offsets_[d], config_.action_factors[d]);
+      } else {
+        v_bootstrap = best(0, actions());
+      }
       // A terminal x' is absorbing: its value is the fixed point of the target, its label.
       // Otherwise the bootstrap is capped by x''s own label: the exact V satisfies
       // V(x') <= l(x'), so a step out of C gets its target -1 + 2(1 - gamma) at once
       // instead of the network's (smooth, too high) guess just past the boundary.
       const float next_label = static_cast<float>(data.nextLabel(i));
-      float v_bootstrap = 0;
-      if (q_next_online) {
-        Eigen::Index best = 0;
-        q_next_online->col(j).maxCoeff(&best);
-        v_bootstrap = q_next(best, j);
-      } else {
-        v_bootstrap = q_next.col(j).maxCoeff();
-      }
       const float v_next = data.terminal(i) ? next_label : std::min(next_label, v_bootstrap);
       const float y = (1 - g) * l + g * std::min(l, v_next);
-      const float diff = q(data.action(i), j) - y;
+      const int a = data.action(i);
+      const float diff = (factored ? factoredValue(q, a, j) : q(a, j)) - y;
       loss += diff * diff;
-      d_q_(data.action(i), j) = 2 * diff / static_cast<float>(b);
+      if (factored) {
+        int rest = a;
+        for (std::size_t d = 0; d < config_.action_factors.size(); ++d) {
+          d_q_(factor_offsets_[d] + rest % config_.action_factors[d], j) = 2 * diff / static_cast<float>(b);
+          rest /= config_.action_factors[d];
+        }
+      } else {
+        d_q_(a, j) = 2 * diff / static_cast<float>(b);
+      }
     }
     network_.zeroGradients();
     network_.backward(cache_, d_q_);
@@ -119,7 +195,13 @@ FeasibilityStats FeasibilityEstimator::train(const FeasibilityDataset& data, int
 }
 
 void FeasibilityEstimator::qValues(const nn::ConstMatrixRef& x, nn::Matrix& out) const {
-  out = network_.forward(x, query_cache_);
+  const nn::Matrix& head = network_.forward(x, query_cache_);
+  if (config_.action_factors.empty()) {
+    out = head;
+    return;
+  }
+  out.resize(actions_, head.cols());
+  for (Eigen::Index j = 0; j < head.cols(); ++j) expand(head, static_cast<int>(j), {out.col(j).data(), static_cast<std::size_t>(actions_)});
 }
 
 void FeasibilityEstimator::qValues(std::span<const float> x, std::span<float> out) const {
@@ -127,8 +209,7 @@ void FeasibilityEstimator::qValues(std::span<const float> x, std::span<float> ou
     throw std::invalid_argument("FeasibilityEstimator::qValues: wrong observation or output size");
   }
   const Eigen::Map<const nn::Matrix> in(x.data(), observations(), 1);
-  const nn::Matrix& q = network_.forward(in, query_cache_);
-  std::copy(q.data(), q.data() + actions(), out.begin());
+  expand(network_.forward(in, query_cache_), 0, out);
 }
 
 }  // namespace cbtrl::rl

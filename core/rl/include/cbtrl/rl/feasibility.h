@@ -37,6 +37,13 @@ struct FeasibilityConfig {
   /// outputs is biased upwards, and along a long doomed chain (the slope) the bias
   /// adds up to "feasible".
   bool double_q = true;
+  /// Factored head (action branching, Tavakoli et al. 2018) for a mixed-radix
+  /// action space: a = a_0 + n_0 (a_1 + n_1 (a_2 + ...)). The network has one
+  /// output per level of each factor and Q(x, a) = sum_d Q_d(x, a_d), so each output
+  /// learns from every sample that used its level (1/n_d of the data) instead of
+  /// those of one action out of prod n_d; max_a Q = sum_d max Q_d. Empty: one output
+  /// per action. The product must be the number of actions.
+  std::vector<int> action_factors = {};
 };
 
 /// Transitions for one constraint, stored column-wise. Labels are those of the
@@ -80,7 +87,7 @@ class FeasibilityEstimator {
   FeasibilityEstimator(int observations, int actions, const FeasibilityConfig& config, std::uint64_t seed);
 
   int observations() const { return network_.inputs(); }
-  int actions() const { return network_.outputs(); }
+  int actions() const { return actions_; }
   nn::Mlp& network() { return network_; }
   const nn::Mlp& network() const { return network_; }
   const FeasibilityConfig& config() const { return config_; }
@@ -98,7 +105,14 @@ class FeasibilityEstimator {
   void qValues(std::span<const float> x, std::span<float> out) const;
 
  private:
+  /// Q(x, .) of every action from the network outputs (factored or not), column j.
+  void expand(const nn::Matrix& outputs, int j, std::span<float> q) const;
+  /// Sum of the factor outputs of action a (factored head), column j.
+  float factoredValue(const nn::Matrix& outputs, int a, int j) const;
+
   FeasibilityConfig config_;
+  int actions_;
+  std::vector<int> factor_offsets_;  ///< first output of each factor (factored head)
   nn::Mlp network_, target_;
   nn::Adam adam_;
   long updates_ = 0;
