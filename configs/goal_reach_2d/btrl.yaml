@@ -12,7 +12,7 @@ stages:
   - {controller: Safety, setup: Safety, under_tree: false, steps: 100000}
   - {controller: Goal, setup: task, under_tree: true, steps: 200000}
 dqn:                           # Stable-Baselines3 defaults but the learning rate, buffer and target interval
-  learning_rate: 1.0e-3
+  learning_rate: 3.0e-4
   buffer_size: 100000
   target_update_interval: 1000
   hidden: [64, 64]
