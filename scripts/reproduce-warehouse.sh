@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Reproduces docs/results/warehouse: BTRL and BT-Penalty (two at a time), then
 # CBTRL, whose first estimator is trained on BTRL's saved dataset, and the
-# "w. pc" evaluations of BTRL and BT-Penalty. Seed 1; about 45 minutes here.
+# "w. pc" evaluations of BTRL and BT-Penalty. Seed 1; about 10 minutes here.
 # Usage: bash scripts/reproduce-warehouse.sh [OUT=runs/warehouse] [EPISODES=100]
 set -euo pipefail
 cd "$(dirname "$0")/.."

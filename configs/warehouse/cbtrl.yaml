@@ -27,11 +27,12 @@ ppo:
   hidden: [256, 256]
 feasibility:
   hidden: [128, 128]
-  pretrain_updates: 2000
-  updates_per_collect: 4
+  action_factors: [5, 5, 5, 5, 5, 2]   # wheels, pitch, yaw, extension, suction: one output per level (docs/learning.md)
+  pretrain_updates: 20000        # 200 target copies: a value has to travel back along a whole episode
+  updates_per_collect: 20
   gamma_start: 0.9
   gamma_end: 0.99
-  anneal_updates: 2000
+  anneal_updates: 20000
   target_update_interval: 100
   threshold: 0.0
   prior_dataset: runs/warehouse/btrl/seed1/feasibility/transitions.log
