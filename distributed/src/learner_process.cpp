@@ -64,7 +64,7 @@ int runLearner(const ProcessOptions& o) {
 
     training::StageSummary ss;
     ss.controller = stage.controller;
-    recorder.beginStage(stage.controller);
+    recorder.beginStage(training::stageName(config, si));
     const bool evaluates = stage.under_tree || run.config.method == training::Method::Standard;
     training::EpisodeTotals reported;  // the actors' totals of this stage at the last record
     long next_eval = config.eval_every;

@@ -31,11 +31,12 @@ EpisodeTotals EpisodeTotals::of(const std::vector<actors::EpisodeRecord>& episod
   return t;
 }
 
-void RunRecorder::beginStage(const std::string& controller) { curves_.push_back({controller, {}}); }
+void RunRecorder::beginStage(const std::string& name) { curves_.push_back({name, {}}); }
 
 void RunRecorder::record(const StepRecord& step) {
   const std::string& controller = config_.stages.at(step.stage).controller;
-  if (curves_.empty() || curves_.back().controller != controller) beginStage(controller);
+  const std::string name = stageName(config_, step.stage);
+  if (curves_.empty() || curves_.back().controller != name) beginStage(name);
   const long n = step.episodes.episodes;
   const double ret = step.episodes.return_sum, successes = static_cast<double>(step.episodes.successes);
   const long fallbacks = step.episodes.mask_fallbacks;

@@ -225,6 +225,13 @@ TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& so
   return c;
 }
 
+std::string stageName(const TrainConfig& config, std::size_t stage) {
+  const StageConfig& sc = config.stages.at(stage);
+  int stages_of = 0;
+  for (const auto& s : config.stages) stages_of += s.controller == sc.controller;
+  return stages_of > 1 ? sc.controller + "/" + (sc.node.empty() ? sc.setup : sc.node) : sc.controller;
+}
+
 TrainConfig loadTrainConfig(const std::filesystem::path& path) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error(path.string() + ": cannot read the config");

@@ -29,14 +29,10 @@ nlohmann::json TrainSummary::toJson(const TrainConfig& config) const {
                           {"torn_bytes", prior.torn_bytes}};
   }
   nlohmann::ordered_json controllers = nlohmann::ordered_json::object();
-  std::map<std::string, int> stages_of;
-  for (const auto& s : config.stages) ++stages_of[s.controller];
   for (std::size_t i = 0; i < stages.size(); ++i) {
     const StageSummary& s = stages[i];
     // A controller trained in several stages (the warehouse's Move) gets a key per stage.
-    const StageConfig& sc = config.stages.at(i);
-    const std::string key = stages_of[s.controller] > 1 ? s.controller + "/" + (sc.node.empty() ? sc.setup : sc.node) : s.controller;
-    controllers[key] = {{"controller_steps", s.controller_steps},
+    controllers[stageName(config, i)] = {{"controller_steps", s.controller_steps},
                                  {"env_steps", s.env_steps},
                                  {"violations", s.violations},
                                  {"steps_to_target", s.steps_to_target},
@@ -103,7 +99,7 @@ TrainSummary Trainer::run() {
 
     StageSummary ss;
     ss.controller = stage.controller;
-    recorder.beginStage(stage.controller);
+    recorder.beginStage(stageName(config_, si));
     const bool evaluates = ac.under_tree || config_.method == Method::Standard;  // dedicated set-ups are not the task
     long next_eval = config_.eval_every;
     double last_eval = -1;

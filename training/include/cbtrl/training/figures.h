@@ -19,7 +19,7 @@ struct CurvePoint {
 };
 
 struct StageCurve {
-  std::string controller;
+  std::string controller;  ///< the stage's name (stageName): the legend
   std::vector<CurvePoint> points;
 };
 

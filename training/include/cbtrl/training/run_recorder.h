@@ -45,7 +45,8 @@ class RunRecorder {
   const std::filesystem::path& runDir() const { return run_dir_; }
   double elapsedSeconds() const;
 
-  void beginStage(const std::string& controller);
+  /// A new learning curve, named by stageName (controller, or controller/node).
+  void beginStage(const std::string& name);
   void record(const StepRecord& step);
   void endStage(const StageSummary& stage);
 
