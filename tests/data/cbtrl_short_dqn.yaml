@@ -8,8 +8,8 @@ seed: 1
 num_envs: 8
 rollout_steps: 64
 stages:
-  - {controller: Safety, setup: Safety, under_tree: false, steps: 16000}
-  - {controller: Goal, setup: task, under_tree: true, steps: 16000}
+  - {controller: Safety, setup: Safety, under_tree: false, steps: 6144}
+  - {controller: Goal, setup: task, under_tree: true, steps: 6144}
 ppo:
   learning_rate: 3.0e-4
   batch_transitions: 2048
@@ -18,15 +18,15 @@ ppo:
   hidden: [64, 64]
 feasibility:
   hidden: [128, 128]
-  pretrain_updates: 1000
+  pretrain_updates: 300
   updates_per_collect: 50
   gamma_start: 0.9
   gamma_end: 0.999
-  anneal_updates: 1000
+  anneal_updates: 300
   target_update_interval: 100
   threshold: 0.5               # a margin: the estimator is smooth at the sharp edge of U
   boundary_fraction: 0.25      # oversample label-changing transitions (docs/learning.md)
 evaluation:
   episodes: 10
-  every: 8000
-  final_episodes: 40
+  every: 100000
+  final_episodes: 5

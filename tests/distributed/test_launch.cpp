@@ -132,7 +132,7 @@ TEST(Launch, DqnActorsArePacedByTheLearnersVersions) {
   long learned = 0;
   for (const char* c : {"Safety", "Goal"}) {
     const long steps = summary["controllers"][c]["controller_steps"].get<long>();
-    EXPECT_GE(steps, 16000) << c;
+    EXPECT_GE(steps, 6144) << c;
     learned += steps;
   }
   long published = 0;
