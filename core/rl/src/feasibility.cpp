@@ -67,17 +67,18 @@ FeasibilityEstimator::FeasibilityEstimator(int observations, int actions, const 
       target_(network_),
       adam_(network_.parameters().size(),
             nn::AdamConfig{config.learning_rate, 0.9f, 0.999f, 1e-8f, config.max_grad_norm}) {
+  factors_ = config_.action_factors.empty() ? std::vector<int>{actions} : config_.action_factors;
   int offset = 0;
-  for (const int n : config_.action_factors) {
+  for (const int n : factors_) {
     factor_offsets_.push_back(offset);
     offset += n;
   }
 }
 
-float FeasibilityEstimator::factoredValue(const nn::Matrix& outputs, int a, int j) const {
+float FeasibilityEstimator::value(const nn::Matrix& outputs, int a, int j) const {
   float v = 0;
-  for (std::size_t d = 0; d < config_.action_factors.size(); ++d) {
-    const int n = config_.action_factors[d];
+  for (std::size_t d = 0; d < factors_.size(); ++d) {
+    const int n = factors_[d];
     v += outputs(factor_offsets_[d] + a % n, j);
     a /= n;
   }
@@ -85,15 +86,11 @@ float FeasibilityEstimator::factoredValue(const nn::Matrix& outputs, int a, int 
 }
 
 void FeasibilityEstimator::expand(const nn::Matrix& outputs, int j, std::span<float> q) const {
-  if (config_.action_factors.empty()) {
-    for (int a = 0; a < actions_; ++a) q[a] = outputs(a, j);
-    return;
-  }
-  // Mixed radix, first factor fastest: fill by doubling up one factor at a time.
+  // Mixed radix, first factor fastest: fill by multiplying up one factor at a time.
   std::size_t filled = 1;
   q[0] = 0;
-  for (std::size_t d = 0; d < config_.action_factors.size(); ++d) {
-    const int n = config_.action_factors[d];
+  for (std::size_t d = 0; d < factors_.size(); ++d) {
+    const int n = factors_[d];
     for (int k = n - 1; k >= 0; --k) {
       const float v = outputs(factor_offsets_[d] + k, j);
       for (std::size_t i = 0; i < filled; ++i) q[k * filled + i] = q[i] + v;
@@ -136,28 +133,18 @@ FeasibilityStats FeasibilityEstimator::train(const FeasibilityDataset& data, int
     const nn::Matrix& q = network_.forward(x_, cache_);
     const nn::Matrix& q_next = target_.forward(next_x_, target_cache_);
     const nn::Matrix* q_next_online = config_.double_q ? &network_.forward(next_x_, online_next_cache_) : nullptr;
-    const bool factored = !config_.action_factors.empty();
     d_q_.setZero(network_.outputs(), b);
     float loss = 0;
     for (int j = 0; j < b; ++j) {
       const int i = idx[j];
       const float l = static_cast<float>(data.label(i));
-      // max_u' Q(x', u'): per factor when the head is factored (the sum's max is the
-      // sum of the maxes); double-Q picks with the online network, values with the target.
+      // max_u' Q(x', u'), factor by factor (the sum's max is the sum of the maxes);
+      // double-Q picks with the online network and values with the target.
       float v_bootstrap = 0;
-      const auto best = [&](Eigen::Index from, Eigen::Index n) {
+      for (std::size_t d = 0; d < factors_.size(); ++d) {
         Eigen::Index k = 0;
-        if (q_next_online) {
-          q_next_online->col(j).segment(from, n).maxCoeff(&k);
-        } else {
-          q_next.col(j).segment(from, n).maxCoeff(&k);
-        }
-        return q_next(from + k, j);
-      };
-      if (factored) {
-        for (std::size_t d = 0; d < config_.action_factors.size(); ++d) v_bootstrap += best(factor_offsets_[d], config_.action_factors[d]);
-      } else {
-        v_bootstrap = best(0, actions());
+        (q_next_online ? *q_next_online : q_next).col(j).segment(factor_offsets_[d], factors_[d]).maxCoeff(&k);
+        v_bootstrap += q_next(factor_offsets_[d] + k, j);
       }
       // A terminal x' is absorbing: its value is the fixed point of the target, its label.
       // Otherwise the bootstrap is capped by x''s own label: the exact V satisfies
@@ -167,16 +154,12 @@ FeasibilityStats FeasibilityEstimator::train(const FeasibilityDataset& data, int
       const float v_next = data.terminal(i) ? next_label : std::min(next_label, v_bootstrap);
       const float y = (1 - g) * l + g * std::min(l, v_next);
       const int a = data.action(i);
-      const float diff = (factored ? factoredValue(q, a, j) : q(a, j)) - y;
+      const float diff = value(q, a, j) - y;
       loss += diff * diff;
-      if (factored) {
-        int rest = a;
-        for (std::size_t d = 0; d < config_.action_factors.size(); ++d) {
-          d_q_(factor_offsets_[d] + rest % config_.action_factors[d], j) = 2 * diff / static_cast<float>(b);
-          rest /= config_.action_factors[d];
-        }
-      } else {
-        d_q_(a, j) = 2 * diff / static_cast<float>(b);
+      int rest = a;  // the gradient reaches one output per factor
+      for (std::size_t d = 0; d < factors_.size(); ++d) {
+        d_q_(factor_offsets_[d] + rest % factors_[d], j) = 2 * diff / static_cast<float>(b);
+        rest /= factors_[d];
       }
     }
     network_.zeroGradients();
@@ -196,10 +179,6 @@ FeasibilityStats FeasibilityEstimator::train(const FeasibilityDataset& data, int
 
 void FeasibilityEstimator::qValues(const nn::ConstMatrixRef& x, nn::Matrix& out) const {
   const nn::Matrix& head = network_.forward(x, query_cache_);
-  if (config_.action_factors.empty()) {
-    out = head;
-    return;
-  }
   out.resize(actions_, head.cols());
   for (Eigen::Index j = 0; j < head.cols(); ++j) expand(head, static_cast<int>(j), {out.col(j).data(), static_cast<std::size_t>(actions_)});
 }

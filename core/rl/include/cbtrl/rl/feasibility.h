@@ -105,14 +105,17 @@ class FeasibilityEstimator {
   void qValues(std::span<const float> x, std::span<float> out) const;
 
  private:
-  /// Q(x, .) of every action from the network outputs (factored or not), column j.
+  /// Q(x, .) of every action from the network outputs, column j.
   void expand(const nn::Matrix& outputs, int j, std::span<float> q) const;
-  /// Sum of the factor outputs of action a (factored head), column j.
-  float factoredValue(const nn::Matrix& outputs, int a, int j) const;
+  /// Q(x, a): the sum of its factors' outputs, column j.
+  float value(const nn::Matrix& outputs, int a, int j) const;
 
   FeasibilityConfig config_;
   int actions_;
-  std::vector<int> factor_offsets_;  ///< first output of each factor (factored head)
+  /// The head's factors: config.action_factors, or one factor of all actions (one
+  /// output per action), so that both heads share every code path.
+  std::vector<int> factors_;
+  std::vector<int> factor_offsets_;  ///< first output of each factor
   nn::Mlp network_, target_;
   nn::Adam adam_;
   long updates_ = 0;
