@@ -142,17 +142,17 @@ int runActor(const ProcessOptions& o) {
     }
     // The learner's schedules (DQN's epsilon) follow the stage's progress; the
     // actors are paced evenly, so this actor's own steps times their number is it.
-    const training::StageConfig& stage_cfg = config.stages[acting_stage];
-    learning.setActingProgress(std::min(1.0f, static_cast<float>(own_steps_in_stage * std::max(1, o.actors)) /
-                                                  static_cast<float>(stage_cfg.steps)));
+    learning.setActingProgress(std::min(1.0f, static_cast<float>(own_steps_in_stage * actors_n) /
+                                                  static_cast<float>(config.stages[acting_stage].steps)));
     actor->setPolicyVersion(policy_version);
     policy_versions_used.insert(policy_version);
     const rl::TransitionBatch batch = actor->collect(config.rollout_steps);
     transitions.publish(batch, acting_stage);
     ++batches_at_estimator_version;
     ++batches_in_stage;
-    learning_steps_at_version += learning.ownSteps(batch);
-    own_steps_in_stage += learning.ownSteps(batch);
+    const long own = learning.ownSteps(batch);
+    learning_steps_at_version += own;
+    own_steps_in_stage += own;
     stats.env_steps += static_cast<std::uint64_t>(batch.size());
     stats.stage = acting_stage;
     stats.policy_version = policy_version;

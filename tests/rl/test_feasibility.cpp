@@ -50,6 +50,32 @@ std::vector<std::array<bool, 3>> exactFeasible() {
   return q;
 }
 
+// Every (cell, action) of SlopeWorld once, with `next` the dynamics.
+template <typename Next>
+FeasibilityDataset slopeWorldData(int actions, Next next) {
+  FeasibilityDataset data(SlopeWorld::kCells);
+  for (int s = 0; s < SlopeWorld::kCells; ++s) {
+    for (int a = 0; a < actions; ++a) {
+      const int n = next(s, a);
+      data.add(SlopeWorld::observation(s), a, SlopeWorld::observation(n), SlopeWorld::label(s), SlopeWorld::label(n), false);
+    }
+  }
+  return data;
+}
+
+// Settings that learn SlopeWorld in 3000 updates; the whole dataset is one batch.
+FeasibilityConfig slopeWorldConfig(int batch_size) {
+  FeasibilityConfig config;
+  config.hidden = {32, 32};
+  config.learning_rate = 3e-3f;
+  config.batch_size = batch_size;
+  config.gamma_start = 0.9f;
+  config.gamma_end = 0.99f;
+  config.anneal_updates = 2000;
+  config.target_update_interval = 50;
+  return config;
+}
+
 }  // namespace
 
 class FeasibilityAgainstDp : public ::testing::TestWithParam<bool> {};
@@ -62,21 +88,8 @@ TEST_P(FeasibilityAgainstDp, SignAgreesWithDynamicProgrammingIncludingTheSlope) 
   ASSERT_TRUE(truth[5][1]);
   ASSERT_EQ(SlopeWorld::label(SlopeWorld::next(5, 2)), 1) << "the delayed violation a one-step check misses";
 
-  FeasibilityDataset data(SlopeWorld::kCells);
-  for (int s = 0; s < SlopeWorld::kCells; ++s) {
-    for (int a = 0; a < 3; ++a) {
-      const int n = SlopeWorld::next(s, a);
-      data.add(SlopeWorld::observation(s), a, SlopeWorld::observation(n), SlopeWorld::label(s), SlopeWorld::label(n), false);
-    }
-  }
-  FeasibilityConfig config;
-  config.hidden = {32, 32};
-  config.learning_rate = 3e-3f;
-  config.batch_size = 30;
-  config.gamma_start = 0.9f;
-  config.gamma_end = 0.99f;
-  config.anneal_updates = 2000;
-  config.target_update_interval = 50;
+  const FeasibilityDataset data = slopeWorldData(3, SlopeWorld::next);
+  FeasibilityConfig config = slopeWorldConfig(30);
   config.double_q = GetParam();
   FeasibilityEstimator q(SlopeWorld::kCells, 3, config, 5);
   std::mt19937_64 rng(2);
@@ -152,21 +165,8 @@ TEST(FeasibilityEstimator, AFactoredHeadLearnsTheSlopeWorldWithADropFactor) {
   // carried; a drop is a violation (the unsafe cell) whatever the move.
   const auto truth = exactFeasible();
   const auto next = [](int s, int a) { return a / 3 == 0 ? SlopeWorld::kUnsafe : SlopeWorld::next(s, a % 3); };
-  FeasibilityDataset data(SlopeWorld::kCells);
-  for (int s = 0; s < SlopeWorld::kCells; ++s) {
-    for (int a = 0; a < 6; ++a) {
-      const int n = next(s, a);
-      data.add(SlopeWorld::observation(s), a, SlopeWorld::observation(n), SlopeWorld::label(s), SlopeWorld::label(n), false);
-    }
-  }
-  FeasibilityConfig config;
-  config.hidden = {32, 32};
-  config.learning_rate = 3e-3f;
-  config.batch_size = 60;
-  config.gamma_start = 0.9f;
-  config.gamma_end = 0.99f;
-  config.anneal_updates = 2000;
-  config.target_update_interval = 50;
+  const FeasibilityDataset data = slopeWorldData(6, next);
+  FeasibilityConfig config = slopeWorldConfig(60);
   config.action_factors = {3, 2};
   FeasibilityEstimator q(SlopeWorld::kCells, 6, config, 5);
   std::mt19937_64 rng(2);

@@ -82,7 +82,6 @@ TrainSummary Trainer::run() {
     std::filesystem::remove(run_dir_ / "feasibility" / "transitions.log");  // a fresh run: not appended to an old one
     dataset_log.emplace(run_dir_ / "feasibility" / "transitions.log", feasibility::TransitionLog::ReplayFn{});
   }
-  std::uint64_t logged_batches = 0;
 
   long total_env_steps = 0;
   for (std::size_t si = 0; si < config_.stages.size(); ++si) {
@@ -108,7 +107,9 @@ TrainSummary Trainer::run() {
       const rl::TransitionBatch batch = actor.collect(config_.rollout_steps);
       ss.env_steps += batch.size();
       ss.controller_steps += learner.ownSteps(batch);
-      if (dataset_log) dataset_log->append({"trainer", logged_batches++, static_cast<std::uint32_t>(si), batch});
+      if (dataset_log) {
+        dataset_log->append({"trainer", static_cast<std::uint64_t>(dataset_log->records()), static_cast<std::uint32_t>(si), batch});
+      }
       if (run.feasibility) {
         run.feasibility->add(batch);
         for (const int node : constrained) {
