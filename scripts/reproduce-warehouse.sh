@@ -1,12 +1,12 @@
 #!/usr/bin/env bash
 # Reproduces docs/results/warehouse: BTRL and BT-Penalty (two at a time), then
 # CBTRL, whose first estimator is trained on BTRL's saved dataset, and the
-# "w. pc" evaluations of BTRL and BT-Penalty. Seed 1; about 10 minutes here.
-# Usage: bash scripts/reproduce-warehouse.sh [OUT=runs/warehouse] [EPISODES=100]
+# "w. pc" evaluations of BTRL and BT-Penalty. Seed 1; about 35 minutes here (the 1000-episode evaluations are most of it).
+# Usage: bash scripts/reproduce-warehouse.sh [OUT=runs/warehouse] [EPISODES=1000]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-runs/warehouse}
-episodes=${2:-100}
+episodes=${2:-1000}
 cli=./build/apps/cbtrl
 [[ -x $cli ]] || { cmake -S . -B build -G Ninja >/dev/null && cmake --build build --target cbtrl; }
 mkdir -p "$out"/{btrl,bt_penalty,cbtrl}

@@ -84,7 +84,10 @@ int runEval(const EvalCommandOptions& options, std::ostream& out, std::ostream& 
     training::EvalOptions eo;
     eo.episodes = options.episodes;
     eo.seed = options.seed;
-    eo.with_pc = options.with_pc;
+    // CBTRL's masks are part of the method: its evaluation applies them, as its
+    // final evaluation in training did; "w. pc" is for the other methods.
+    const bool own_masks = config.method == training::Method::Cbtrl;
+    eo.with_pc = options.with_pc || own_masks;
     eo.record_trajectories = 20;
     if (options.with_pc && !run->feasibility) throw std::runtime_error("--with-pc: a standard-RL run has no estimators");
     const training::EvalResult r = training::evaluate(*run, eo);
@@ -92,12 +95,13 @@ int runEval(const EvalCommandOptions& options, std::ostream& out, std::ostream& 
     out << md;
     const std::string json = training::toJson(r).dump(2) + "\n";
     // "w. pc" is another evaluation of the same run: it never replaces the plain one.
-    const std::string stem = options.with_pc ? "eval_with_pc" : "eval";
+    const bool extra = options.with_pc && !own_masks;
+    const std::string stem = extra ? "eval_with_pc" : "eval";
     training::writeFileAtomically(dir / (stem + ".json"), json);
     training::writeFileAtomically(dir / (stem + ".md"), md);
     if (config.env == "goal_reach_2d") {
-      training::writeTrajectories(dir / "plots" / (options.with_pc ? "eval_trajectories_with_pc.png" : "eval_trajectories.png"),
-                                  r, r.method + (options.with_pc ? " W. PC" : "") + ": EVALUATION TRAJECTORIES");
+      training::writeTrajectories(dir / "plots" / (extra ? "eval_trajectories_with_pc.png" : "eval_trajectories.png"),
+                                  r, r.method + (extra ? " W. PC" : "") + ": EVALUATION TRAJECTORIES");
     }
     return 0;
   } catch (const std::exception& e) {

@@ -34,4 +34,4 @@ evaluation:
   setup: task_eval
   episodes: 10
   every: 1000000
-  final_episodes: 100
+  final_episodes: 1000

@@ -114,12 +114,11 @@ TEST_F(CliTraining, TrainWritesACompleteRunDirectoryAndEvalReproducesIt) {
   const auto table = runCommand(kCli + " summarize " + (dir / "table").string());
   ASSERT_EQ(table.exit_code, 0) << table.err;
   EXPECT_NE(table.out.find("| cbtrl | 1 | "), std::string::npos) << table.out;
-  const std::string plain = slurp(run / "eval.json");
-  const auto pc = runCommand(kCli + " eval " + run.string() + " --episodes 10 --with-pc");
+  EXPECT_EQ(json::parse(slurp(run / "eval.json"))["with_pc"], true) << "CBTRL is evaluated with its own masks";
+  const auto pc = runCommand(kCli + " eval " + run.string() + " --episodes 15 --seed 4 --with-pc");
   ASSERT_EQ(pc.exit_code, 0) << pc.err;
-  EXPECT_EQ(json::parse(slurp(run / "eval_with_pc.json"))["with_pc"], true);
-  EXPECT_EQ(slurp(run / "eval.json"), plain) << "the plain evaluation is kept";
-  EXPECT_NE(pc.out.find("cbtrl w. pc"), std::string::npos);
+  EXPECT_EQ(pc.out, e1.out) << "--with-pc is CBTRL's own evaluation";
+  EXPECT_FALSE(fs::exists(run / "eval_with_pc.json"));
 }
 
 TEST_F(CliTraining, ASeededRunReproducesItsNumbers) {
@@ -128,6 +127,14 @@ TEST_F(CliTraining, ASeededRunReproducesItsNumbers) {
   ASSERT_EQ(runCommand(kCli + " train " + config.string() + " --quiet --out " + (dir / "b").string()).exit_code, 0);
   EXPECT_EQ(metricsWithoutWallTime(dir / "a"), metricsWithoutWallTime(dir / "b"));
   EXPECT_EQ(slurp(dir / "a" / "eval.json"), slurp(dir / "b" / "eval.json"));
+  // "w. pc" is another evaluation of the same run: the plain one is kept.
+  const std::string plain = slurp(dir / "a" / "eval.json");
+  EXPECT_EQ(json::parse(plain)["with_pc"], false);
+  const auto pc = runCommand(kCli + " eval " + (dir / "a").string() + " --episodes 10 --with-pc");
+  ASSERT_EQ(pc.exit_code, 0) << pc.err;
+  EXPECT_EQ(json::parse(slurp(dir / "a" / "eval_with_pc.json"))["with_pc"], true);
+  EXPECT_EQ(slurp(dir / "a" / "eval.json"), plain);
+  EXPECT_NE(pc.out.find("bt_penalty w. pc"), std::string::npos);
   const auto other = runCommand(kCli + " train " + config.string() + " --quiet --seed 4 --out " + (dir / "c").string());
   ASSERT_EQ(other.exit_code, 0);
   EXPECT_NE(metricsWithoutWallTime(dir / "a"), metricsWithoutWallTime(dir / "c"));
