@@ -11,10 +11,11 @@ rollout_steps: 64
 stages:
   - {controller: Safety, setup: Safety, under_tree: false, steps: 100000}
   - {controller: Goal, setup: task, under_tree: true, steps: 200000}
-dqn:                           # Stable-Baselines3 defaults but the learning rate, buffer and target interval
+dqn:                           # Stable-Baselines3 defaults but these four
   learning_rate: 3.0e-4
   buffer_size: 100000
   target_update_interval: 1000
+  exploration_fraction: 0.5    # epsilon 1 -> 0.05 over half the stage: the way round U is narrow under a cautious mask
   hidden: [64, 64]
 ppo:
   learning_rate: 3.0e-4
@@ -32,6 +33,7 @@ feasibility:
   target_update_interval: 100
   threshold: 0.5               # a margin: the estimator is smooth at the sharp edge of U
   boundary_fraction: 0.25      # oversample label-changing transitions (docs/learning.md)
+  expectile: 0.93              # err on the infeasible side where the fit cannot follow C's sharp edge (docs/learning.md)
 evaluation:
   episodes: 50
   every: 10000

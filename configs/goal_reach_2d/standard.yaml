@@ -10,10 +10,11 @@ num_envs: 8
 rollout_steps: 64
 stages:
   - {controller: Standard, setup: task, under_tree: false, steps: 300000}
-dqn:                           # Stable-Baselines3 defaults but the learning rate, buffer and target interval
+dqn:                           # Stable-Baselines3 defaults but these four
   learning_rate: 3.0e-4
   buffer_size: 100000
   target_update_interval: 1000
+  exploration_fraction: 0.5    # epsilon 1 -> 0.05 over half the stage: the way round U is narrow under a cautious mask
   hidden: [64, 64]
 ppo:
   learning_rate: 3.0e-4

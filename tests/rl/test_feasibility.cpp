@@ -2,6 +2,8 @@
 // which every action reaches the unsafe cell only several steps later.
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include "cbtrl/rl/feasibility.h"
 #include "cbtrl/rl/feasibility_mask.h"
 
@@ -198,6 +200,38 @@ TEST(FeasibilityEstimator, TerminalNextStatesAreAbsorbingWithTheirOwnLabel) {
   q.qValues(std::vector<float>{0.5f}, v);
   EXPECT_NEAR(v[0], 1.0f, 0.05f);
   EXPECT_NEAR(v[1], 0.1f - 0.9f, 0.05f);
+}
+
+TEST(FeasibilityEstimator, AnExpectileAboveOneHalfFitsBelowTheMeanOfConflictingTargets) {
+  // The same (x, u) ends in a terminal success or failure, half the time each:
+  // targets 1 and 0.1 - 0.9 = -0.8. Asymmetric least squares with weight k above
+  // the target and 1 - k below is minimised at k * (-0.8) + (1 - k) * 1 = 1 - 1.8 k:
+  // 0.1 (the mean) for k = 0.5, -0.62 for k = 0.9.
+  FeasibilityDataset data(1);
+  data.add(std::vector<float>{0.5f}, 0, std::vector<float>{1.0f}, 1, 1, true);
+  data.add(std::vector<float>{0.5f}, 0, std::vector<float>{-1.0f}, 1, -1, true);
+  for (const float k : {0.5f, 0.9f}) {
+    FeasibilityConfig config;
+    config.hidden = {8};
+    config.learning_rate = 1e-2f;
+    config.batch_size = 64;
+    config.gamma_start = config.gamma_end = 0.9f;
+    config.expectile = k;
+    FeasibilityEstimator q(1, 1, config, 1);
+    std::mt19937_64 rng(3);
+    q.train(data, 2000, rng);
+    std::vector<float> v(1);
+    q.qValues(std::vector<float>{0.5f}, v);
+    EXPECT_NEAR(v[0], 1.0f - 1.8f * k, 0.05f) << "expectile " << k;
+  }
+}
+
+TEST(FeasibilityEstimator, AnExpectileOutsideZeroToOneIsRejected) {
+  FeasibilityConfig config;
+  for (const float k : {0.0f, 1.0f, -0.2f, std::numeric_limits<float>::quiet_NaN()}) {
+    config.expectile = k;
+    EXPECT_THROW(FeasibilityEstimator(1, 2, config, 1), std::invalid_argument) << k;
+  }
 }
 
 TEST(FeasibilityDataset, BadRowsAreRejectedAndLeaveTheDataUnchanged) {

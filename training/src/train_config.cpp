@@ -198,6 +198,7 @@ TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& so
   f.get("boundary_fraction", c.feasibility.estimator.boundary_fraction);
   f.get("double_q", c.feasibility.estimator.double_q);
   f.get("action_factors", c.feasibility.estimator.action_factors);
+  f.get("expectile", c.feasibility.estimator.expectile);
   f.get("pretrain_updates", c.feasibility.pretrain_updates);
   f.get("updates_per_collect", c.feasibility.updates_per_collect);
   f.get("threshold", c.feasibility.threshold);
@@ -207,6 +208,9 @@ TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& so
   if (!(c.feasibility.estimator.gamma_start > 0 && c.feasibility.estimator.gamma_end < 1 &&
         c.feasibility.estimator.gamma_start <= c.feasibility.estimator.gamma_end)) {
     throw std::runtime_error(source + ": feasibility.gamma_start and gamma_end must satisfy 0 < start <= end < 1");
+  }
+  if (!(c.feasibility.estimator.expectile > 0 && c.feasibility.estimator.expectile < 1)) {
+    throw std::runtime_error(source + ": feasibility.expectile must be in (0, 1)");
   }
 
   MapReader e = r.child("evaluation");
@@ -299,7 +303,8 @@ std::string toYaml(const TrainConfig& c) {
       << "max_grad_norm" << YAML::Value << f.estimator.max_grad_norm << YAML::Key << "boundary_fraction"
       << YAML::Value << f.estimator.boundary_fraction << YAML::Key << "double_q" << YAML::Value
       << f.estimator.double_q << YAML::Key << "action_factors" << YAML::Value << YAML::Flow
-      << f.estimator.action_factors << YAML::Key << "pretrain_updates"
+      << f.estimator.action_factors << YAML::Key << "expectile" << YAML::Value << f.estimator.expectile
+      << YAML::Key << "pretrain_updates"
       << YAML::Value << f.pretrain_updates << YAML::Key << "updates_per_collect" << YAML::Value
       << f.updates_per_collect << YAML::Key << "threshold" << YAML::Value << f.threshold << YAML::Key
       << "save_dataset" << YAML::Value << f.save_dataset << YAML::Key << "prior_dataset" << YAML::Value

@@ -67,6 +67,9 @@ FeasibilityEstimator::FeasibilityEstimator(int observations, int actions, const 
       target_(network_),
       adam_(network_.parameters().size(),
             nn::AdamConfig{config.learning_rate, 0.9f, 0.999f, 1e-8f, config.max_grad_norm}) {
+  if (!(config_.expectile > 0 && config_.expectile < 1)) {
+    throw std::invalid_argument("FeasibilityConfig::expectile must be in (0, 1), got " + std::to_string(config_.expectile));
+  }
   factors_ = config_.action_factors.empty() ? std::vector<int>{actions} : config_.action_factors;
   int offset = 0;
   for (const int n : factors_) {
@@ -155,10 +158,11 @@ FeasibilityStats FeasibilityEstimator::train(const FeasibilityDataset& data, int
       const float y = (1 - g) * l + g * std::min(l, v_next);
       const int a = data.action(i);
       const float diff = value(q, a, j) - y;
-      loss += diff * diff;
+      const float w = 2 * (diff > 0 ? config_.expectile : 1 - config_.expectile);
+      loss += w * diff * diff;
       int rest = a;  // the gradient reaches one output per factor
       for (std::size_t d = 0; d < factors_.size(); ++d) {
-        d_q_(factor_offsets_[d] + rest % factors_[d], j) = 2 * diff / static_cast<float>(b);
+        d_q_(factor_offsets_[d] + rest % factors_[d], j) = 2 * w * diff / static_cast<float>(b);
         rest /= factors_[d];
       }
     }

@@ -44,6 +44,11 @@ struct FeasibilityConfig {
   /// those of one action out of prod n_d; max_a Q = sum_d max Q_d. Empty: one output
   /// per action. The product must be the number of actions.
   std::vector<int> action_factors = {};
+  /// Asymmetric least squares (an expectile, Newey & Powell 1987): the squared
+  /// error is weighted by 2 * expectile where Q is above its target and by
+  /// 2 * (1 - expectile) where it is below. 0.5 is the plain mean; above 0.5 a fit
+  /// that cannot follow a sharp boundary of C errs on the infeasible side.
+  float expectile = 0.5f;
 };
 
 /// Transitions for one constraint, stored column-wise. Labels are those of the
