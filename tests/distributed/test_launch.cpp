@@ -143,6 +143,8 @@ TEST(Launch, DqnActorsArePacedByTheLearnersVersions) {
   // (8 envs x 64 steps), and the Goal stage's steps of the frozen Safety controller.
   EXPECT_LE(published, learned * 5 / 4 + 2 * 2 * 512) << "published " << published << ", learned " << learned;
   EXPECT_TRUE(shmPortSegments(domain).empty());
+  fs::remove_all(dir);
+  fs::remove(log);
 }
 
 TEST(Launch, AProcessThatDiesIsNamedAndEveryOtherIsStoppedAndNothingIsLeftBehind) {
