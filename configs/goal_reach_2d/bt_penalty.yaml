@@ -33,6 +33,7 @@ feasibility:
   target_update_interval: 100
   threshold: 0.5               # a margin: the estimator is smooth at the sharp edge of U
   boundary_fraction: 0.25      # oversample label-changing transitions (docs/learning.md)
+  hard_fraction: 0.25          # ... and the rows seen to look feasible against their own target
   expectile: 0.93              # err on the infeasible side where the fit cannot follow C's sharp edge (docs/learning.md)
 evaluation:
   episodes: 50

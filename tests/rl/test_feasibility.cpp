@@ -226,12 +226,46 @@ TEST(FeasibilityEstimator, AnExpectileAboveOneHalfFitsBelowTheMeanOfConflictingT
   }
 }
 
-TEST(FeasibilityEstimator, AnExpectileOutsideZeroToOneIsRejected) {
+TEST(FeasibilityEstimator, ARareRowThatLooksFeasibleAndIsNotIsLearnedFromTheHardSet) {
+  // 4000 rows at x = 0 end in a terminal success (target 1); one row at x = 0.1
+  // ends in a terminal failure (target -0.8). Uniformly it is one sample in 4001,
+  // and the network, smooth between 0 and 0.1, keeps Q(0.1) near 1. Once a
+  // minibatch has found it with Q > 0 > target, the hard share learns it.
+  FeasibilityDataset data(1);
+  for (int i = 0; i < 4000; ++i) data.add(std::vector<float>{0.0f}, 0, std::vector<float>{0.0f}, 1, 1, true);
+  data.add(std::vector<float>{0.1f}, 0, std::vector<float>{0.1f}, 1, -1, true);
+  const auto trained = [&](float hard_fraction, int* hard_rows) {
+    FeasibilityConfig config;
+    config.hidden = {16};
+    config.learning_rate = 3e-3f;
+    config.batch_size = 32;
+    config.gamma_start = config.gamma_end = 0.9f;
+    config.hard_fraction = hard_fraction;
+    FeasibilityEstimator q(1, 1, config, 5);
+    std::mt19937_64 rng(11);
+    q.train(data, 1500, rng);
+    *hard_rows = q.hardRows();
+    std::vector<float> v(1);
+    q.qValues(std::vector<float>{0.1f}, v);
+    return v[0];
+  };
+  int uniform_hard = -1, hard = -1;
+  EXPECT_GT(trained(0.0f, &uniform_hard), 0.0f) << "uniform sampling leaves the rare row feasible-looking";
+  EXPECT_EQ(uniform_hard, 0);
+  EXPECT_LT(trained(0.25f, &hard), 0.0f);
+  EXPECT_EQ(hard, 1) << "only the rare row is wrong on the dangerous side";
+}
+
+TEST(FeasibilityEstimator, AnExpectileOutsideZeroToOneOrSharesAboveTheBatchAreRejected) {
   FeasibilityConfig config;
   for (const float k : {0.0f, 1.0f, -0.2f, std::numeric_limits<float>::quiet_NaN()}) {
     config.expectile = k;
     EXPECT_THROW(FeasibilityEstimator(1, 2, config, 1), std::invalid_argument) << k;
   }
+  config.expectile = 0.5f;
+  config.boundary_fraction = 0.5f;
+  config.hard_fraction = 0.6f;  // more than the whole minibatch
+  EXPECT_THROW(FeasibilityEstimator(1, 2, config, 1), std::invalid_argument);
 }
 
 TEST(FeasibilityDataset, BadRowsAreRejectedAndLeaveTheDataUnchanged) {

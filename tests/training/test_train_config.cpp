@@ -64,4 +64,7 @@ TEST(TrainConfig, MistakesNameTheFileAndTheKey) {
   EXPECT_NE(errorOf(std::string(kMinimal) + "algorithm: sac\n").find("algorithm 'sac'"), std::string::npos);
   EXPECT_NE(errorOf(std::string(kMinimal) + "feasibility: {expectile: 1}\n").find("feasibility.expectile must be in (0, 1)"),
             std::string::npos);
+  EXPECT_NE(errorOf(std::string(kMinimal) + "feasibility: {boundary_fraction: 0.5, hard_fraction: 0.75}\n")
+                .find("boundary_fraction and hard_fraction must be >= 0 with a sum <= 1"),
+            std::string::npos);
 }

@@ -199,6 +199,7 @@ TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& so
   f.get("double_q", c.feasibility.estimator.double_q);
   f.get("action_factors", c.feasibility.estimator.action_factors);
   f.get("expectile", c.feasibility.estimator.expectile);
+  f.get("hard_fraction", c.feasibility.estimator.hard_fraction);
   f.get("pretrain_updates", c.feasibility.pretrain_updates);
   f.get("updates_per_collect", c.feasibility.updates_per_collect);
   f.get("threshold", c.feasibility.threshold);
@@ -211,6 +212,10 @@ TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& so
   }
   if (!(c.feasibility.estimator.expectile > 0 && c.feasibility.estimator.expectile < 1)) {
     throw std::runtime_error(source + ": feasibility.expectile must be in (0, 1)");
+  }
+  const float boundary = c.feasibility.estimator.boundary_fraction, hard = c.feasibility.estimator.hard_fraction;
+  if (!(boundary >= 0 && hard >= 0 && boundary + hard <= 1)) {
+    throw std::runtime_error(source + ": feasibility.boundary_fraction and hard_fraction must be >= 0 with a sum <= 1");
   }
 
   MapReader e = r.child("evaluation");
@@ -304,6 +309,7 @@ std::string toYaml(const TrainConfig& c) {
       << YAML::Value << f.estimator.boundary_fraction << YAML::Key << "double_q" << YAML::Value
       << f.estimator.double_q << YAML::Key << "action_factors" << YAML::Value << YAML::Flow
       << f.estimator.action_factors << YAML::Key << "expectile" << YAML::Value << f.estimator.expectile
+      << YAML::Key << "hard_fraction" << YAML::Value << f.estimator.hard_fraction
       << YAML::Key << "pretrain_updates"
       << YAML::Value << f.pretrain_updates << YAML::Key << "updates_per_collect" << YAML::Value
       << f.updates_per_collect << YAML::Key << "threshold" << YAML::Value << f.threshold << YAML::Key

@@ -67,6 +67,10 @@ FeasibilityEstimator::FeasibilityEstimator(int observations, int actions, const 
       target_(network_),
       adam_(network_.parameters().size(),
             nn::AdamConfig{config.learning_rate, 0.9f, 0.999f, 1e-8f, config.max_grad_norm}) {
+  if (!(config_.boundary_fraction >= 0 && config_.hard_fraction >= 0 &&
+        config_.boundary_fraction + config_.hard_fraction <= 1)) {
+    throw std::invalid_argument("FeasibilityConfig: boundary_fraction and hard_fraction must be >= 0 with a sum <= 1");
+  }
   if (!(config_.expectile > 0 && config_.expectile < 1)) {
     throw std::invalid_argument("FeasibilityConfig::expectile must be in (0, 1), got " + std::to_string(config_.expectile));
   }
@@ -122,12 +126,21 @@ FeasibilityStats FeasibilityEstimator::train(const FeasibilityDataset& data, int
   const auto& boundary = data.boundaryRows();
   const int from_boundary = boundary.empty() ? 0 : static_cast<int>(config_.boundary_fraction * static_cast<float>(b));
   std::uniform_int_distribution<std::size_t> pick_boundary(0, boundary.empty() ? 0 : boundary.size() - 1);
+  if (data.size() < static_cast<int>(is_hard_.size())) is_hard_.clear(), hard_rows_.clear();
+  is_hard_.resize(static_cast<std::size_t>(data.size()), 0);
+  const int from_hard = static_cast<int>(config_.hard_fraction * static_cast<float>(b));
   std::vector<int> idx(b);
   for (int u = 0; u < updates; ++u) {
     x_.resize(obs, b);
     next_x_.resize(obs, b);
     for (int j = 0; j < b; ++j) {
-      idx[j] = j < from_boundary ? boundary[pick_boundary(rng)] : pick(rng);
+      if (j < from_boundary) {
+        idx[j] = boundary[pick_boundary(rng)];
+      } else if (j < from_boundary + from_hard && !hard_rows_.empty()) {
+        idx[j] = hard_rows_[std::uniform_int_distribution<std::size_t>(0, hard_rows_.size() - 1)(rng)];
+      } else {
+        idx[j] = pick(rng);
+      }
       if (data.action(idx[j]) >= actions()) throw std::invalid_argument("FeasibilityEstimator::train: action out of range");
       x_.col(j) = Eigen::Map<const Eigen::VectorXf>(data.observation(idx[j]).data(), obs);
       next_x_.col(j) = Eigen::Map<const Eigen::VectorXf>(data.nextObservation(idx[j]).data(), obs);
@@ -157,7 +170,12 @@ FeasibilityStats FeasibilityEstimator::train(const FeasibilityDataset& data, int
       const float v_next = data.terminal(i) ? next_label : std::min(next_label, v_bootstrap);
       const float y = (1 - g) * l + g * std::min(l, v_next);
       const int a = data.action(i);
-      const float diff = value(q, a, j) - y;
+      const float q_a = value(q, a, j);
+      const float diff = q_a - y;
+      if (from_hard > 0 && y < 0 && q_a > 0 && !is_hard_[i]) {
+        is_hard_[i] = 1;
+        hard_rows_.push_back(i);
+      }
       const float w = 2 * (diff > 0 ? config_.expectile : 1 - config_.expectile);
       loss += w * diff * diff;
       int rest = a;  // the gradient reaches one output per factor

@@ -49,6 +49,13 @@ struct FeasibilityConfig {
   /// 2 * (1 - expectile) where it is below. 0.5 is the plain mean; above 0.5 a fit
   /// that cannot follow a sharp boundary of C errs on the infeasible side.
   float expectile = 0.5f;
+  /// Share of each minibatch drawn from the rows the estimator has been seen to
+  /// get wrong on the dangerous side: Q(x, u) > 0 while the row's target is below
+  /// 0 (an action that looks feasible and, by its own data, is not). Such a row
+  /// enters the set the first time a minibatch finds it so and stays. These are the
+  /// entries into doomed states (onto a slope, too fast towards U), far rarer than
+  /// the rows around them, so uniform sampling learns them late. 0: none.
+  float hard_fraction = 0.0f;
 };
 
 /// Transitions for one constraint, stored column-wise. Labels are those of the
@@ -101,8 +108,14 @@ class FeasibilityEstimator {
   float gamma() const;
   long updates() const { return updates_; }
 
-  /// `updates` minibatch gradient steps on uniform samples of the dataset.
+  /// `updates` minibatch gradient steps on samples of the dataset (uniform, but
+  /// for the boundary and hard shares of the config). The hard rows refer to the
+  /// dataset trained on: the dataset may grow between calls (append-only); a
+  /// smaller one starts the set afresh. The set is not checkpointed: after a
+  /// restart it is found again.
   FeasibilityStats train(const FeasibilityDataset& data, int updates, std::mt19937_64& rng);
+  /// Rows currently in the hard set (see FeasibilityConfig::hard_fraction).
+  int hardRows() const { return static_cast<int>(hard_rows_.size()); }
 
   /// Q(x, .) for a batch (obs x B) into out (actions x B).
   void qValues(const nn::ConstMatrixRef& x, nn::Matrix& out) const;
@@ -127,6 +140,8 @@ class FeasibilityEstimator {
   nn::MlpCache cache_, target_cache_, online_next_cache_;
   mutable nn::MlpCache query_cache_;
   nn::Matrix x_, next_x_, d_q_;
+  std::vector<int> hard_rows_;
+  std::vector<std::uint8_t> is_hard_;  // by dataset row
 };
 
 }  // namespace cbtrl::rl
