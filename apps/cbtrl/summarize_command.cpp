@@ -49,7 +49,7 @@ json readJson(const fs::path& p) {
 struct Row {
   int seeds = 0;
   Stat success, timeout, failure, steps, viol_count, viol_pct, train_viol, reach, wall;
-  std::vector<std::string> reach_list;
+  std::vector<std::string> reach_list, train_viol_list;
 };
 
 void addEval(Row& r, const json& e) {
@@ -91,6 +91,7 @@ int runSummarize(const std::string& dir, std::ostream& out, std::ostream& err) {
         if (controllers.contains(last)) {
           const auto& c = controllers.at(last);
           r.train_viol.add(c.at("violations").get<double>());
+          r.train_viol_list.push_back(std::to_string(c.at("violations").get<long>()));
           const long reach = c.at("steps_to_target").get<long>();
           r.reach_list.push_back(reach < 0 ? "never" : std::to_string(reach));
         }
@@ -104,15 +105,22 @@ int runSummarize(const std::string& dir, std::ostream& out, std::ostream& err) {
       }
     }
     out << "| method | seeds | success % | timeout % | failure % | steps to complete | eval violations / episode | "
-           "episodes with a violation % | violations in pi_2 training | pi_2 steps to 95% (per seed) | wall s |\n";
+           "episodes with a violation % | violations in pi_2 training (per seed) | pi_2 steps to 95% (per seed) | wall s |\n";
     out << "|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const auto& name : order) {
       const Row& r = rows.at(name);
       std::string reach;
       for (const auto& s : r.reach_list) reach += (reach.empty() ? "" : ", ") + s;
+      // Per seed too: at small counts the mean's rounding hides whether any seed had one.
+      std::string train_viol = r.train_viol.str(1, 0);
+      if (!r.train_viol_list.empty()) {
+        train_viol += " (";
+        for (std::size_t i = 0; i < r.train_viol_list.size(); ++i) train_viol += (i ? ", " : "") + r.train_viol_list[i];
+        train_viol += ")";
+      }
       out << "| " << name << " | " << r.seeds << " | " << r.success.str(100) << " | " << r.timeout.str(100) << " | "
           << r.failure.str(100) << " | " << r.steps.str() << " | " << r.viol_count.str(1, 2) << " | " << r.viol_pct.str()
-          << " | " << r.train_viol.str(1, 0) << " | " << (reach.empty() ? "-" : reach) << " | " << r.wall.str() << " |\n";
+          << " | " << train_viol << " | " << (reach.empty() ? "-" : reach) << " | " << r.wall.str() << " |\n";
     }
     return 0;
   } catch (const std::exception& e) {

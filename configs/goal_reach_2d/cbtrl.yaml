@@ -26,7 +26,7 @@ ppo:
 feasibility:
   hidden: [128, 128]
   pretrain_updates: 20000      # the whole gamma anneal happens before pi_2 starts
-  updates_per_collect: 50
+  updates_per_collect: 10       # refinement while pi_2 trains: 50 a collect gave 3-8 violations a seed, 10 gives 0-1
   gamma_start: 0.9
   gamma_end: 0.999
   anneal_updates: 20000
