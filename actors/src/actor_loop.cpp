@@ -168,9 +168,18 @@ void ActorLoop::stepSlot(Slot& s, rl::TransitionBatch* out) {
   float reward = s.rewards[channel];
   if (monitor_.violates(accounting_node, s.valuation, next)) {
     ++s.episode.violations;
+    ViolationEvent event;
+    event.step = s.episode.steps;
+    event.node = analysis_.progression()[accounting_node - 1].name;
+    event.action = choice.action;
+    event.mask_fallback = fallback;
+    event.observation = s.raw;
     for (const int k : monitor_.blame(accounting_node, s.valuation, next)) {
-      ++s.episode.violations_by_condition[analysis_.tree().conditions()[k]];
+      const std::string& condition = analysis_.tree().conditions()[k];
+      ++s.episode.violations_by_condition[condition];
+      event.blamed.push_back(condition);
     }
+    s.episode.violation_events.push_back(std::move(event));
     if (config_.penalty > 0 && controller == config_.learning_controller) reward -= config_.penalty;
   }
   const bool root_done = config_.under_tree && next_status != bt::Status::Running;

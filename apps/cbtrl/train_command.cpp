@@ -67,7 +67,7 @@ int runTrain(const TrainOptions& options, std::ostream& out, std::ostream& err) 
       out << "\n";
     }
     out << "wall time " << training::formatNumber(s.wall_seconds, 3) << " s\n";
-    out << "run directory: " << dir << " (metrics.csv, train_summary.json, eval.json, eval.md, plots/, checkpoints/)\n";
+    out << "run directory: " << dir << " (metrics.csv, train_summary.json, eval.json, eval.md, violations.csv if any, plots/, checkpoints/)\n";
     return 0;
   } catch (const std::exception& e) {
     err << "\ncbtrl train: " << e.what() << "\n";

@@ -127,6 +127,22 @@ TEST_F(CliTraining, ASeededRunReproducesItsNumbers) {
   ASSERT_EQ(runCommand(kCli + " train " + config.string() + " --quiet --out " + (dir / "b").string()).exit_code, 0);
   EXPECT_EQ(metricsWithoutWallTime(dir / "a"), metricsWithoutWallTime(dir / "b"));
   EXPECT_EQ(slurp(dir / "a" / "eval.json"), slurp(dir / "b" / "eval.json"));
+  // violations.csv: one row per training violation that train_summary.json counts.
+  const json summary = json::parse(slurp(dir / "a" / "train_summary.json"));
+  long counted = 0;
+  for (const auto& [name, c] : summary["controllers"].items()) counted += c["violations"].get<long>();
+  ASSERT_GT(counted, 0) << "the tiny BT-Penalty run is expected to leave C_Goal";
+  std::ifstream csv(dir / "a" / "violations.csv");
+  std::string line;
+  ASSERT_TRUE(std::getline(csv, line));
+  EXPECT_EQ(line, "stage,controller,env_steps,episode,step,node,action,mask_fallback,blamed,obs_x,obs_y,obs_vx,obs_vy");
+  long rows = 0;
+  while (std::getline(csv, line)) {
+    ++rows;
+    EXPECT_NE(line.find(",Goal,"), std::string::npos) << line;
+    EXPECT_NE(line.find(",Safe,"), std::string::npos) << "blamed: " << line;
+  }
+  EXPECT_EQ(rows, counted);
   // "w. pc" is another evaluation of the same run: the plain one is kept.
   const std::string plain = slurp(dir / "a" / "eval.json");
   EXPECT_EQ(json::parse(plain)["with_pc"], false);

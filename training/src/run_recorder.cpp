@@ -33,6 +33,27 @@ EpisodeTotals EpisodeTotals::of(const std::vector<actors::EpisodeRecord>& episod
 
 void RunRecorder::beginStage(const std::string& name) { curves_.push_back({name, {}}); }
 
+void RunRecorder::recordViolations(std::size_t stage, long env_steps, const std::vector<actors::EpisodeRecord>& episodes,
+                                   const std::vector<std::string>& observation_names) {
+  for (const auto& e : episodes) {
+    for (const auto& v : e.violation_events) {
+      if (!violations_) {
+        std::vector<std::string> columns = {"stage", "controller", "env_steps", "episode", "step", "node", "action",
+                                            "mask_fallback", "blamed"};
+        for (const auto& n : observation_names) columns.push_back("obs_" + n);
+        violations_.emplace(run_dir_ / "violations.csv", std::move(columns));
+      }
+      std::string blamed;
+      for (const auto& c : v.blamed) blamed += (blamed.empty() ? "" : ";") + c;
+      std::vector<std::string> row = {std::to_string(stage), curves_.empty() ? "" : curves_.back().controller,
+                                      std::to_string(env_steps), std::to_string(e.id), std::to_string(v.step), v.node,
+                                      std::to_string(v.action), v.mask_fallback ? "1" : "0", blamed};
+      for (const float x : v.observation) row.push_back(formatNumber(x, 6));
+      violations_->row(row);
+    }
+  }
+}
+
 void RunRecorder::record(const StepRecord& step) {
   const std::string& controller = config_.stages.at(step.stage).controller;
   const std::string name = stageName(config_, step.stage);

@@ -121,7 +121,9 @@ TrainSummary Trainer::run() {
       const learner::LearnerStats ls = learner.learn(batch, progress);
       actor.setPolicyVersion(learner.version());
 
-      const EpisodeTotals episodes = EpisodeTotals::of(actor.takeFinishedEpisodes());
+      const std::vector<actors::EpisodeRecord> finished = actor.takeFinishedEpisodes();
+      recorder.recordViolations(si, total_env_steps + ss.env_steps, finished, actor.envSpec().observation_names);
+      const EpisodeTotals episodes = EpisodeTotals::of(finished);
       ss.violations += episodes.violations;
       StepRecord step;
       step.stage = si;

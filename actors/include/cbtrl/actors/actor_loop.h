@@ -47,6 +47,16 @@ struct ActorConfig {
   int record_trajectories = 0;        ///< keep the states of the first K episodes
 };
 
+/// One transition that left the acting node's convergence set.
+struct ViolationEvent {
+  int step = 0;                       ///< its index in the episode
+  std::string node;                   ///< the node that was active (and answers for it)
+  int action = 0;
+  bool mask_fallback = false;         ///< the mask allowed no action and fell back to the least-bad
+  std::vector<std::string> blamed;    ///< conditions whose change broke C_i
+  std::vector<float> observation;     ///< the raw (unnormalised) observation before the step
+};
+
 /// One finished episode.
 struct EpisodeRecord {
   std::uint64_t id = 0;
@@ -56,6 +66,7 @@ struct EpisodeRecord {
   int violations = 0;
   std::map<std::string, int> violations_by_condition;  ///< blamed condition -> count
   int mask_fallbacks = 0;
+  std::vector<ViolationEvent> violation_events;  ///< one per violation, in order
   std::vector<double> trajectory;  ///< (state_columns..., active node) per state, if recorded
 };
 

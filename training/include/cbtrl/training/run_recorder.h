@@ -48,6 +48,10 @@ class RunRecorder {
   /// A new learning curve, named by stageName (controller, or controller/node).
   void beginStage(const std::string& name);
   void record(const StepRecord& step);
+  /// Appends the episodes' violations to violations.csv (created at the first
+  /// one): where each happened, so that a run's violations can be looked at.
+  void recordViolations(std::size_t stage, long env_steps, const std::vector<actors::EpisodeRecord>& episodes,
+                        const std::vector<std::string>& observation_names);
   void endStage(const StageSummary& stage);
 
   /// The final evaluation of the run's controllers, then train_summary.json,
@@ -61,6 +65,7 @@ class RunRecorder {
   std::filesystem::path run_dir_;
   std::chrono::steady_clock::time_point start_;
   CsvWriter metrics_;
+  std::optional<CsvWriter> violations_;
   std::vector<StageCurve> curves_;
   TrainSummary summary_;
 };
