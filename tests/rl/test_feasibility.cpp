@@ -78,6 +78,20 @@ FeasibilityConfig slopeWorldConfig(int batch_size) {
   return config;
 }
 
+// One-input estimators with a fixed discount (targets 1 and 0.1 - 0.9 = -0.8 for
+// terminal success and failure): Q(x, .) after `updates` on `data`.
+std::vector<float> trainedOnOneInput(const FeasibilityDataset& data, int actions, FeasibilityConfig config,
+                                     std::uint64_t seed, int updates, float x, int* hard_rows = nullptr) {
+  config.gamma_start = config.gamma_end = 0.9f;
+  FeasibilityEstimator q(1, actions, config, seed);
+  std::mt19937_64 rng(seed * 2 + 1);
+  q.train(data, updates, rng);
+  if (hard_rows) *hard_rows = q.hardRows();
+  std::vector<float> v(static_cast<std::size_t>(actions));
+  q.qValues(std::vector<float>{x}, v);
+  return v;
+}
+
 }  // namespace
 
 class FeasibilityAgainstDp : public ::testing::TestWithParam<bool> {};
@@ -192,12 +206,7 @@ TEST(FeasibilityEstimator, TerminalNextStatesAreAbsorbingWithTheirOwnLabel) {
   FeasibilityConfig config;
   config.hidden = {8};
   config.learning_rate = 1e-2f;
-  config.gamma_start = config.gamma_end = 0.9f;
-  FeasibilityEstimator q(1, 2, config, 1);
-  std::mt19937_64 rng(3);
-  q.train(data, 1500, rng);
-  std::vector<float> v(2);
-  q.qValues(std::vector<float>{0.5f}, v);
+  const std::vector<float> v = trainedOnOneInput(data, 2, config, 1, 1500, 0.5f);
   EXPECT_NEAR(v[0], 1.0f, 0.05f);
   EXPECT_NEAR(v[1], 0.1f - 0.9f, 0.05f);
 }
@@ -215,14 +224,8 @@ TEST(FeasibilityEstimator, AnExpectileAboveOneHalfFitsBelowTheMeanOfConflictingT
     config.hidden = {8};
     config.learning_rate = 1e-2f;
     config.batch_size = 64;
-    config.gamma_start = config.gamma_end = 0.9f;
     config.expectile = k;
-    FeasibilityEstimator q(1, 1, config, 1);
-    std::mt19937_64 rng(3);
-    q.train(data, 2000, rng);
-    std::vector<float> v(1);
-    q.qValues(std::vector<float>{0.5f}, v);
-    EXPECT_NEAR(v[0], 1.0f - 1.8f * k, 0.05f) << "expectile " << k;
+    EXPECT_NEAR(trainedOnOneInput(data, 1, config, 1, 2000, 0.5f)[0], 1.0f - 1.8f * k, 0.05f) << "expectile " << k;
   }
 }
 
@@ -239,15 +242,8 @@ TEST(FeasibilityEstimator, ARareRowThatLooksFeasibleAndIsNotIsLearnedFromTheHard
     config.hidden = {16};
     config.learning_rate = 3e-3f;
     config.batch_size = 32;
-    config.gamma_start = config.gamma_end = 0.9f;
     config.hard_fraction = hard_fraction;
-    FeasibilityEstimator q(1, 1, config, 5);
-    std::mt19937_64 rng(11);
-    q.train(data, 1500, rng);
-    *hard_rows = q.hardRows();
-    std::vector<float> v(1);
-    q.qValues(std::vector<float>{0.1f}, v);
-    return v[0];
+    return trainedOnOneInput(data, 1, config, 5, 1500, 0.1f, hard_rows)[0];
   };
   int uniform_hard = -1, hard = -1;
   EXPECT_GT(trained(0.0f, &uniform_hard), 0.0f) << "uniform sampling leaves the rare row feasible-looking";
