@@ -13,6 +13,7 @@ RunRecorder::RunRecorder(const TrainConfig& config, std::filesystem::path run_di
                 "success_rate", "violations", "eval_success_rate", "policy_version", "estimator_version",
                 "estimator_loss", "feasibility_gamma", "approx_kl", "entropy", "clip_fraction", "mask_fallbacks"}) {
   writeFileAtomically(run_dir_ / "config.yaml", toYaml(config_));
+  std::filesystem::remove(run_dir_ / "violations.csv");  // written only if this run has one: no stale file
 }
 
 double RunRecorder::elapsedSeconds() const {
