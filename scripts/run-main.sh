@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The main job: a short CBTRL training run on goal-reach-2d with the distributed
-# system (about half a minute on 2 cores): `cbtrl launch` starts a learner, a
+# system (about 15 s on 2 cores once built): `cbtrl launch` starts a learner, a
 # feasibility trainer and two actors as separate processes on one Fast DDS domain
 # (this host only: shared memory + UDP on 127.0.0.1). pi_1 (Safety), then the
 # feasibility estimator of C_Goal from its data, then pi_2 (Goal) under the BT with
