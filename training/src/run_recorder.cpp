@@ -46,7 +46,7 @@ void RunRecorder::recordViolations(std::size_t stage, long env_steps, const std:
       }
       std::string blamed;
       for (const auto& c : v.blamed) blamed += (blamed.empty() ? "" : ";") + c;
-      std::vector<std::string> row = {std::to_string(stage), curves_.empty() ? "" : curves_.back().controller,
+      std::vector<std::string> row = {std::to_string(stage), stageName(config_, stage),
                                       std::to_string(env_steps), std::to_string(e.id), std::to_string(v.step), v.node,
                                       std::to_string(v.action), v.mask_fallback ? "1" : "0", blamed};
       for (const float x : v.observation) row.push_back(formatNumber(x, 6));

@@ -210,12 +210,8 @@ TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& so
         c.feasibility.estimator.gamma_start <= c.feasibility.estimator.gamma_end)) {
     throw std::runtime_error(source + ": feasibility.gamma_start and gamma_end must satisfy 0 < start <= end < 1");
   }
-  if (!(c.feasibility.estimator.expectile > 0 && c.feasibility.estimator.expectile < 1)) {
-    throw std::runtime_error(source + ": feasibility.expectile must be in (0, 1)");
-  }
-  const float boundary = c.feasibility.estimator.boundary_fraction, hard = c.feasibility.estimator.hard_fraction;
-  if (!(boundary >= 0 && hard >= 0 && boundary + hard <= 1)) {
-    throw std::runtime_error(source + ": feasibility.boundary_fraction and hard_fraction must be >= 0 with a sum <= 1");
+  if (const std::string error = rl::feasibilityConfigError(c.feasibility.estimator); !error.empty()) {
+    throw std::runtime_error(source + ": feasibility." + error);
   }
 
   MapReader e = r.child("evaluation");

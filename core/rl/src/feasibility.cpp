@@ -57,6 +57,14 @@ int headOutputs(int actions, const std::vector<int>& factors) {
 
 }  // namespace
 
+std::string feasibilityConfigError(const FeasibilityConfig& config) {
+  if (!(config.boundary_fraction >= 0 && config.hard_fraction >= 0 && config.boundary_fraction + config.hard_fraction <= 1)) {
+    return "boundary_fraction and hard_fraction must be >= 0 with a sum <= 1";
+  }
+  if (!(config.expectile > 0 && config.expectile < 1)) return "expectile must be in (0, 1)";
+  return {};
+}
+
 FeasibilityEstimator::FeasibilityEstimator(int observations, int actions, const FeasibilityConfig& config,
                                            std::uint64_t seed)
     : config_(config),
@@ -67,12 +75,8 @@ FeasibilityEstimator::FeasibilityEstimator(int observations, int actions, const 
       target_(network_),
       adam_(network_.parameters().size(),
             nn::AdamConfig{config.learning_rate, 0.9f, 0.999f, 1e-8f, config.max_grad_norm}) {
-  if (!(config_.boundary_fraction >= 0 && config_.hard_fraction >= 0 &&
-        config_.boundary_fraction + config_.hard_fraction <= 1)) {
-    throw std::invalid_argument("FeasibilityConfig: boundary_fraction and hard_fraction must be >= 0 with a sum <= 1");
-  }
-  if (!(config_.expectile > 0 && config_.expectile < 1)) {
-    throw std::invalid_argument("FeasibilityConfig::expectile must be in (0, 1), got " + std::to_string(config_.expectile));
+  if (const std::string error = feasibilityConfigError(config_); !error.empty()) {
+    throw std::invalid_argument("FeasibilityConfig: " + error);
   }
   factors_ = config_.action_factors.empty() ? std::vector<int>{actions} : config_.action_factors;
   int offset = 0;

@@ -69,11 +69,11 @@ struct TrainConfig {
   bool stop_at_target = false;   ///< end a stage once it is reached
 };
 
-/// Throws std::runtime_error naming the file and key on any problem.
 /// A stage's name in summaries and plots: its controller, or "controller/node" for a
 /// controller trained in several stages (the warehouse's Move/MoveToItem).
 std::string stageName(const TrainConfig& config, std::size_t stage);
 
+/// Throws std::runtime_error naming the file and key on any problem.
 TrainConfig loadTrainConfig(const std::filesystem::path& path);
 TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& source);
 /// Every value, as YAML that loadTrainConfig reads back unchanged.

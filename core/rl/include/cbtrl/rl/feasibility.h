@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <random>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "cbtrl/nn/adam.h"
@@ -57,6 +58,11 @@ struct FeasibilityConfig {
   /// the rows around them, so uniform sampling learns them late. 0: none.
   float hard_fraction = 0.0f;
 };
+
+/// What is wrong with the config's sampling shares or expectile, naming the field
+/// ("expectile must be in (0, 1)"); empty if nothing. The estimator refuses such a
+/// config, and the run config reports it with its file.
+std::string feasibilityConfigError(const FeasibilityConfig& config);
 
 /// Transitions for one constraint, stored column-wise. Labels are those of the
 /// constraint being learned: l(x) and l(x').
