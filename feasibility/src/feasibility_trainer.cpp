@@ -47,11 +47,11 @@ rl::FeasibilityEstimator& FeasibilityTrainer::estimator(int node) {
 }
 
 nn::ParameterSnapshot FeasibilityTrainer::snapshot(int node) const {
-  return estimator(node).network().snapshot(versions_.at(node));
+  return estimator(node).snapshot(versions_.at(node));
 }
 
 void FeasibilityTrainer::load(int node, const nn::ParameterSnapshot& snapshot) {
-  estimator(node).network().load(snapshot);
+  estimator(node).load(snapshot);
   versions_[node] = snapshot.version;
 }
 

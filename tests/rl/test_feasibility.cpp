@@ -152,6 +152,70 @@ TEST(FeasibilityEstimator, AStepOutOfTheSetGetsItsTargetWhateverTheNetworkSaysTh
   }
 }
 
+TEST(FeasibilityEstimator, AnEnsembleOfThreeAgreesWithDynamicProgrammingIncludingTheSlope) {
+  const auto truth = exactFeasible();
+  FeasibilityConfig config = slopeWorldConfig(30);
+  config.ensemble = 3;
+  FeasibilityEstimator q(SlopeWorld::kCells, 3, config, 5);
+  std::mt19937_64 rng(2);
+  q.train(slopeWorldData(3, SlopeWorld::next), 3000, rng);
+  std::vector<float> values(3);
+  for (int s = 0; s < SlopeWorld::kCells; ++s) {
+    q.qValues(SlopeWorld::observation(s), values);
+    for (int a = 0; a < 3; ++a) {
+      EXPECT_EQ(values[a] >= 0, truth[s][a]) << "cell " << s << " action " << a << " Q = " << values[a];
+    }
+  }
+}
+
+TEST(FeasibilityEstimator, AnEnsembleAnswersItsMembersMinimumAndTravelsAsOneSnapshot) {
+  FeasibilityConfig config;
+  config.hidden = {8};
+  config.ensemble = 3;
+  FeasibilityEstimator q(2, 5, config, 7);
+  ASSERT_EQ(q.members(), 3);
+  EXPECT_FALSE(std::equal(q.network(0).parameters().begin(), q.network(0).parameters().end(),
+                          q.network(1).parameters().begin()))
+      << "members start from different initialisations";
+
+  const std::vector<float> x{0.3f, -0.7f};
+  std::vector<float> values(5);
+  q.qValues(x, values);
+  nn::MlpCache cache;
+  const Eigen::Map<const nn::Matrix> in(x.data(), 2, 1);
+  nn::Matrix heads(5, 3);
+  for (int k = 0; k < 3; ++k) heads.col(k) = q.network(k).forward(in, cache);
+  for (int a = 0; a < 5; ++a) EXPECT_FLOAT_EQ(values[a], heads.row(a).minCoeff()) << a;
+  EXPECT_LT(heads.minCoeff(), heads.col(0).maxCoeff()) << "the set-up: the members disagree";
+  nn::Matrix batch(2, 2), out;
+  batch << 0.3f, 0.1f, -0.7f, 0.2f;
+  q.qValues(batch, out);
+  for (int a = 0; a < 5; ++a) EXPECT_FLOAT_EQ(out(a, 0), values[a]);
+
+  const nn::ParameterSnapshot snap = q.snapshot(4);
+  EXPECT_EQ(snap.signature, "ensemble 3: " + q.network(0).signature());
+  EXPECT_EQ(snap.values.size(), 3 * q.network(0).parameters().size());
+  FeasibilityEstimator copy(2, 5, config, 99);
+  copy.load(snap);
+  std::vector<float> copied(5);
+  copy.qValues(x, copied);
+  for (int a = 0; a < 5; ++a) EXPECT_FLOAT_EQ(copied[a], values[a]);
+
+  // What does not fit is refused whole: a single network, and a NaN in the last member.
+  FeasibilityConfig single = config;
+  single.ensemble = 1;
+  FeasibilityEstimator other(2, 5, config, 11);
+  const std::vector<float> before(other.network(0).parameters().begin(), other.network(0).parameters().end());
+  EXPECT_THROW(other.load(FeasibilityEstimator(2, 5, single, 1).snapshot(1)), nn::SnapshotError);
+  nn::ParameterSnapshot bad = snap;
+  bad.values.back() = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_THROW(other.load(bad), nn::SnapshotError);
+  EXPECT_TRUE(std::equal(before.begin(), before.end(), other.network(0).parameters().begin()));
+
+  config.ensemble = 0;
+  EXPECT_THROW(FeasibilityEstimator(2, 5, config, 7), std::invalid_argument);
+}
+
 TEST(FeasibilityEstimator, AFactoredHeadSumsOneOutputPerFactorLevel) {
   FeasibilityConfig config;
   config.hidden = {8};

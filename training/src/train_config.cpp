@@ -200,6 +200,7 @@ TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& so
   f.get("action_factors", c.feasibility.estimator.action_factors);
   f.get("expectile", c.feasibility.estimator.expectile);
   f.get("hard_fraction", c.feasibility.estimator.hard_fraction);
+  f.get("ensemble", c.feasibility.estimator.ensemble);
   f.get("pretrain_updates", c.feasibility.pretrain_updates);
   f.get("updates_per_collect", c.feasibility.updates_per_collect);
   f.get("threshold", c.feasibility.threshold);
@@ -305,7 +306,8 @@ std::string toYaml(const TrainConfig& c) {
       << YAML::Value << f.estimator.boundary_fraction << YAML::Key << "double_q" << YAML::Value
       << f.estimator.double_q << YAML::Key << "action_factors" << YAML::Value << YAML::Flow
       << f.estimator.action_factors << YAML::Key << "expectile" << YAML::Value << f.estimator.expectile
-      << YAML::Key << "hard_fraction" << YAML::Value << f.estimator.hard_fraction
+      << YAML::Key << "hard_fraction" << YAML::Value << f.estimator.hard_fraction << YAML::Key << "ensemble"
+      << YAML::Value << f.estimator.ensemble
       << YAML::Key << "pretrain_updates"
       << YAML::Value << f.pretrain_updates << YAML::Key << "updates_per_collect" << YAML::Value
       << f.updates_per_collect << YAML::Key << "threshold" << YAML::Value << f.threshold << YAML::Key

@@ -62,27 +62,62 @@ std::string feasibilityConfigError(const FeasibilityConfig& config) {
     return "boundary_fraction and hard_fraction must be >= 0 with a sum <= 1";
   }
   if (!(config.expectile > 0 && config.expectile < 1)) return "expectile must be in (0, 1)";
+  if (config.ensemble < 1) return "ensemble must be at least 1";
   return {};
 }
 
+FeasibilityEstimator::Member::Member(const nn::MlpSpec& spec, std::uint64_t seed, const nn::AdamConfig& adam_config)
+    : network(spec, seed), target(network), adam(network.parameters().size(), adam_config) {}
+
 FeasibilityEstimator::FeasibilityEstimator(int observations, int actions, const FeasibilityConfig& config,
                                            std::uint64_t seed)
-    : config_(config),
-      actions_(actions),
-      network_(nn::mlpSpec(observations, config.hidden, headOutputs(actions, config.action_factors), config.activation,
-                           1.0f),
-               seed),
-      target_(network_),
-      adam_(network_.parameters().size(),
-            nn::AdamConfig{config.learning_rate, 0.9f, 0.999f, 1e-8f, config.max_grad_norm}) {
+    : config_(config), actions_(actions) {
   if (const std::string error = feasibilityConfigError(config_); !error.empty()) {
     throw std::invalid_argument("FeasibilityConfig: " + error);
   }
+  const nn::MlpSpec spec =
+      nn::mlpSpec(observations, config.hidden, headOutputs(actions, config.action_factors), config.activation, 1.0f);
+  const nn::AdamConfig adam{config.learning_rate, 0.9f, 0.999f, 1e-8f, config.max_grad_norm};
+  members_.reserve(static_cast<std::size_t>(config.ensemble));
+  // Member 0 takes the seed itself, so that a single estimator is what it always was.
+  for (int k = 0; k < config.ensemble; ++k) members_.emplace_back(spec, k == 0 ? seed : seed ^ (0x9E3779B97F4A7C15ull * k), adam);
   factors_ = config_.action_factors.empty() ? std::vector<int>{actions} : config_.action_factors;
   int offset = 0;
   for (const int n : factors_) {
     factor_offsets_.push_back(offset);
     offset += n;
+  }
+}
+
+std::string FeasibilityEstimator::signature() const {
+  const std::string& one = members_.front().network.signature();
+  return members_.size() == 1 ? one : "ensemble " + std::to_string(members_.size()) + ": " + one;
+}
+
+nn::ParameterSnapshot FeasibilityEstimator::snapshot(std::uint64_t version) const {
+  nn::ParameterSnapshot out{version, signature(), {}};
+  for (const Member& m : members_) out.values.insert(out.values.end(), m.network.parameters().begin(), m.network.parameters().end());
+  return out;
+}
+
+void FeasibilityEstimator::load(const nn::ParameterSnapshot& snapshot) {
+  if (snapshot.signature != signature()) {
+    throw nn::SnapshotError("parameters for '" + snapshot.signature + "' cannot load into estimator '" + signature() + "'");
+  }
+  const std::size_t per_member = members_.front().network.parameters().size();
+  if (snapshot.values.size() != per_member * members_.size()) {
+    throw nn::SnapshotError("estimator '" + signature() + "' has " + std::to_string(per_member * members_.size()) +
+                            " parameters, got " + std::to_string(snapshot.values.size()));
+  }
+  // Check every value before changing any member, so that a bad snapshot leaves all as they were.
+  for (std::size_t i = 0; i < snapshot.values.size(); ++i) {
+    if (!std::isfinite(snapshot.values[i])) {
+      throw nn::SnapshotError("parameter " + std::to_string(i) + " of estimator '" + signature() + "' is not finite");
+    }
+  }
+  const std::string& one = members_.front().network.signature();
+  for (std::size_t k = 0; k < members_.size(); ++k) {
+    members_[k].network.loadParameters(std::span(snapshot.values).subspan(k * per_member, per_member), one);
   }
 }
 
@@ -124,78 +159,16 @@ FeasibilityStats FeasibilityEstimator::train(const FeasibilityDataset& data, int
   }
   FeasibilityStats stats;
   if (data.size() == 0 || updates <= 0) return stats;
-  const int b = std::min(config_.batch_size, data.size());
-  const int obs = observations();
-  std::uniform_int_distribution<int> pick(0, data.size() - 1);
-  const auto& boundary = data.boundaryRows();
-  const int from_boundary = boundary.empty() ? 0 : static_cast<int>(config_.boundary_fraction * static_cast<float>(b));
-  std::uniform_int_distribution<std::size_t> pick_boundary(0, boundary.empty() ? 0 : boundary.size() - 1);
   if (data.size() < static_cast<int>(is_hard_.size())) is_hard_.clear(), hard_rows_.clear();
   is_hard_.resize(static_cast<std::size_t>(data.size()), 0);
-  const int from_hard = static_cast<int>(config_.hard_fraction * static_cast<float>(b));
-  std::vector<int> idx(b);
   for (int u = 0; u < updates; ++u) {
-    x_.resize(obs, b);
-    next_x_.resize(obs, b);
-    for (int j = 0; j < b; ++j) {
-      if (j < from_boundary) {
-        idx[j] = boundary[pick_boundary(rng)];
-      } else if (j < from_boundary + from_hard && !hard_rows_.empty()) {
-        idx[j] = hard_rows_[std::uniform_int_distribution<std::size_t>(0, hard_rows_.size() - 1)(rng)];
-      } else {
-        idx[j] = pick(rng);
-      }
-      if (data.action(idx[j]) >= actions()) throw std::invalid_argument("FeasibilityEstimator::train: action out of range");
-      x_.col(j) = Eigen::Map<const Eigen::VectorXf>(data.observation(idx[j]).data(), obs);
-      next_x_.col(j) = Eigen::Map<const Eigen::VectorXf>(data.nextObservation(idx[j]).data(), obs);
-    }
-    const float g = gamma();
-    const nn::Matrix& q = network_.forward(x_, cache_);
-    const nn::Matrix& q_next = target_.forward(next_x_, target_cache_);
-    const nn::Matrix* q_next_online = config_.double_q ? &network_.forward(next_x_, online_next_cache_) : nullptr;
-    d_q_.setZero(network_.outputs(), b);
     float loss = 0;
-    for (int j = 0; j < b; ++j) {
-      const int i = idx[j];
-      const float l = static_cast<float>(data.label(i));
-      // max_u' Q(x', u'), factor by factor (the sum's max is the sum of the maxes);
-      // double-Q picks with the online network and values with the target.
-      float v_bootstrap = 0;
-      for (std::size_t d = 0; d < factors_.size(); ++d) {
-        Eigen::Index k = 0;
-        (q_next_online ? *q_next_online : q_next).col(j).segment(factor_offsets_[d], factors_[d]).maxCoeff(&k);
-        v_bootstrap += q_next(factor_offsets_[d] + k, j);
-      }
-      // A terminal x' is absorbing: its value is the fixed point of the target, its label.
-      // Otherwise the bootstrap is capped by x''s own label: the exact V satisfies
-      // V(x') <= l(x'), so a step out of C gets its target -1 + 2(1 - gamma) at once
-      // instead of the network's (smooth, too high) guess just past the boundary.
-      const float next_label = static_cast<float>(data.nextLabel(i));
-      const float v_next = data.terminal(i) ? next_label : std::min(next_label, v_bootstrap);
-      const float y = (1 - g) * l + g * std::min(l, v_next);
-      const int a = data.action(i);
-      const float q_a = value(q, a, j);
-      const float diff = q_a - y;
-      if (from_hard > 0 && y < 0 && q_a > 0 && !is_hard_[i]) {
-        is_hard_[i] = 1;
-        hard_rows_.push_back(i);
-      }
-      const float w = 2 * (diff > 0 ? config_.expectile : 1 - config_.expectile);
-      loss += w * diff * diff;
-      int rest = a;  // the gradient reaches one output per factor
-      for (std::size_t d = 0; d < factors_.size(); ++d) {
-        d_q_(factor_offsets_[d] + rest % factors_[d], j) = 2 * w * diff / static_cast<float>(b);
-        rest /= factors_[d];
-      }
-    }
-    network_.zeroGradients();
-    network_.backward(cache_, d_q_);
-    adam_.step(network_.parameters(), network_.gradients());
+    for (Member& m : members_) loss += trainStep(m, data, rng);
     ++updates_;
     if (updates_ % config_.target_update_interval == 0) {
-      std::copy(network_.parameters().begin(), network_.parameters().end(), target_.parameters().begin());
+      for (Member& m : members_) std::copy(m.network.parameters().begin(), m.network.parameters().end(), m.target.parameters().begin());
     }
-    stats.loss += loss / static_cast<float>(b);
+    stats.loss += loss / static_cast<float>(members_.size());
   }
   stats.loss /= static_cast<float>(updates);
   stats.gamma = gamma();
@@ -203,10 +176,84 @@ FeasibilityStats FeasibilityEstimator::train(const FeasibilityDataset& data, int
   return stats;
 }
 
+float FeasibilityEstimator::trainStep(Member& m, const FeasibilityDataset& data, std::mt19937_64& rng) {
+  const int b = std::min(config_.batch_size, data.size());
+  const int obs = observations();
+  std::uniform_int_distribution<int> pick(0, data.size() - 1);
+  const auto& boundary = data.boundaryRows();
+  const int from_boundary = boundary.empty() ? 0 : static_cast<int>(config_.boundary_fraction * static_cast<float>(b));
+  std::uniform_int_distribution<std::size_t> pick_boundary(0, boundary.empty() ? 0 : boundary.size() - 1);
+  const int from_hard = static_cast<int>(config_.hard_fraction * static_cast<float>(b));
+  std::vector<int>& idx = batch_rows_;
+  idx.resize(static_cast<std::size_t>(b));
+  m.x.resize(obs, b);
+  m.next_x.resize(obs, b);
+  for (int j = 0; j < b; ++j) {
+    if (j < from_boundary) {
+      idx[j] = boundary[pick_boundary(rng)];
+    } else if (j < from_boundary + from_hard && !hard_rows_.empty()) {
+      idx[j] = hard_rows_[std::uniform_int_distribution<std::size_t>(0, hard_rows_.size() - 1)(rng)];
+    } else {
+      idx[j] = pick(rng);
+    }
+    if (data.action(idx[j]) >= actions()) throw std::invalid_argument("FeasibilityEstimator::train: action out of range");
+    m.x.col(j) = Eigen::Map<const Eigen::VectorXf>(data.observation(idx[j]).data(), obs);
+    m.next_x.col(j) = Eigen::Map<const Eigen::VectorXf>(data.nextObservation(idx[j]).data(), obs);
+  }
+  const float g = gamma();
+  const nn::Matrix& q = m.network.forward(m.x, m.cache);
+  const nn::Matrix& q_next = m.target.forward(m.next_x, m.target_cache);
+  const nn::Matrix* q_next_online = config_.double_q ? &m.network.forward(m.next_x, m.online_next_cache) : nullptr;
+  m.d_q.setZero(m.network.outputs(), b);
+  float loss = 0;
+  for (int j = 0; j < b; ++j) {
+    const int i = idx[j];
+    const float l = static_cast<float>(data.label(i));
+    // max_u' Q(x', u'), factor by factor (the sum's max is the sum of the maxes);
+    // double-Q picks with the online network and values with the target.
+    float v_bootstrap = 0;
+    for (std::size_t d = 0; d < factors_.size(); ++d) {
+      Eigen::Index k = 0;
+      (q_next_online ? *q_next_online : q_next).col(j).segment(factor_offsets_[d], factors_[d]).maxCoeff(&k);
+      v_bootstrap += q_next(factor_offsets_[d] + k, j);
+    }
+    // A terminal x' is absorbing: its value is the fixed point of the target, its label.
+    // Otherwise the bootstrap is capped by x''s own label: the exact V satisfies
+    // V(x') <= l(x'), so a step out of C gets its target -1 + 2(1 - gamma) at once
+    // instead of the network's (smooth, too high) guess just past the boundary.
+    const float next_label = static_cast<float>(data.nextLabel(i));
+    const float v_next = data.terminal(i) ? next_label : std::min(next_label, v_bootstrap);
+    const float y = (1 - g) * l + g * std::min(l, v_next);
+    const int a = data.action(i);
+    const float q_a = value(q, a, j);
+    const float diff = q_a - y;
+    if (from_hard > 0 && y < 0 && q_a > 0 && !is_hard_[i]) {
+      is_hard_[i] = 1;
+      hard_rows_.push_back(i);
+    }
+    const float w = 2 * (diff > 0 ? config_.expectile : 1 - config_.expectile);
+    loss += w * diff * diff;
+    int rest = a;  // the gradient reaches one output per factor
+    for (std::size_t d = 0; d < factors_.size(); ++d) {
+      m.d_q(factor_offsets_[d] + rest % factors_[d], j) = 2 * w * diff / static_cast<float>(b);
+      rest /= factors_[d];
+    }
+  }
+  m.network.zeroGradients();
+  m.network.backward(m.cache, m.d_q);
+  m.adam.step(m.network.parameters(), m.network.gradients());
+  return loss / static_cast<float>(b);
+}
+
 void FeasibilityEstimator::qValues(const nn::ConstMatrixRef& x, nn::Matrix& out) const {
-  const nn::Matrix& head = network_.forward(x, query_cache_);
-  out.resize(actions_, head.cols());
-  for (Eigen::Index j = 0; j < head.cols(); ++j) expand(head, static_cast<int>(j), {out.col(j).data(), static_cast<std::size_t>(actions_)});
+  out.resize(actions_, x.cols());
+  for (std::size_t k = 0; k < members_.size(); ++k) {
+    const nn::Matrix& head = members_[k].network.forward(x, members_[k].query_cache);
+    nn::Matrix& dst = k == 0 ? out : member_out_;
+    dst.resize(actions_, head.cols());
+    for (Eigen::Index j = 0; j < head.cols(); ++j) expand(head, static_cast<int>(j), {dst.col(j).data(), static_cast<std::size_t>(actions_)});
+    if (k > 0) out = out.cwiseMin(member_out_);
+  }
 }
 
 void FeasibilityEstimator::qValues(std::span<const float> x, std::span<float> out) const {
@@ -214,7 +261,13 @@ void FeasibilityEstimator::qValues(std::span<const float> x, std::span<float> ou
     throw std::invalid_argument("FeasibilityEstimator::qValues: wrong observation or output size");
   }
   const Eigen::Map<const nn::Matrix> in(x.data(), observations(), 1);
-  expand(network_.forward(in, query_cache_), 0, out);
+  expand(members_.front().network.forward(in, members_.front().query_cache), 0, out);
+  if (members_.size() == 1) return;
+  member_q_.resize(out.size());
+  for (std::size_t k = 1; k < members_.size(); ++k) {
+    expand(members_[k].network.forward(in, members_[k].query_cache), 0, member_q_);
+    for (std::size_t a = 0; a < out.size(); ++a) out[a] = std::min(out[a], member_q_[a]);
+  }
 }
 
 }  // namespace cbtrl::rl

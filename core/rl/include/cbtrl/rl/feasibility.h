@@ -57,6 +57,12 @@ struct FeasibilityConfig {
   /// entries into doomed states (onto a slope, too fast towards U), far rarer than
   /// the rows around them, so uniform sampling learns them late. 0: none.
   float hard_fraction = 0.0f;
+  /// Members of an ensemble, each with its own initialisation, minibatches, target
+  /// and optimiser, trained on the same data; Q is their elementwise minimum. Where
+  /// the data is thin (an action rarely tried at the edge of C) the members
+  /// extrapolate differently and the minimum is pessimistic there, while on
+  /// well-covered rows they agree. 1: one network.
+  int ensemble = 1;
 };
 
 /// What is wrong with the config's sampling shares or expectile, naming the field
@@ -104,11 +110,20 @@ class FeasibilityEstimator {
  public:
   FeasibilityEstimator(int observations, int actions, const FeasibilityConfig& config, std::uint64_t seed);
 
-  int observations() const { return network_.inputs(); }
+  int observations() const { return members_.front().network.inputs(); }
   int actions() const { return actions_; }
-  nn::Mlp& network() { return network_; }
-  const nn::Mlp& network() const { return network_; }
+  int members() const { return static_cast<int>(members_.size()); }
+  /// The network of one member (0 for a single estimator).
+  nn::Mlp& network(int member = 0) { return members_.at(member).network; }
+  const nn::Mlp& network(int member = 0) const { return members_.at(member).network; }
   const FeasibilityConfig& config() const { return config_; }
+
+  /// Every member's parameters in one snapshot (signature "ensemble K: mlp ...",
+  /// or the network's own for one member), for the wire and for checkpoints.
+  nn::ParameterSnapshot snapshot(std::uint64_t version) const;
+  /// Throws nn::SnapshotError if it does not fit (signature, size, non-finite
+  /// value); on error the estimator is unchanged.
+  void load(const nn::ParameterSnapshot& snapshot);
 
   /// The discount the next update uses (annealed by the number of updates so far).
   float gamma() const;
@@ -129,6 +144,19 @@ class FeasibilityEstimator {
   void qValues(std::span<const float> x, std::span<float> out) const;
 
  private:
+  /// One network of the ensemble with what its training needs.
+  struct Member {
+    Member(const nn::MlpSpec& spec, std::uint64_t seed, const nn::AdamConfig& adam_config);
+    nn::Mlp network, target;
+    nn::Adam adam;
+    nn::MlpCache cache, target_cache, online_next_cache;
+    mutable nn::MlpCache query_cache;
+    nn::Matrix x, next_x, d_q;
+  };
+  /// One gradient step of one member on a fresh minibatch; returns its loss.
+  float trainStep(Member& m, const FeasibilityDataset& data, std::mt19937_64& rng);
+  std::string signature() const;
+
   /// Q(x, .) of every action from the network outputs, column j.
   void expand(const nn::Matrix& outputs, int j, std::span<float> q) const;
   /// Q(x, a): the sum of its factors' outputs, column j.
@@ -140,12 +168,11 @@ class FeasibilityEstimator {
   /// output per action), so that both heads share every code path.
   std::vector<int> factors_;
   std::vector<int> factor_offsets_;  ///< first output of each factor
-  nn::Mlp network_, target_;
-  nn::Adam adam_;
+  std::vector<Member> members_;
   long updates_ = 0;
-  nn::MlpCache cache_, target_cache_, online_next_cache_;
-  mutable nn::MlpCache query_cache_;
-  nn::Matrix x_, next_x_, d_q_;
+  std::vector<int> batch_rows_;
+  mutable std::vector<float> member_q_;
+  mutable nn::Matrix member_out_;
   std::vector<int> hard_rows_;
   std::vector<std::uint8_t> is_hard_;  // by dataset row
 };
