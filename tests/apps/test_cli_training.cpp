@@ -257,7 +257,8 @@ TEST(CliRollout, ReplaysActionsFromTheStartState) {
   EXPECT_NEAR(b[1], a[1] + b[3] * 0.2, 1e-3);
   EXPECT_NEAR(b[2], a[2] + b[4] * 0.2, 1e-3);
   std::ofstream(actions) << "12\n25\n";
-  const auto bad = runCommand(kCli + " rollout --env goal_reach_2d --seed 7 --actions " + actions.string());
+  const auto bad = runCommand(kCli + " rollout --env goal_reach_2d --seed 7 --actions " + actions.string() + " --tree " +
+                              CBTRL_SOURCE_DIR + "/trees/goal_reach_2d.xml");
   EXPECT_EQ(bad.exit_code, 1);
   EXPECT_NE(bad.err.find(":2: '25' is not an action index in [0, 25)"), std::string::npos) << bad.err;
   fs::remove(actions);

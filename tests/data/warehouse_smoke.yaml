@@ -19,9 +19,10 @@ ppo:
   batch_transitions: 256
   epochs: 1
   minibatch_size: 64
-  hidden: [256, 256]
+  hidden: [64, 64]              # the configs' 256x256 makes this test 4x slower under ASan
 feasibility:
   hidden: [64, 64]
+  action_factors: [5, 5, 5, 5, 5, 2]   # as configs/warehouse
   pretrain_updates: 20
   updates_per_collect: 2
   anneal_updates: 20
