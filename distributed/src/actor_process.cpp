@@ -11,6 +11,7 @@
 #include "cbtrl/distributed/process.h"
 #include "cbtrl/training/run_files.h"
 #include "cbtrl/training/run_recorder.h"
+#include "cbtrl/training/violation_log.h"
 
 namespace cbtrl::distributed {
 
@@ -57,6 +58,9 @@ int runActor(const ProcessOptions& o) {
   const auto start = Clock::now();
   auto last_stats = Clock::now() - 1s;
   std::set<std::uint64_t> policy_versions_used;
+  // This actor's violations, one row each; the launcher merges every actor's file into RUN/violations.csv.
+  training::ViolationLog violation_log(std::filesystem::path(o.run_dir) / "actors" / (o.id + "_violations.csv"),
+                                       run.spec.observation_names, o.id);
   // Pacing keeps the single-process ratio of learning to data. PPO is on-policy:
   // per policy version an actor collects its share of one batch, then waits, so
   // the learner never receives data older than its policy lag. DQN makes a version
@@ -157,10 +161,14 @@ int runActor(const ProcessOptions& o) {
     stats.stage = acting_stage;
     stats.policy_version = policy_version;
     stats.estimator_version = batch.size() ? batch.estimator_version.back() : 0;
-    const training::EpisodeTotals episodes = training::EpisodeTotals::of(actor->takeFinishedEpisodes());
+    const std::vector<actors::EpisodeRecord> finished = actor->takeFinishedEpisodes();
+    violation_log.record(acting_stage, training::stageName(config, acting_stage), static_cast<long>(stats.env_steps), finished);
+    const training::EpisodeTotals episodes = training::EpisodeTotals::of(finished);
     stats.episodes += static_cast<std::uint64_t>(episodes.episodes);
     stats.successes += static_cast<std::uint64_t>(episodes.successes);
     stats.violations += static_cast<std::uint64_t>(episodes.violations);
+    stats.violations_by_stage.resize(std::max<std::size_t>(stats.violations_by_stage.size(), acting_stage + 1), 0);
+    stats.violations_by_stage[acting_stage] += static_cast<std::uint64_t>(episodes.violations);
     stats.mask_fallbacks += static_cast<std::uint64_t>(episodes.mask_fallbacks);
     stats.episode_return_sum += episodes.return_sum;
   }

@@ -23,6 +23,7 @@
 #include "cbtrl/distributed/process.h"
 #include "cbtrl/distributed/run_end.h"
 #include "cbtrl/training/run_files.h"
+#include "cbtrl/training/violation_log.h"
 #include "cbtrl/training/train_config.h"
 #include "cbtrl/transport/transport.h"
 
@@ -315,6 +316,8 @@ int launch(const LaunchOptions& o) {
       return 1;
     }
   }
+  // One violations.csv as the single-process trainer writes, from every actor's own file.
+  training::mergeViolationLogs(o.run_dir / "actors", o.run_dir / "violations.csv");
   std::cerr << "cbtrl launch: done; " << (o.run_dir / "train_summary.json").string() << std::endl;
   return 0;
 }

@@ -32,7 +32,7 @@ int runLearner(const ProcessOptions& o) {
   const training::TrainConfig config = loadProcessConfig(o);
   auto ctx = training::makeRunContext(config);
   training::RunContext& run = *ctx;
-  training::RunRecorder recorder(run.config, o.run_dir);
+  training::RunRecorder recorder(run.config, o.run_dir, run.spec.observation_names);
 
   transport::Participant participant(transportOptions(o));
   transport::TransitionSubscriber transitions(participant);
@@ -159,6 +159,14 @@ int runLearner(const ProcessOptions& o) {
   }
   if (!missing.empty()) throw std::runtime_error("the run ended with transitions missing: " + missing);
   training::saveCheckpoints(run, o.run_dir);  // with the newest estimators received
+  // Each stage's violations from the actors' final statistics: the counts seen while
+  // a stage ran lag the actors (statistics come every 500 ms) and miss what they
+  // collected beyond the budget, which the environment still went through.
+  for (std::size_t s = 0; s < si; ++s) {
+    long total = 0;
+    for (const auto& [id, a] : roster.actors()) total += s < a.violations_by_stage.size() ? static_cast<long>(a.violations_by_stage[s]) : 0;
+    recorder.setStageViolations(s, total);
+  }
   const training::TrainSummary summary = recorder.finish(run, total_env_steps);
   stats.finished = true;
   stats.eval_success = summary.final_eval.success_rate;

@@ -108,6 +108,21 @@ TEST(Launch, TrainsAndEveryPublishedBatchReachesTheLearnerAndTheTrainerExactlyOn
   }
   EXPECT_EQ(trainer["log_records"].get<long>(), published_total) << "every batch is in the on-disk dataset once";
 
+  // violations.csv as `cbtrl train` writes it, merged from the actors' own files:
+  // one row per violation that train_summary.json counts, each naming its actor.
+  long counted = 0;
+  for (const auto& [name, c] : summary["controllers"].items()) counted += c["violations"].get<long>();
+  long rows = 0;
+  if (std::ifstream csv(dir / "violations.csv"); csv) {
+    std::string line;
+    ASSERT_TRUE(std::getline(csv, line));
+    EXPECT_EQ(line.rfind("actor,stage,controller,env_steps,episode,step,node,action,mask_fallback,blamed,obs_x,", 0), 0u) << line;
+    for (; std::getline(csv, line); ++rows) {
+      EXPECT_TRUE(line.starts_with("actor-0,") || line.starts_with("actor-1,")) << line;
+    }
+  }
+  EXPECT_EQ(rows, counted) << "violations.csv against train_summary.json";
+
   // The run directory is a run like any other: `cbtrl eval` reads it.
   const fs::path eval_log = dir / "eval.log";
   EXPECT_EQ(run(std::string(CBTRL_CLI) + " eval " + dir.string() + " --episodes 5 --with-pc", eval_log), 0) << slurp(eval_log);

@@ -4,16 +4,17 @@
 
 namespace cbtrl::training {
 
-RunRecorder::RunRecorder(const TrainConfig& config, std::filesystem::path run_dir)
+RunRecorder::RunRecorder(const TrainConfig& config, std::filesystem::path run_dir,
+                         std::vector<std::string> observation_names)
     : config_(config),
       run_dir_((std::filesystem::create_directories(run_dir), std::move(run_dir))),
       start_(std::chrono::steady_clock::now()),
       metrics_(run_dir_ / "metrics.csv",
                {"stage", "controller", "env_steps", "controller_steps", "wall_seconds", "episodes", "episode_return",
                 "success_rate", "violations", "eval_success_rate", "policy_version", "estimator_version",
-                "estimator_loss", "feasibility_gamma", "approx_kl", "entropy", "clip_fraction", "mask_fallbacks"}) {
+                "estimator_loss", "feasibility_gamma", "approx_kl", "entropy", "clip_fraction", "mask_fallbacks"}),
+      violations_(run_dir_ / "violations.csv", observation_names) {
   writeFileAtomically(run_dir_ / "config.yaml", toYaml(config_));
-  std::filesystem::remove(run_dir_ / "violations.csv");  // written only if this run has one: no stale file
 }
 
 double RunRecorder::elapsedSeconds() const {
@@ -34,25 +35,8 @@ EpisodeTotals EpisodeTotals::of(const std::vector<actors::EpisodeRecord>& episod
 
 void RunRecorder::beginStage(const std::string& name) { curves_.push_back({name, {}}); }
 
-void RunRecorder::recordViolations(std::size_t stage, long env_steps, const std::vector<actors::EpisodeRecord>& episodes,
-                                   const std::vector<std::string>& observation_names) {
-  for (const auto& e : episodes) {
-    for (const auto& v : e.violation_events) {
-      if (!violations_) {
-        std::vector<std::string> columns = {"stage", "controller", "env_steps", "episode", "step", "node", "action",
-                                            "mask_fallback", "blamed"};
-        for (const auto& n : observation_names) columns.push_back("obs_" + n);
-        violations_.emplace(run_dir_ / "violations.csv", std::move(columns));
-      }
-      std::string blamed;
-      for (const auto& c : v.blamed) blamed += (blamed.empty() ? "" : ";") + c;
-      std::vector<std::string> row = {std::to_string(stage), stageName(config_, stage),
-                                      std::to_string(env_steps), std::to_string(e.id), std::to_string(v.step), v.node,
-                                      std::to_string(v.action), v.mask_fallback ? "1" : "0", blamed};
-      for (const float x : v.observation) row.push_back(formatNumber(x, 6));
-      violations_->row(row);
-    }
-  }
+void RunRecorder::recordViolations(std::size_t stage, long env_steps, const std::vector<actors::EpisodeRecord>& episodes) {
+  violations_.record(stage, stageName(config_, stage), env_steps, episodes);
 }
 
 void RunRecorder::record(const StepRecord& step) {
@@ -77,6 +61,8 @@ void RunRecorder::record(const StepRecord& step) {
 }
 
 void RunRecorder::endStage(const StageSummary& stage) { summary_.stages.push_back(stage); }
+
+void RunRecorder::setStageViolations(std::size_t stage, long violations) { summary_.stages.at(stage).violations = violations; }
 
 TrainSummary RunRecorder::finish(RunContext& run, long env_steps) {
   summary_.final_eval = evaluate(run, finalEvalOptions(config_));

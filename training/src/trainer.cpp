@@ -74,7 +74,7 @@ TrainSummary Trainer::run() {
   const auto start = Clock::now();
   auto ctx = makeRunContext(config_);
   RunContext& run = *ctx;
-  RunRecorder recorder(run.config, run_dir_);
+  RunRecorder recorder(run.config, run_dir_, run.spec.observation_names);
   recorder.notePrior(loadPriorDataset(run));
   std::optional<feasibility::TransitionLog> dataset_log;
   if (config_.feasibility.save_dataset && run.feasibility) {
@@ -122,7 +122,7 @@ TrainSummary Trainer::run() {
       actor.setPolicyVersion(learner.version());
 
       const std::vector<actors::EpisodeRecord> finished = actor.takeFinishedEpisodes();
-      recorder.recordViolations(si, total_env_steps + ss.env_steps, finished, actor.envSpec().observation_names);
+      recorder.recordViolations(si, total_env_steps + ss.env_steps, finished);
       const EpisodeTotals episodes = EpisodeTotals::of(finished);
       ss.violations += episodes.violations;
       StepRecord step;

@@ -442,6 +442,7 @@ void StatsPublisher::publish(const ProcessStats& s) {
   m.finished(s.finished);
   m.episode_return_sum(s.episode_return_sum);
   m.mask_fallbacks(s.mask_fallbacks);
+  m.violations_by_stage(s.violations_by_stage);
   writeWithRetry(impl_->writer, m, "statistics of " + s.process);
 }
 
@@ -476,6 +477,7 @@ std::vector<ProcessStats> StatsSubscriber::take(std::chrono::milliseconds wait) 
     s.finished = m.finished();
     s.episode_return_sum = m.episode_return_sum();
     s.mask_fallbacks = m.mask_fallbacks();
+    s.violations_by_stage = m.violations_by_stage();
     out.push_back(std::move(s));
   });
   return out;

@@ -14,6 +14,7 @@
 #include "cbtrl/training/figures.h"
 #include "cbtrl/training/run_files.h"
 #include "cbtrl/training/trainer.h"
+#include "cbtrl/training/violation_log.h"
 
 namespace cbtrl::training {
 
@@ -40,19 +41,21 @@ struct StepRecord {
 
 class RunRecorder {
  public:
-  /// Creates run_dir, writes config.yaml and opens metrics.csv.
-  RunRecorder(const TrainConfig& config, std::filesystem::path run_dir);
+  /// Creates run_dir, writes config.yaml and opens metrics.csv; violations.csv
+  /// rows carry the environment's observation names.
+  RunRecorder(const TrainConfig& config, std::filesystem::path run_dir, std::vector<std::string> observation_names);
   const std::filesystem::path& runDir() const { return run_dir_; }
   double elapsedSeconds() const;
 
   /// A new learning curve, named by stageName (controller, or controller/node).
   void beginStage(const std::string& name);
   void record(const StepRecord& step);
-  /// Appends the episodes' violations to violations.csv (created at the first
-  /// one): where each happened, so that a run's violations can be looked at.
-  void recordViolations(std::size_t stage, long env_steps, const std::vector<actors::EpisodeRecord>& episodes,
-                        const std::vector<std::string>& observation_names);
+  /// Appends the episodes' violations to violations.csv (created at the first one).
+  void recordViolations(std::size_t stage, long env_steps, const std::vector<actors::EpisodeRecord>& episodes);
   void endStage(const StageSummary& stage);
+  /// Replaces an ended stage's violation count (the distributed learner's exact
+  /// count, known only once every actor has finished).
+  void setStageViolations(std::size_t stage, long violations);
 
   /// The final evaluation of the run's controllers, then train_summary.json,
   /// eval.json, eval.md and the plots.
@@ -65,7 +68,7 @@ class RunRecorder {
   std::filesystem::path run_dir_;
   std::chrono::steady_clock::time_point start_;
   CsvWriter metrics_;
-  std::optional<CsvWriter> violations_;
+  ViolationLog violations_;
   std::vector<StageCurve> curves_;
   TrainSummary summary_;
 };

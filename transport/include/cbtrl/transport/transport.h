@@ -167,6 +167,9 @@ struct ProcessStats {
   double eval_success = -1;             ///< learner: last evaluation, -1 if none
   double steps_per_second = 0;
   bool finished = false;  ///< the process has sent everything and ends
+  /// Actors: the violations of the episodes finished in each stage so far, indexed
+  /// by stage; unlike `violations` never reset, so the final message has them all.
+  std::vector<std::uint64_t> violations_by_stage;
 };
 
 /// Reliable, TRANSIENT_LOCAL, KEEP_LAST 1 per process.
