@@ -13,7 +13,7 @@ RunRecorder::RunRecorder(const TrainConfig& config, std::filesystem::path run_di
                {"stage", "controller", "env_steps", "controller_steps", "wall_seconds", "episodes", "episode_return",
                 "success_rate", "violations", "eval_success_rate", "policy_version", "estimator_version",
                 "estimator_loss", "feasibility_gamma", "approx_kl", "entropy", "clip_fraction", "mask_fallbacks"}),
-      violations_(run_dir_ / "violations.csv", observation_names) {
+      violations_(run_dir_ / "violations.csv", std::move(observation_names)) {
   writeFileAtomically(run_dir_ / "config.yaml", toYaml(config_));
 }
 
