@@ -181,6 +181,7 @@ TEST(DdsLoopback, ALateProcessGetsTheCurrentRunControlAndEveryProcessesNewestSta
     s.env_steps = 100 * k;
     s.eval_success = 0.5;
     s.finished = k == 3;
+    s.violations_by_stage = std::vector<std::uint64_t>(k, 7 * k);  // the final counts of every stage so far
     stats.publish(s);
   }
   transport::Participant late(o);
@@ -204,7 +205,9 @@ TEST(DdsLoopback, ALateProcessGetsTheCurrentRunControlAndEveryProcessesNewestSta
   }, 10s));
   EXPECT_EQ(newest["actor-1"].env_steps, 300u);  // k = 3, the newest of its key
   EXPECT_TRUE(newest["actor-1"].finished);
+  EXPECT_EQ(newest["actor-1"].violations_by_stage, (std::vector<std::uint64_t>{21, 21, 21}));
   EXPECT_EQ(newest["actor-0"].env_steps, 200u);
+  EXPECT_EQ(newest["actor-0"].violations_by_stage, (std::vector<std::uint64_t>{14, 14}));
   EXPECT_EQ(newest["actor-0"].eval_success, 0.5);
 }
 
