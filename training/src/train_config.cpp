@@ -222,6 +222,7 @@ TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& so
   e.get("final_episodes", c.final_eval_episodes);
   e.get("success_target", c.success_target);
   e.get("stop_at_target", c.stop_at_target);
+  e.get("keep_best", c.keep_best);
   e.finish();
   requirePositive(e, "episodes", c.eval_episodes);
   requirePositive(e, "every", c.eval_every);
@@ -316,7 +317,8 @@ std::string toYaml(const TrainConfig& c) {
   out << YAML::Key << "evaluation" << YAML::Value << YAML::BeginMap << YAML::Key << "episodes" << YAML::Value
       << c.eval_episodes << YAML::Key << "setup" << YAML::Value << c.eval_setup << YAML::Key << "every" << YAML::Value << c.eval_every << YAML::Key << "final_episodes"
       << YAML::Value << c.final_eval_episodes << YAML::Key << "success_target" << YAML::Value << c.success_target
-      << YAML::Key << "stop_at_target" << YAML::Value << c.stop_at_target << YAML::EndMap;
+      << YAML::Key << "stop_at_target" << YAML::Value << c.stop_at_target << YAML::Key << "keep_best" << YAML::Value
+      << c.keep_best << YAML::EndMap;
   out << YAML::EndMap;
   return std::string(out.c_str()) + "\n";
 }

@@ -1,10 +1,13 @@
 #include "cbtrl/training/trainer.h"
 
+#include "cbtrl/training/best_policy.h"
+
 #include <chrono>
 #include <cmath>
 #include <optional>
 
 #include "cbtrl/feasibility/transition_log.h"
+#include "cbtrl/training/best_policy.h"
 #include "cbtrl/training/run_files.h"
 #include "cbtrl/training/run_recorder.h"
 
@@ -38,6 +41,9 @@ nlohmann::json TrainSummary::toJson(const TrainConfig& config) const {
                                  {"steps_to_target", s.steps_to_target},
                                  {"final_eval_success", s.final_success},
                                  {"wall_seconds", s.wall_seconds}};
+    if (config.keep_best && s.kept_at_steps >= 0) {
+      controllers[stageName(config, i)]["kept_best"] = {{"eval_success", s.kept_success}, {"controller_steps", s.kept_at_steps}};
+    }
   }
   j["controllers"] = controllers;
   j["success_target"] = config.success_target;
@@ -102,6 +108,7 @@ TrainSummary Trainer::run() {
     const bool evaluates = ac.under_tree || config_.method == Method::Standard;  // dedicated set-ups are not the task
     long next_eval = config_.eval_every;
     double last_eval = -1;
+    BestPolicy best;
     std::optional<rl::FeasibilityStats> est;
     while (ss.controller_steps < stage.steps) {
       const rl::TransitionBatch batch = actor.collect(config_.rollout_steps);
@@ -135,6 +142,7 @@ TrainSummary Trainer::run() {
         next_eval += config_.eval_every;
         last_eval = step.eval_success = evaluate(run, periodicEvalOptions(config_)).success_rate;
         if (last_eval >= config_.success_target && ss.steps_to_target < 0) ss.steps_to_target = ss.controller_steps;
+        if (config_.keep_best) best.offer(learner, run.feasibility.get(), constrained, last_eval, ss.controller_steps);
       }
       step.policy_version = learner.version();
       step.estimator_version = constrained.empty() ? 0 : run.feasibility->version(constrained.front());
@@ -156,6 +164,7 @@ TrainSummary Trainer::run() {
       if (config_.stop_at_target && ss.steps_to_target >= 0) break;
     }
     ss.final_success = last_eval;
+    if (config_.keep_best && best.restore(learner, run.feasibility.get())) ss.kept_success = best.success(), ss.kept_at_steps = best.controllerSteps();
     ss.wall_seconds = secondsSince(stage_start);
     total_env_steps += ss.env_steps;
     recorder.endStage(ss);

@@ -67,6 +67,9 @@ struct TrainConfig {
   int final_eval_episodes = 1000;
   double success_target = 0.95;  ///< "steps to reach" is measured against it
   bool stop_at_target = false;   ///< end a stage once it is reached
+  /// End each evaluated stage with its best policy by the periodic evaluations
+  /// instead of its last (training/best_policy.h).
+  bool keep_best = false;
 };
 
 /// A stage's name in summaries and plots: its controller, or "controller/node" for a

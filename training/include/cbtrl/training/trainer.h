@@ -34,6 +34,10 @@ struct StageSummary {
   long steps_to_target = -1;     ///< controller steps when the evaluation first reached the target
   double final_success = -1;
   double wall_seconds = 0;
+  /// With evaluation.keep_best: the periodic evaluation of the policy the stage
+  /// ended with, and when it was made (-1: the last policy was kept).
+  double kept_success = -1;
+  long kept_at_steps = -1;
 };
 
 struct TrainSummary {
