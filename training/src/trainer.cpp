@@ -1,7 +1,5 @@
 #include "cbtrl/training/trainer.h"
 
-#include "cbtrl/training/best_policy.h"
-
 #include <chrono>
 #include <cmath>
 #include <optional>
