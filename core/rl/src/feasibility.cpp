@@ -186,8 +186,8 @@ float FeasibilityEstimator::trainStep(Member& m, const FeasibilityDataset& data,
   const int from_hard = static_cast<int>(config_.hard_fraction * static_cast<float>(b));
   std::vector<int>& idx = batch_rows_;
   idx.resize(static_cast<std::size_t>(b));
-  m.x.resize(obs, b);
-  m.next_x.resize(obs, b);
+  x_.resize(obs, b);
+  next_x_.resize(obs, b);
   for (int j = 0; j < b; ++j) {
     if (j < from_boundary) {
       idx[j] = boundary[pick_boundary(rng)];
@@ -197,14 +197,14 @@ float FeasibilityEstimator::trainStep(Member& m, const FeasibilityDataset& data,
       idx[j] = pick(rng);
     }
     if (data.action(idx[j]) >= actions()) throw std::invalid_argument("FeasibilityEstimator::train: action out of range");
-    m.x.col(j) = Eigen::Map<const Eigen::VectorXf>(data.observation(idx[j]).data(), obs);
-    m.next_x.col(j) = Eigen::Map<const Eigen::VectorXf>(data.nextObservation(idx[j]).data(), obs);
+    x_.col(j) = Eigen::Map<const Eigen::VectorXf>(data.observation(idx[j]).data(), obs);
+    next_x_.col(j) = Eigen::Map<const Eigen::VectorXf>(data.nextObservation(idx[j]).data(), obs);
   }
   const float g = gamma();
-  const nn::Matrix& q = m.network.forward(m.x, m.cache);
-  const nn::Matrix& q_next = m.target.forward(m.next_x, m.target_cache);
-  const nn::Matrix* q_next_online = config_.double_q ? &m.network.forward(m.next_x, m.online_next_cache) : nullptr;
-  m.d_q.setZero(m.network.outputs(), b);
+  const nn::Matrix& q = m.network.forward(x_, cache_);
+  const nn::Matrix& q_next = m.target.forward(next_x_, target_cache_);
+  const nn::Matrix* q_next_online = config_.double_q ? &m.network.forward(next_x_, online_next_cache_) : nullptr;
+  d_q_.setZero(m.network.outputs(), b);
   float loss = 0;
   for (int j = 0; j < b; ++j) {
     const int i = idx[j];
@@ -235,12 +235,12 @@ float FeasibilityEstimator::trainStep(Member& m, const FeasibilityDataset& data,
     loss += w * diff * diff;
     int rest = a;  // the gradient reaches one output per factor
     for (std::size_t d = 0; d < factors_.size(); ++d) {
-      m.d_q(factor_offsets_[d] + rest % factors_[d], j) = 2 * w * diff / static_cast<float>(b);
+      d_q_(factor_offsets_[d] + rest % factors_[d], j) = 2 * w * diff / static_cast<float>(b);
       rest /= factors_[d];
     }
   }
   m.network.zeroGradients();
-  m.network.backward(m.cache, m.d_q);
+  m.network.backward(cache_, d_q_);
   m.adam.step(m.network.parameters(), m.network.gradients());
   return loss / static_cast<float>(b);
 }
@@ -248,7 +248,7 @@ float FeasibilityEstimator::trainStep(Member& m, const FeasibilityDataset& data,
 void FeasibilityEstimator::qValues(const nn::ConstMatrixRef& x, nn::Matrix& out) const {
   out.resize(actions_, x.cols());
   for (std::size_t k = 0; k < members_.size(); ++k) {
-    const nn::Matrix& head = members_[k].network.forward(x, members_[k].query_cache);
+    const nn::Matrix& head = members_[k].network.forward(x, query_cache_);
     nn::Matrix& dst = k == 0 ? out : member_out_;
     dst.resize(actions_, head.cols());
     for (Eigen::Index j = 0; j < head.cols(); ++j) expand(head, static_cast<int>(j), {dst.col(j).data(), static_cast<std::size_t>(actions_)});
@@ -261,11 +261,11 @@ void FeasibilityEstimator::qValues(std::span<const float> x, std::span<float> ou
     throw std::invalid_argument("FeasibilityEstimator::qValues: wrong observation or output size");
   }
   const Eigen::Map<const nn::Matrix> in(x.data(), observations(), 1);
-  expand(members_.front().network.forward(in, members_.front().query_cache), 0, out);
+  expand(members_.front().network.forward(in, query_cache_), 0, out);
   if (members_.size() == 1) return;
   member_q_.resize(out.size());
   for (std::size_t k = 1; k < members_.size(); ++k) {
-    expand(members_[k].network.forward(in, members_[k].query_cache), 0, member_q_);
+    expand(members_[k].network.forward(in, query_cache_), 0, member_q_);
     for (std::size_t a = 0; a < out.size(); ++a) out[a] = std::min(out[a], member_q_[a]);
   }
 }

@@ -144,14 +144,12 @@ class FeasibilityEstimator {
   void qValues(std::span<const float> x, std::span<float> out) const;
 
  private:
-  /// One network of the ensemble with what its training needs.
+  /// One network of the ensemble with its target and optimiser; members train one
+  /// after another, so they share the scratch buffers below.
   struct Member {
     Member(const nn::MlpSpec& spec, std::uint64_t seed, const nn::AdamConfig& adam_config);
     nn::Mlp network, target;
     nn::Adam adam;
-    nn::MlpCache cache, target_cache, online_next_cache;
-    mutable nn::MlpCache query_cache;
-    nn::Matrix x, next_x, d_q;
   };
   /// One gradient step of one member on a fresh minibatch; returns its loss.
   float trainStep(Member& m, const FeasibilityDataset& data, std::mt19937_64& rng);
@@ -170,6 +168,9 @@ class FeasibilityEstimator {
   std::vector<int> factor_offsets_;  ///< first output of each factor
   std::vector<Member> members_;
   long updates_ = 0;
+  nn::MlpCache cache_, target_cache_, online_next_cache_;
+  mutable nn::MlpCache query_cache_;
+  nn::Matrix x_, next_x_, d_q_;
   std::vector<int> batch_rows_;
   mutable std::vector<float> member_q_;
   mutable nn::Matrix member_out_;
