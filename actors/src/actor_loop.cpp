@@ -278,4 +278,15 @@ std::vector<EpisodeRecord> ActorLoop::takeFinishedEpisodes() {
   return out;
 }
 
+std::vector<EpisodeRecord> ActorLoop::takeUnfinishedEpisodes() {
+  std::vector<EpisodeRecord> out;
+  for (auto& s : slots_) {
+    if (s->episode.steps == 0) continue;
+    s->episode.complete = false;
+    out.push_back(std::move(s->episode));
+    startEpisode(*s);
+  }
+  return out;
+}
+
 }  // namespace cbtrl::actors

@@ -92,6 +92,17 @@ int runActor(const ProcessOptions& o) {
     stats_out.publish(stats);
     last_stats = Clock::now();
   };
+  auto countEpisodes = [&](const std::vector<actors::EpisodeRecord>& episodes) {
+    violation_log.record(acting_stage, training::stageName(config, acting_stage), static_cast<long>(stats.env_steps), episodes);
+    const training::EpisodeTotals totals = training::EpisodeTotals::of(episodes);
+    stats.episodes += static_cast<std::uint64_t>(totals.episodes);
+    stats.successes += static_cast<std::uint64_t>(totals.successes);
+    stats.violations += static_cast<std::uint64_t>(totals.violations);
+    stats.violations_by_stage.resize(std::max<std::size_t>(stats.violations_by_stage.size(), acting_stage + 1), 0);
+    stats.violations_by_stage[acting_stage] += static_cast<std::uint64_t>(totals.violations);
+    stats.mask_fallbacks += static_cast<std::uint64_t>(totals.mask_fallbacks);
+    stats.episode_return_sum += totals.return_sum;
+  };
 
   while (!stopRequested()) {
     if (auto c = control_in.take(actor ? 0ms : 50ms); c && c->run == o.run_id) control = std::move(c);
@@ -110,6 +121,7 @@ int runActor(const ProcessOptions& o) {
       continue;
     }
     if (!actor || acting_stage != control->stage) {
+      if (actor) countEpisodes(actor->takeUnfinishedEpisodes());  // the old stage's episodes, cut where they stand
       if (control->stage >= config.stages.size()) {
         throw std::runtime_error("run control names stage " + std::to_string(control->stage) + ", but the config has " +
                                  std::to_string(config.stages.size()));
@@ -161,17 +173,9 @@ int runActor(const ProcessOptions& o) {
     stats.stage = acting_stage;
     stats.policy_version = policy_version;
     stats.estimator_version = batch.size() ? batch.estimator_version.back() : 0;
-    const std::vector<actors::EpisodeRecord> finished = actor->takeFinishedEpisodes();
-    violation_log.record(acting_stage, training::stageName(config, acting_stage), static_cast<long>(stats.env_steps), finished);
-    const training::EpisodeTotals episodes = training::EpisodeTotals::of(finished);
-    stats.episodes += static_cast<std::uint64_t>(episodes.episodes);
-    stats.successes += static_cast<std::uint64_t>(episodes.successes);
-    stats.violations += static_cast<std::uint64_t>(episodes.violations);
-    stats.violations_by_stage.resize(std::max<std::size_t>(stats.violations_by_stage.size(), acting_stage + 1), 0);
-    stats.violations_by_stage[acting_stage] += static_cast<std::uint64_t>(episodes.violations);
-    stats.mask_fallbacks += static_cast<std::uint64_t>(episodes.mask_fallbacks);
-    stats.episode_return_sum += episodes.return_sum;
+    countEpisodes(actor->takeFinishedEpisodes());
   }
+  if (actor) countEpisodes(actor->takeUnfinishedEpisodes());
   // Everything sent must arrive: wait for the readers' acknowledgments, then report.
   const bool acknowledged = transitions.waitForAcknowledgments(60s);
   publishStats(true);

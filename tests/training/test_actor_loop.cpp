@@ -7,6 +7,7 @@
 #include "cbtrl/actors/actor_loop.h"
 #include "cbtrl/btxml/xml_loader.h"
 #include "cbtrl/envs/goal_reach_2d.h"
+#include "cbtrl/training/run_recorder.h"
 
 using namespace cbtrl;
 
@@ -108,7 +109,7 @@ TEST(ActorLoop, PenaltyAndViolationsOnLeavingTheConvergenceSet) {
   c.learning_controller = "Goal";
   c.penalty = 100.0f;
   auto loop = f.make(c);
-  const rl::TransitionBatch b = loop->collect(400);
+  const rl::TransitionBatch b = loop->collect(450);  // not a multiple of the 200-step truncation: episodes are running at the end
   const int safe = f.analysis.tree().conditionIndex("Safe");
   int violations = 0;
   for (int i = 0; i < b.size(); ++i) {
@@ -121,9 +122,25 @@ TEST(ActorLoop, PenaltyAndViolationsOnLeavingTheConvergenceSet) {
     }
   }
   EXPECT_GT(violations, 0);
-  int counted = 0;
-  for (const auto& e : loop->takeFinishedEpisodes()) counted += e.violations;
-  EXPECT_LE(counted, violations) << "finished episodes count only their own violations";
+  int counted = 0, events = 0;
+  for (const auto& e : loop->takeFinishedEpisodes()) {
+    EXPECT_TRUE(e.complete);
+    counted += e.violations, events += static_cast<int>(e.violation_events.size());
+  }
+  const auto cut = loop->takeUnfinishedEpisodes();
+  EXPECT_EQ(cut.size(), 4u) << "every environment was inside an episode when the collect ended";
+  int cut_violations = 0;
+  for (const auto& e : cut) {
+    EXPECT_FALSE(e.complete);
+    EXPECT_GT(e.steps, 0);
+    cut_violations += e.violations, events += static_cast<int>(e.violation_events.size());
+  }
+  EXPECT_EQ(counted + cut_violations, violations) << "finished and cut episodes together count every violating step";
+  EXPECT_EQ(events, violations);
+  const training::EpisodeTotals totals = training::EpisodeTotals::of(cut);
+  EXPECT_EQ(totals.episodes, 0) << "a cut episode is not an episode of the success rate";
+  EXPECT_EQ(totals.violations, cut_violations);
+  EXPECT_TRUE(loop->takeUnfinishedEpisodes().empty()) << "the environments started new episodes, not yet stepped";
 }
 
 TEST(ActorLoop, EvaluationEpisodesAreReproducible) {

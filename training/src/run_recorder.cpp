@@ -24,11 +24,12 @@ double RunRecorder::elapsedSeconds() const {
 EpisodeTotals EpisodeTotals::of(const std::vector<actors::EpisodeRecord>& episodes) {
   EpisodeTotals t;
   for (const auto& e : episodes) {
+    t.violations += e.violations;  // an episode cut at the end of a stage counts its violations, nothing else
+    if (!e.complete) continue;
     ++t.episodes;
     t.successes += e.success;
     t.mask_fallbacks += e.mask_fallbacks;
     t.return_sum += e.episode_return;
-    t.violations += e.violations;
   }
   return t;
 }

@@ -161,6 +161,10 @@ TrainSummary Trainer::run() {
       }
       if (config_.stop_at_target && ss.steps_to_target >= 0) break;
     }
+    // The episodes still running when the budget ran out: their violations happened in this stage too.
+    const std::vector<actors::EpisodeRecord> cut = actor.takeUnfinishedEpisodes();
+    recorder.recordViolations(si, total_env_steps + ss.env_steps, cut);
+    ss.violations += EpisodeTotals::of(cut).violations;
     ss.final_success = last_eval;
     if (config_.keep_best && best.restore(learner, run.feasibility.get())) ss.kept_success = best.success(), ss.kept_at_steps = best.controllerSteps();
     ss.wall_seconds = secondsSince(stage_start);

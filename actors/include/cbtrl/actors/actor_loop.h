@@ -57,10 +57,11 @@ struct ViolationEvent {
   std::vector<float> observation;     ///< the raw (unnormalised) observation before the step
 };
 
-/// One finished episode.
+/// One episode: finished, or cut where it stood at the end of a stage.
 struct EpisodeRecord {
   std::uint64_t id = 0;
   int steps = 0;
+  bool complete = true;       ///< false: cut by takeUnfinishedEpisodes (success/timeout/failure mean nothing)
   double episode_return = 0;  ///< of the learning controller's reward (all steps if none)
   bool success = false, timeout = false, failure = false;
   int violations = 0;
@@ -89,6 +90,10 @@ class ActorLoop {
   std::vector<EpisodeRecord> runEpisodes(int episodes);
   /// Episodes finished since the last call.
   std::vector<EpisodeRecord> takeFinishedEpisodes();
+  /// Ends every running episode where it stands (the end of a stage) and returns
+  /// those that took a step, marked incomplete, so that their violations are
+  /// counted too; the environments start new episodes.
+  std::vector<EpisodeRecord> takeUnfinishedEpisodes();
 
   const envs::EnvSpec& envSpec() const { return spec_; }
   int observationSize() const { return static_cast<int>(spec_.observation_names.size()); }

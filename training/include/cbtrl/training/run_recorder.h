@@ -23,6 +23,7 @@ struct EpisodeTotals {
   long episodes = 0, successes = 0, mask_fallbacks = 0;
   double return_sum = 0;
   long violations = 0;
+  /// Incomplete episodes (cut at a stage's end) add their violations only.
   static EpisodeTotals of(const std::vector<actors::EpisodeRecord>& episodes);
 };
 
