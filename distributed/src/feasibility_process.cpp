@@ -1,6 +1,8 @@
 // cbtrl-feasibility: the growing dataset (on disk, append-only) and the estimators.
 #include <chrono>
 #include <iostream>
+#include <optional>
+#include <set>
 
 #include "cbtrl/distributed/delivery_ledger.h"
 #include "cbtrl/distributed/network_exchange.h"
@@ -48,6 +50,7 @@ int runFeasibility(const ProcessOptions& o) {
   transport::Participant participant(transportOptions(o));
   transport::TransitionSubscriber transitions(participant);
   transport::WeightsPublisher weights_out(participant);
+  transport::WeightsSubscriber weights_in(participant);  // for the learner's kept estimators (keep_best)
   transport::ControlSubscriber control_in(participant);
   transport::StatsPublisher stats_out(participant);
   transport::StatsSubscriber stats_in(participant);
@@ -62,6 +65,7 @@ int runFeasibility(const ProcessOptions& o) {
   std::optional<transport::RunControl> control;
   long trained_stage = -1;
   std::vector<int> constrained;
+  std::set<int> held;  // nodes whose kept estimator came back this stage: not trained further in it
   long owed_updates = 0;
   transport::ProcessStats stats;
   stats.process = "feasibility";
@@ -89,12 +93,30 @@ int runFeasibility(const ProcessOptions& o) {
       }
       owed_updates = 0;
       fresh = 0;
+      held.clear();
+    }
+    // keep_best: the learner sends back the estimator that masked the stage's best
+    // policy; it becomes this node's next version, and the last one of the stage.
+    for (const auto& w : weights_in.take(0ms)) {
+      const std::optional<int> node = keptEstimatorNode(w);
+      if (!node || w.stage != control->stage || held.count(*node)) continue;
+      if (!trainer.hasEstimator(*node)) {
+        throw std::runtime_error("the learner kept an estimator for node " + std::to_string(*node) + ", which this run does not have");
+      }
+      nn::ParameterSnapshot kept = w.snapshot;
+      kept.version = trainer.version(*node) + 1;
+      trainer.load(*node, kept);
+      publishEstimator(weights_out, trainer, *node, control->stage);
+      held.insert(*node);
+      std::cout << "feasibility: stage " << control->stage << ": Q for node " << *node
+                << " set back to the one that masked the best policy (version " << kept.version << ")" << std::endl;
     }
     // The single-process ratio: updates_per_collect updates per batch of new data.
     owed_updates += static_cast<long>(fresh) * config.feasibility.updates_per_collect;
     if (!constrained.empty() && owed_updates > 0) {
       const int updates = static_cast<int>(std::min<long>(owed_updates, kMaxUpdatesPerRound));
       for (const int node : constrained) {
+        if (held.count(node)) continue;
         trainer.train(node, updates);
         publishEstimator(weights_out, trainer, node, control->stage);
       }

@@ -158,7 +158,6 @@ std::string progressLine(const std::map<std::string, transport::ProcessStats>& a
 
 int launch(const LaunchOptions& o) {
   const training::TrainConfig config = training::loadTrainConfig(o.config_path);
-  requireDistributable(config, o.config_path);
   const bool has_feasibility = config.method != training::Method::Standard;
   if (o.actors < 1) throw std::runtime_error("cbtrl launch: --actors must be at least 1");
   std::filesystem::create_directories(o.run_dir / "logs");

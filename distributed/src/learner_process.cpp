@@ -10,6 +10,7 @@
 #include "cbtrl/distributed/network_exchange.h"
 #include "cbtrl/distributed/process.h"
 #include "cbtrl/distributed/run_end.h"
+#include "cbtrl/training/best_policy.h"
 #include "cbtrl/training/run_recorder.h"
 
 namespace cbtrl::distributed {
@@ -53,6 +54,27 @@ int runLearner(const ProcessOptions& o) {
   auto last_stats = Clock::now() - 1s;
 
   std::deque<transport::ReceivedTransitions> received;  // taken, not yet learned from (kept across stages)
+  // keep_best: the estimators that masked the best policy go back through the
+  // feasibility trainer, the one writer of estimator versions. The stage ends once
+  // this process holds them again as the trainer's newest, so that the next stage's
+  // actors and the final evaluation mask with them.
+  auto handBackKeptEstimators = [&](const training::BestPolicy& kept, std::uint32_t stage) {
+    for (const auto& [node, snapshot] : kept.estimators()) publishKeptEstimator(weights_out, node, snapshot, stage);
+    const auto deadline = Clock::now() + 60s;
+    for (;;) {
+      bool all_back = true;
+      for (const auto& [node, snapshot] : kept.estimators()) all_back = all_back && run.feasibility->snapshot(node).values == snapshot.values;
+      if (all_back || stopRequested()) return;
+      if (Clock::now() > deadline) {
+        throw std::runtime_error("stage " + std::to_string(stage) + ": the feasibility trainer did not publish the kept estimators within 60 s");
+      }
+      for (const auto& w : weights_in.take(20ms)) estimators.apply(w);
+      roster.update(stats_in, 0ms);
+      for (auto& r : transitions.take(0ms)) {  // keep the actors' writers flowing meanwhile
+        if (ledger.record(r.actor, r.sequence)) received.push_back(std::move(r));
+      }
+    }
+  };
   std::size_t si = 0;
   for (; si < config.stages.size() && !stopRequested(); ++si) {
     const training::StageConfig& stage = config.stages[si];
@@ -69,6 +91,7 @@ int runLearner(const ProcessOptions& o) {
     training::EpisodeTotals reported;  // the actors' totals of this stage at the last record
     long next_eval = config.eval_every;
     double last_eval = -1;
+    training::BestPolicy best;
     while (ss.controller_steps < stage.steps && !stopRequested()) {
       for (const auto& w : weights_in.take(0ms)) estimators.apply(w);
       roster.update(stats_in, 0ms);
@@ -100,6 +123,7 @@ int runLearner(const ProcessOptions& o) {
           next_eval += config.eval_every;
           last_eval = step.eval_success = training::evaluate(run, training::periodicEvalOptions(run.config)).success_rate;
           if (last_eval >= config.success_target && ss.steps_to_target < 0) ss.steps_to_target = ss.controller_steps;
+          if (config.keep_best) best.offer(learner, run.feasibility.get(), constrained, last_eval, ss.controller_steps);
         }
         step.policy_version = learner.version();
         step.estimator_version = constrained.empty() ? 0 : run.feasibility->version(constrained.front());
@@ -139,6 +163,10 @@ int runLearner(const ProcessOptions& o) {
       if (config.stop_at_target && ss.steps_to_target >= 0) break;
     }
     ss.final_success = last_eval;
+    if (config.keep_best && !stopRequested() && best.restorePolicy(learner)) {
+      ss.kept_success = best.success(), ss.kept_at_steps = best.controllerSteps();
+      handBackKeptEstimators(best, static_cast<std::uint32_t>(si));
+    }
     ss.wall_seconds = std::chrono::duration<double>(Clock::now() - stage_start).count();
     recorder.endStage(ss);
     publishController(weights_out, learner, static_cast<std::uint32_t>(si));

@@ -7,6 +7,7 @@ namespace cbtrl::distributed {
 namespace {
 constexpr std::string_view kControllerPrefix = "controller/";
 constexpr std::string_view kEstimatorPrefix = "estimator/node";
+constexpr std::string_view kKeptEstimatorPrefix = "kept/node";
 
 int parseInt(std::string_view s, const std::string& owner) {
   int v = -1;
@@ -30,10 +31,22 @@ void publishEstimator(transport::WeightsPublisher& out, const feasibility::Feasi
   out.publish(std::string(kEstimatorPrefix) + std::to_string(node), trainer.snapshot(node), stage);
 }
 
+void publishKeptEstimator(transport::WeightsPublisher& out, int node, const nn::ParameterSnapshot& snapshot,
+                          std::uint32_t stage) {
+  out.publish(std::string(kKeptEstimatorPrefix) + std::to_string(node), snapshot, stage);
+}
+
+std::optional<int> keptEstimatorNode(const transport::ReceivedWeights& w) {
+  const std::string_view owner = w.owner;
+  if (!owner.starts_with(kKeptEstimatorPrefix)) return std::nullopt;
+  return parseInt(owner.substr(kKeptEstimatorPrefix.size()), w.owner);
+}
+
 NetworkInbox::NetworkInbox(training::RunContext& run, Accept accept) : run_(run), accept_(accept) {}
 
 bool NetworkInbox::apply(const transport::ReceivedWeights& w) {
   const std::string_view owner = w.owner;
+  if (owner.starts_with(kKeptEstimatorPrefix)) return false;  // for the feasibility trainer, which takes it back
   if (owner.starts_with(kEstimatorPrefix)) {
     if (!accept_.estimators) return false;
     const int node = parseInt(owner.substr(kEstimatorPrefix.size()), w.owner);

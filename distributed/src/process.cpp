@@ -34,16 +34,10 @@ bool stopRequested() { return g_stop != 0; }
 
 training::TrainConfig loadProcessConfig(const ProcessOptions& options) {
   training::TrainConfig config = training::loadTrainConfig(options.config_path);
-  requireDistributable(config, options.config_path);
   if (options.seed) config.seed = *options.seed;
   return config;
 }
 
-void requireDistributable(const training::TrainConfig& config, const std::string& source) {
-  if (config.keep_best) {
-    throw std::runtime_error(source + ": evaluation.keep_best is not supported by cbtrl launch yet (use cbtrl train)");
-  }
-}
 
 transport::TransportOptions transportOptions(const ProcessOptions& options) {
   transport::TransportOptions t;

@@ -192,15 +192,6 @@ TEST_F(CliTraining, BadConfigsAndRunsAreNamedErrors) {
   r = runCommand(kCli + " eval " + (dir / "empty").string());
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("config.yaml"), std::string::npos) << r.err;
-  // A setting the distributed system does not implement is refused before any process starts.
-  const fs::path config = tinyConfig(dir, "cbtrl");
-  std::string text = slurp(config);
-  text.replace(text.find("final_episodes: 20}"), 19, "final_episodes: 20, keep_best: true}");
-  std::ofstream(config) << text;
-  r = runCommand(kCli + " launch " + config.string() + " --actors 1 --domain 231 --quiet --out " + (dir / "l").string());
-  EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.err.find("keep_best is not supported by cbtrl launch"), std::string::npos) << r.err;
-  EXPECT_FALSE(fs::exists(dir / "l" / "logs")) << "no process was started";
 }
 
 // The paper's prior dataset: a BTRL run saves every transition it collected, and a

@@ -1,5 +1,6 @@
-# A short CBTRL run with DQN controllers for the distributed system's pacing test
-# (tests/distributed/test_launch.cpp): tests/data/cbtrl_short.yaml with algorithm: dqn.
+# A short CBTRL run with DQN controllers for the distributed system's pacing and
+# keep_best test (tests/distributed/test_launch.cpp): tests/data/cbtrl_short.yaml
+# with algorithm: dqn, and the Goal stage evaluated three times and ended with its best.
 method: cbtrl
 env: goal_reach_2d
 tree: ../../trees/goal_reach_2d.xml
@@ -28,5 +29,6 @@ feasibility:
   boundary_fraction: 0.25      # oversample label-changing transitions (docs/learning.md)
 evaluation:
   episodes: 10
-  every: 100000
+  every: 2048
   final_episodes: 5
+  keep_best: true

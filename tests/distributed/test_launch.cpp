@@ -10,8 +10,10 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -132,10 +134,11 @@ TEST(Launch, TrainsAndEveryPublishedBatchReachesTheLearnerAndTheTrainerExactlyOn
   fs::remove(log);
 }
 
-TEST(Launch, DqnActorsArePacedByTheLearnersVersions) {
+TEST(Launch, DqnActorsArePacedByTheLearnersVersionsAndTheKeptBestPolicyComesBackWithItsEstimator) {
   // DQN makes a version per batch it consumes; an actor collects its share of one
   // single-process collect per version. Unpaced, the actors ran 14 times ahead of
   // the learner (every extra transition is published and stored, never learned).
+  // The config also keeps the Goal stage's best policy (evaluation.keep_best).
   const fs::path dir = freshDir("dqn");
   const int domain = testDomain(13);
   const std::string cmd = std::string(CBTRL_CLI) + " launch " + CBTRL_SOURCE_DIR +
@@ -157,6 +160,32 @@ TEST(Launch, DqnActorsArePacedByTheLearnersVersions) {
   // Slack: per stage and actor, the batch in flight when the budget is reached
   // (8 envs x 64 steps), and the Goal stage's steps of the frozen Safety controller.
   EXPECT_LE(published, learned * 5 / 4 + 2 * 2 * 512) << "published " << published << ", learned " << learned;
+
+  // keep_best: the stage's first best periodic evaluation is the one kept, and the
+  // estimator that masked it went back through the feasibility trainer: the
+  // learner's final estimator (its checkpoint, the final evaluation's mask) is the
+  // trainer's last version, byte for byte.
+  double best = -1;
+  long best_at = -1;
+  std::ifstream metrics(dir / "metrics.csv");
+  std::string line;
+  std::getline(metrics, line);
+  while (std::getline(metrics, line)) {
+    std::vector<std::string> cells;
+    std::stringstream row(line);
+    for (std::string c; std::getline(row, c, ',');) cells.push_back(c);
+    if (cells.size() < 10 || cells[1] != "Goal" || cells[9].empty()) continue;  // controller, eval_success_rate
+    if (const double e = std::stod(cells[9]); e > best) best = e, best_at = std::stol(cells[3]);
+  }
+  ASSERT_GE(best_at, 0) << "the Goal stage was evaluated";
+  const auto kept = summary["controllers"]["Goal"]["kept_best"];
+  EXPECT_DOUBLE_EQ(kept["eval_success"].get<double>(), best) << summary.dump();
+  EXPECT_EQ(kept["controller_steps"].get<long>(), best_at);
+  EXPECT_NE(slurp(dir / "logs" / "feasibility.log").find("set back to the one that masked the best policy"), std::string::npos)
+      << slurp(dir / "logs" / "feasibility.log");
+  const std::string learner_q = slurp(dir / "checkpoints" / "estimator_node2.ckpt");
+  EXPECT_FALSE(learner_q.empty());
+  EXPECT_EQ(learner_q, slurp(dir / "feasibility" / "estimator_node2.ckpt"));
   EXPECT_TRUE(shmPortSegments(domain).empty());
   fs::remove_all(dir);
   fs::remove(log);

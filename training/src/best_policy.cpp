@@ -15,12 +15,18 @@ void BestPolicy::offer(const learner::ControllerLearner& learner, const feasibil
   controller_steps_ = controller_steps;
 }
 
-bool BestPolicy::restore(learner::ControllerLearner& learner, feasibility::FeasibilityTrainer* feasibility) const {
+bool BestPolicy::restorePolicy(learner::ControllerLearner& learner) const {
   if (networks_.empty()) return false;
-  if (!estimators_.empty() && !feasibility) throw std::invalid_argument("BestPolicy::restore: kept estimators need a feasibility trainer");
   std::vector<nn::ParameterSnapshot> networks = networks_;
   for (auto& n : networks) n.version = learner.version() + 1;
   learner.load(networks);
+  return true;
+}
+
+bool BestPolicy::restore(learner::ControllerLearner& learner, feasibility::FeasibilityTrainer* feasibility) const {
+  if (networks_.empty()) return false;
+  if (!estimators_.empty() && !feasibility) throw std::invalid_argument("BestPolicy::restore: kept estimators need a feasibility trainer");
+  restorePolicy(learner);
   for (auto [node, snapshot] : estimators_) {
     snapshot.version = feasibility->version(node) + 1;
     feasibility->load(node, snapshot);

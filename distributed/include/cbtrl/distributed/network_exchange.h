@@ -3,9 +3,15 @@
 // "controller/<ID>/<k>", a node's estimator as "estimator/node<N>". The inbox
 // loads what arrives into a process's RunContext, a controller only once all its
 // networks of one version are there.
+//
+// With evaluation.keep_best the learner sends the estimator that masked a stage's
+// best policy back to the feasibility trainer as "kept/node<N>"; the trainer, the
+// one writer of estimator versions, loads it as its next version and publishes it
+// as usual. Inboxes ignore "kept/" networks.
 
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -17,6 +23,10 @@ namespace cbtrl::distributed {
 void publishController(transport::WeightsPublisher& out, const learner::ControllerLearner& learner, std::uint32_t stage);
 void publishEstimator(transport::WeightsPublisher& out, const feasibility::FeasibilityTrainer& trainer, int node,
                       std::uint32_t stage);
+
+void publishKeptEstimator(transport::WeightsPublisher& out, int node, const nn::ParameterSnapshot& snapshot, std::uint32_t stage);
+/// The node of a "kept/node<N>" network; nullopt for any other owner.
+std::optional<int> keptEstimatorNode(const transport::ReceivedWeights& weights);
 
 class NetworkInbox {
  public:

@@ -38,10 +38,6 @@ void installStopHandlers();
 bool stopRequested();
 
 training::TrainConfig loadProcessConfig(const ProcessOptions& options);
-/// Throws std::runtime_error naming `source` for a setting the distributed system
-/// does not implement (evaluation.keep_best: the learner would have to put back
-/// the estimators the feasibility trainer broadcasts).
-void requireDistributable(const training::TrainConfig& config, const std::string& source);
 transport::TransportOptions transportOptions(const ProcessOptions& options);
 
 int runActor(const ProcessOptions& options);

@@ -28,6 +28,11 @@ class BestPolicy {
   /// Loads the kept networks back, each as its next version (versions only
   /// advance, so every copy takes them); false, and nothing changes, if none was kept.
   bool restore(learner::ControllerLearner& learner, feasibility::FeasibilityTrainer* feasibility) const;
+  /// The policy part of restore(): a distributed learner hands the estimators
+  /// back to the feasibility trainer instead, which owns their versions.
+  bool restorePolicy(learner::ControllerLearner& learner) const;
+  /// The kept estimators by node (their versions as they were when kept).
+  const std::map<int, nn::ParameterSnapshot>& estimators() const { return estimators_; }
   double success() const { return success_; }
   long controllerSteps() const { return controller_steps_; }
 
