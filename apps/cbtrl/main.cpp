@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "cbtrl/analyze_command.h"
+#include "cbtrl/check_estimator_command.h"
 #include "cbtrl/env_commands.h"
 #ifdef CBTRL_WITH_DISTRIBUTED
 #include "cbtrl/launch_command.h"
@@ -56,6 +57,16 @@ int main(int argc, char** argv) {
   eval_cmd->add_option("--seed", eval.seed, "Seed of the evaluation episodes");
   eval_cmd->add_flag("--with-pc", eval.with_pc, "Apply the progress constraints (the run's estimators) at evaluation");
 
+  cbtrl::apps::CheckEstimatorOptions check;
+  auto* check_cmd = app.add_subcommand(
+      "check-estimator", "Check a goal-reach-2d run's feasibility estimator against the task's true feasibility "
+                         "(estimator_check.json / .md)");
+  check_cmd->add_option("run", check.run_dir, "Run directory")->required()->check(CLI::ExistingDirectory);
+  check_cmd->add_option("--episodes", check.episodes, "Greedy evaluation episodes whose states are checked")->check(CLI::PositiveNumber);
+  check_cmd->add_option("--states", check.states, "Uniform states per region")->check(CLI::PositiveNumber);
+  check_cmd->add_option("--seed", check.seed, "Seed of the episodes and the states");
+  check_cmd->add_flag("--json", check.json, "Print JSON");
+
   std::string info_env;
   bool info_json = false;
   auto* info_cmd = app.add_subcommand("env-info", "Describe an environment");
@@ -91,6 +102,7 @@ int main(int argc, char** argv) {
   }
 #endif
   if (eval_cmd->parsed()) return cbtrl::apps::runEval(eval, std::cout, std::cerr);
+  if (check_cmd->parsed()) return cbtrl::apps::runCheckEstimator(check, std::cout, std::cerr);
   if (info_cmd->parsed()) return cbtrl::apps::runEnvInfo(info_env, info_json, std::cout, std::cerr);
   if (summary_cmd->parsed()) return cbtrl::apps::runSummarize(summary_dir, std::cout, std::cerr);
   if (rollout_cmd->parsed()) return cbtrl::apps::runRollout(rollout, std::cout, std::cerr);

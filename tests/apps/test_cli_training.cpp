@@ -108,6 +108,17 @@ TEST_F(CliTraining, TrainWritesACompleteRunDirectoryAndEvalReproducesIt) {
                           "plots/feasibility_node2.png"}) {
     EXPECT_GT(fs::file_size(run / png), 1000u) << png;
   }
+
+  // The run's Q_Goal against the true feasibility: a table, and the same in JSON in the run.
+  const auto check = runCommand(kCli + " check-estimator " + run.string() + " --episodes 4 --states 30");
+  ASSERT_EQ(check.exit_code, 0) << check.err;
+  EXPECT_NE(check.out.find("| visited |"), std::string::npos) << check.out;
+  const json rows = json::parse(slurp(run / "estimator_check.json"))["rows"];
+  ASSERT_EQ(rows.size(), 6u);
+  for (const auto& row : rows) {
+    EXPECT_EQ(row["actions"].get<long>(), 25 * row["states"].get<long>()) << row.dump();
+    EXPECT_LE(row["allowed_infeasible"].get<long>(), row["allowed"].get<long>()) << row.dump();
+  }
   // summarize reads DIR/<method>/seed*/: one run of one method.
   fs::create_directories(dir / "table" / "cbtrl");
   fs::create_symlink(run, dir / "table" / "cbtrl" / "seed3");
@@ -192,6 +203,9 @@ TEST_F(CliTraining, BadConfigsAndRunsAreNamedErrors) {
   r = runCommand(kCli + " eval " + (dir / "empty").string());
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("config.yaml"), std::string::npos) << r.err;
+  r = runCommand(kCli + " check-estimator " + (dir / "empty").string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("cbtrl check-estimator:"), std::string::npos) << r.err;
 }
 
 // The paper's prior dataset: a BTRL run saves every transition it collected, and a

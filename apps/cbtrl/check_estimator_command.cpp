@@ -1,0 +1,34 @@
+#include "cbtrl/check_estimator_command.h"
+
+#include <filesystem>
+#include <ostream>
+
+#include "cbtrl/training/estimator_check.h"
+#include "cbtrl/training/run_files.h"
+#include "cbtrl/training/trainer.h"
+
+namespace cbtrl::apps {
+
+int runCheckEstimator(const CheckEstimatorOptions& options, std::ostream& out, std::ostream& err) {
+  try {
+    const std::filesystem::path dir = options.run_dir;
+    const auto config = training::loadTrainConfig(dir / "config.yaml");
+    auto run = training::makeRunContext(config);
+    training::loadCheckpoints(*run, dir);
+    training::EstimatorCheckOptions co;
+    co.episodes = options.episodes;
+    co.states_per_region = options.states;
+    co.seed = options.seed;
+    const training::EstimatorCheck check = training::checkGoalReach2dEstimator(*run, co);
+    const std::string json = training::toJson(check).dump(2) + "\n", md = training::toMarkdown(check);
+    training::writeFileAtomically(dir / "estimator_check.json", json);
+    training::writeFileAtomically(dir / "estimator_check.md", md);
+    out << (options.json ? json : md);
+    return 0;
+  } catch (const std::exception& e) {
+    err << "cbtrl check-estimator: " << e.what() << "\n";
+    return 1;
+  }
+}
+
+}  // namespace cbtrl::apps
