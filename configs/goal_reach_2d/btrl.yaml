@@ -11,9 +11,10 @@ rollout_steps: 64
 stages:
   - {controller: Safety, setup: Safety, under_tree: false, steps: 100000}
   - {controller: Goal, setup: task, under_tree: true, steps: 200000}
-dqn:                           # Stable-Baselines3 defaults but these four
+dqn:                           # Stable-Baselines3 defaults but these five
   learning_rate: 3.0e-4
   buffer_size: 100000
+  batch_size: 128              # steadier than 32 under the cautious mask (docs/results/goal_reach_2d)
   target_update_interval: 1000
   exploration_fraction: 0.5    # epsilon 1 -> 0.05 over half the stage: the way round U is narrow under a cautious mask
   hidden: [64, 64]
@@ -25,6 +26,7 @@ ppo:
   hidden: [64, 64]
 feasibility:
   hidden: [128, 128]
+  ensemble: 2                  # Q is the minimum of two estimators: 3 violations over 16 seeds, against 4 on 3 seeds for one
   pretrain_updates: 20000      # the whole gamma anneal happens before pi_2 starts
   updates_per_collect: 10       # refinement while pi_2 trains: 50 a collect gave 3-8 violations a seed, 10 gives 0-1
   gamma_start: 0.9
@@ -39,3 +41,4 @@ evaluation:
   episodes: 50
   every: 10000
   final_episodes: 1000
+  keep_best: true              # end each stage with its best evaluated policy and the estimators that masked it
