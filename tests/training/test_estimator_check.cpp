@@ -9,11 +9,16 @@ using namespace cbtrl;
 
 namespace {
 
-// Q(x, u) = value everywhere: every weight 0, the output biases `value`.
+// Q(x, u) = value everywhere: every weight 0, each member's output biases `value`.
 void setConstantQ(training::RunContext& run, int node, float value) {
   nn::ParameterSnapshot s = run.feasibility->snapshot(node);
   std::fill(s.values.begin(), s.values.end(), 0.0f);
-  std::fill(s.values.end() - 25, s.values.end(), value);
+  const int members = run.feasibility->estimator(node).members();
+  const std::size_t per_member = s.values.size() / static_cast<std::size_t>(members);
+  for (int k = 1; k <= members; ++k) {
+    const auto end = s.values.begin() + static_cast<std::ptrdiff_t>(per_member * static_cast<std::size_t>(k));
+    std::fill(end - 25, end, value);
+  }
   s.version += 1;
   run.feasibility->load(node, s);
 }
