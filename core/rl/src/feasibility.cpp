@@ -1,9 +1,11 @@
 #include "cbtrl/rl/feasibility.h"
 
 #include <algorithm>
+#include <barrier>
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <thread>
 
 #include "cbtrl/rl/schedule.h"
 
@@ -81,6 +83,7 @@ FeasibilityEstimator::FeasibilityEstimator(int observations, int actions, const 
   members_.reserve(static_cast<std::size_t>(config.ensemble));
   // Member 0 takes the seed itself, so that a single estimator is what it always was.
   for (int k = 0; k < config.ensemble; ++k) members_.emplace_back(spec, k == 0 ? seed : seed ^ (0x9E3779B97F4A7C15ull * k), adam);
+  scratch_.resize(members_.size());
   factors_ = config_.action_factors.empty() ? std::vector<int>{actions} : config_.action_factors;
   int offset = 0;
   for (const int n : factors_) {
@@ -159,16 +162,38 @@ FeasibilityStats FeasibilityEstimator::train(const FeasibilityDataset& data, int
   }
   FeasibilityStats stats;
   if (data.size() == 0 || updates <= 0) return stats;
-  if (data.size() < static_cast<int>(is_hard_.size())) is_hard_.clear(), hard_rows_.clear();
+  if (data.size() < static_cast<int>(is_hard_.size())) is_hard_.clear(), hard_rows_.clear(), checked_rows_ = 0;
   is_hard_.resize(static_cast<std::size_t>(data.size()), 0);
-  for (int u = 0; u < updates; ++u) {
-    float loss = 0;
-    for (Member& m : members_) loss += trainStep(m, data, rng);
-    ++updates_;
-    if (updates_ % config_.target_update_interval == 0) {
-      for (Member& m : members_) std::copy(m.network.parameters().begin(), m.network.parameters().end(), m.target.parameters().begin());
+  checkNewRows(data);
+  const float members = static_cast<float>(members_.size());
+  if (members_.size() == 1) {
+    for (int u = 0; u < updates; ++u) {
+      stats.loss += trainStep(members_[0], scratch_[0], data, rng);
+      joinHardRows(scratch_[0]);
+      finishUpdate();
     }
-    stats.loss += loss / static_cast<float>(members_.size());
+  } else {
+    // One thread per member, in step: every member makes update u from the same
+    // hard set and discount, then the rows they found join the set in member
+    // order and the targets are copied when due, so a run reproduces its numbers.
+    // Each member draws its minibatches from its own stream, seeded here.
+    for (Scratch& sc : scratch_) sc.rng.seed(rng());
+    std::vector<float> losses(members_.size(), 0.0f);
+    auto after_update = [&]() noexcept {
+      for (std::size_t k = 0; k < members_.size(); ++k) joinHardRows(scratch_[k]);
+      finishUpdate();
+      for (const float l : losses) stats.loss += l / members;
+    };
+    std::barrier sync(static_cast<std::ptrdiff_t>(members_.size()), after_update);
+    auto work = [&](std::size_t k) {
+      for (int u = 0; u < updates; ++u) {
+        losses[k] = trainStep(members_[k], scratch_[k], data, scratch_[k].rng);
+        sync.arrive_and_wait();
+      }
+    };
+    std::vector<std::jthread> threads;
+    for (std::size_t k = 1; k < members_.size(); ++k) threads.emplace_back(work, k);
+    work(0);
   }
   stats.loss /= static_cast<float>(updates);
   stats.gamma = gamma();
@@ -176,7 +201,33 @@ FeasibilityStats FeasibilityEstimator::train(const FeasibilityDataset& data, int
   return stats;
 }
 
-float FeasibilityEstimator::trainStep(Member& m, const FeasibilityDataset& data, std::mt19937_64& rng) {
+void FeasibilityEstimator::checkNewRows(const FeasibilityDataset& data) {
+  for (; checked_rows_ < data.size(); ++checked_rows_) {
+    if (data.action(checked_rows_) >= actions()) {
+      throw std::invalid_argument("FeasibilityEstimator::train: row " + std::to_string(checked_rows_) + " has action " +
+                                  std::to_string(data.action(checked_rows_)) + ", the estimator has " +
+                                  std::to_string(actions()));
+    }
+  }
+}
+
+void FeasibilityEstimator::joinHardRows(Scratch& s) {
+  for (const int i : s.found_hard) {
+    if (is_hard_[static_cast<std::size_t>(i)]) continue;  // found by an earlier member or twice in one minibatch
+    is_hard_[static_cast<std::size_t>(i)] = 1;
+    hard_rows_.push_back(i);
+  }
+  s.found_hard.clear();
+}
+
+void FeasibilityEstimator::finishUpdate() {
+  ++updates_;
+  if (updates_ % config_.target_update_interval == 0) {
+    for (Member& m : members_) std::copy(m.network.parameters().begin(), m.network.parameters().end(), m.target.parameters().begin());
+  }
+}
+
+float FeasibilityEstimator::trainStep(Member& m, Scratch& s, const FeasibilityDataset& data, std::mt19937_64& rng) {
   const int b = std::min(config_.batch_size, data.size());
   const int obs = observations();
   std::uniform_int_distribution<int> pick(0, data.size() - 1);
@@ -184,10 +235,10 @@ float FeasibilityEstimator::trainStep(Member& m, const FeasibilityDataset& data,
   const int from_boundary = boundary.empty() ? 0 : static_cast<int>(config_.boundary_fraction * static_cast<float>(b));
   std::uniform_int_distribution<std::size_t> pick_boundary(0, boundary.empty() ? 0 : boundary.size() - 1);
   const int from_hard = static_cast<int>(config_.hard_fraction * static_cast<float>(b));
-  std::vector<int>& idx = batch_rows_;
+  std::vector<int>& idx = s.rows;
   idx.resize(static_cast<std::size_t>(b));
-  x_.resize(obs, b);
-  next_x_.resize(obs, b);
+  s.x.resize(obs, b);
+  s.next_x.resize(obs, b);
   for (int j = 0; j < b; ++j) {
     if (j < from_boundary) {
       idx[j] = boundary[pick_boundary(rng)];
@@ -196,15 +247,14 @@ float FeasibilityEstimator::trainStep(Member& m, const FeasibilityDataset& data,
     } else {
       idx[j] = pick(rng);
     }
-    if (data.action(idx[j]) >= actions()) throw std::invalid_argument("FeasibilityEstimator::train: action out of range");
-    x_.col(j) = Eigen::Map<const Eigen::VectorXf>(data.observation(idx[j]).data(), obs);
-    next_x_.col(j) = Eigen::Map<const Eigen::VectorXf>(data.nextObservation(idx[j]).data(), obs);
+    s.x.col(j) = Eigen::Map<const Eigen::VectorXf>(data.observation(idx[j]).data(), obs);
+    s.next_x.col(j) = Eigen::Map<const Eigen::VectorXf>(data.nextObservation(idx[j]).data(), obs);
   }
   const float g = gamma();
-  const nn::Matrix& q = m.network.forward(x_, cache_);
-  const nn::Matrix& q_next = m.target.forward(next_x_, target_cache_);
-  const nn::Matrix* q_next_online = config_.double_q ? &m.network.forward(next_x_, online_next_cache_) : nullptr;
-  d_q_.setZero(m.network.outputs(), b);
+  const nn::Matrix& q = m.network.forward(s.x, s.cache);
+  const nn::Matrix& q_next = m.target.forward(s.next_x, s.target_cache);
+  const nn::Matrix* q_next_online = config_.double_q ? &m.network.forward(s.next_x, s.online_next_cache) : nullptr;
+  s.d_q.setZero(m.network.outputs(), b);
   float loss = 0;
   for (int j = 0; j < b; ++j) {
     const int i = idx[j];
@@ -227,20 +277,17 @@ float FeasibilityEstimator::trainStep(Member& m, const FeasibilityDataset& data,
     const int a = data.action(i);
     const float q_a = value(q, a, j);
     const float diff = q_a - y;
-    if (from_hard > 0 && y < 0 && q_a > 0 && !is_hard_[i]) {
-      is_hard_[i] = 1;
-      hard_rows_.push_back(i);
-    }
+    if (from_hard > 0 && y < 0 && q_a > 0 && !is_hard_[i]) s.found_hard.push_back(i);
     const float w = 2 * (diff > 0 ? config_.expectile : 1 - config_.expectile);
     loss += w * diff * diff;
     int rest = a;  // the gradient reaches one output per factor
     for (std::size_t d = 0; d < factors_.size(); ++d) {
-      d_q_(factor_offsets_[d] + rest % factors_[d], j) = 2 * w * diff / static_cast<float>(b);
+      s.d_q(factor_offsets_[d] + rest % factors_[d], j) = 2 * w * diff / static_cast<float>(b);
       rest /= factors_[d];
     }
   }
   m.network.zeroGradients();
-  m.network.backward(cache_, d_q_);
+  m.network.backward(s.cache, s.d_q);
   m.adam.step(m.network.parameters(), m.network.gradients());
   return loss / static_cast<float>(b);
 }

@@ -144,15 +144,30 @@ class FeasibilityEstimator {
   void qValues(std::span<const float> x, std::span<float> out) const;
 
  private:
-  /// One network of the ensemble with its target and optimiser; members train one
-  /// after another, so they share the scratch buffers below.
+  /// One network of the ensemble with its target and optimiser.
   struct Member {
     Member(const nn::MlpSpec& spec, std::uint64_t seed, const nn::AdamConfig& adam_config);
     nn::Mlp network, target;
     nn::Adam adam;
   };
-  /// One gradient step of one member on a fresh minibatch; returns its loss.
-  float trainStep(Member& m, const FeasibilityDataset& data, std::mt19937_64& rng);
+  /// What one member's gradient step works in. Members of an ensemble train at
+  /// the same time, one thread each, so each has its own.
+  struct Scratch {
+    nn::MlpCache cache, target_cache, online_next_cache;
+    nn::Matrix x, next_x, d_q;
+    std::vector<int> rows;
+    std::vector<int> found_hard;  ///< rows this step found hard; joined to the set after the step
+    std::mt19937_64 rng;          ///< the member's minibatch stream in an ensemble
+  };
+  /// One gradient step of one member on a fresh minibatch; returns its loss. Reads
+  /// the hard set, never changes it (joinHardRows does, between steps).
+  float trainStep(Member& m, Scratch& s, const FeasibilityDataset& data, std::mt19937_64& rng);
+  void joinHardRows(Scratch& s);
+  /// After one update of every member: the count, and the target copies when due.
+  void finishUpdate();
+  /// Checks the rows added since the last call (an action out of range is an error
+  /// before any thread starts).
+  void checkNewRows(const FeasibilityDataset& data);
   std::string signature() const;
 
   /// Q(x, .) of every action from the network outputs, column j.
@@ -168,10 +183,9 @@ class FeasibilityEstimator {
   std::vector<int> factor_offsets_;  ///< first output of each factor
   std::vector<Member> members_;
   long updates_ = 0;
-  nn::MlpCache cache_, target_cache_, online_next_cache_;
+  std::vector<Scratch> scratch_;  // one per member
+  int checked_rows_ = 0;
   mutable nn::MlpCache query_cache_;
-  nn::Matrix x_, next_x_, d_q_;
-  std::vector<int> batch_rows_;
   mutable std::vector<float> member_q_;
   mutable nn::Matrix member_out_;
   std::vector<int> hard_rows_;
