@@ -56,14 +56,18 @@ int runLearner(const ProcessOptions& o) {
   std::deque<transport::ReceivedTransitions> received;  // taken, not yet learned from (kept across stages)
   // keep_best: the estimators that masked the best policy go back through the
   // feasibility trainer, the one writer of estimator versions. The stage ends once
-  // this process holds them again as the trainer's newest, so that the next stage's
-  // actors and the final evaluation mask with them.
+  // this process holds them again as a version newer than the kept one (the
+  // trainer's adoption, after which it trains the node no further in the stage), so
+  // that the next stage's actors and the final evaluation mask with them.
   auto handBackKeptEstimators = [&](const training::BestPolicy& kept, std::uint32_t stage) {
     for (const auto& [node, snapshot] : kept.estimators()) publishKeptEstimator(weights_out, node, snapshot, stage);
     const auto deadline = Clock::now() + 60s;
     for (;;) {
       bool all_back = true;
-      for (const auto& [node, snapshot] : kept.estimators()) all_back = all_back && run.feasibility->snapshot(node).values == snapshot.values;
+      for (const auto& [node, snapshot] : kept.estimators()) {
+        all_back = all_back && run.feasibility->version(node) > snapshot.version &&
+                   run.feasibility->snapshot(node).values == snapshot.values;
+      }
       if (all_back || stopRequested()) return;
       if (Clock::now() > deadline) {
         throw std::runtime_error("stage " + std::to_string(stage) + ": the feasibility trainer did not publish the kept estimators within 60 s");
