@@ -117,7 +117,8 @@ std::string toMarkdown(const EvalResult& r) {
   for (const auto& [name, v] : r.violations) s << ' ' << name << " viol. |";
   s << "\n|---|---|---|---|---|";
   for (std::size_t i = 0; i < r.violations.size(); ++i) s << "---|";
-  s << "\n| " << r.method << (r.with_pc ? " w. pc" : "") << " | " << formatNumber(r.steps_mean, 4) << " ± "
+  // CBTRL's masks are its method, not "w. pc" (which is the others' evaluation with them).
+  s << "\n| " << r.method << (r.with_pc && r.method != "cbtrl" ? " w. pc" : "") << " | " << formatNumber(r.steps_mean, 4) << " ± "
     << formatNumber(r.steps_sd, 3) << " | " << formatNumber(100 * r.success_rate, 4) << "% | "
     << formatNumber(100 * r.timeout_rate, 4) << "% | " << formatNumber(100 * r.failure_rate, 4) << "% |";
   for (const auto& [name, v] : r.violations) s << ' ' << v.count << " (" << formatNumber(v.episodes_pct, 3) << "%) |";
