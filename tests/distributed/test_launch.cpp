@@ -147,19 +147,22 @@ TEST(Launch, DqnActorsArePacedByTheLearnersVersionsAndTheKeptBestPolicyComesBack
   const fs::path log = dir.string() + ".log";
   ASSERT_EQ(run(cmd, log), 0) << slurp(log);
   const auto summary = readJson(dir / "train_summary.json");
-  long learned = 0;
+  long learned_from = 0;  // transitions of the batches the learner learned from, every controller's steps
   for (const char* c : {"Safety", "Goal"}) {
-    const long steps = summary["controllers"][c]["controller_steps"].get<long>();
-    EXPECT_GE(steps, 6144) << c;
-    learned += steps;
+    EXPECT_GE(summary["controllers"][c]["controller_steps"].get<long>(), 6144) << c;
+    learned_from += summary["controllers"][c]["env_steps"].get<long>();
   }
   long published = 0;
   for (const char* actor : {"actor-0", "actor-1"}) {
     published += readJson(dir / "actors" / (std::string(actor) + ".json"))["transitions_published"].get<long>();
   }
-  // Slack: per stage and actor, the batch in flight when the budget is reached
-  // (8 envs x 64 steps), and the Goal stage's steps of the frozen Safety controller.
-  EXPECT_LE(published, learned * 5 / 4 + 2 * 2 * 512) << "published " << published << ", learned " << learned;
+  // Slack, per stage: each actor's batch in flight when the budget is reached and
+  // the next one the pacing allows, and one more for the stage's last version
+  // (batches of 8 envs x 64 steps). Counted against the learner's controller steps
+  // instead, the Goal stage's steps of the frozen Safety controller made this
+  // bound depend on how often pi_2 entered U (a failure in CI: 18944 published for
+  // 12424 controller steps).
+  EXPECT_LE(published, learned_from + 2 * (2 * 2 + 1) * 512) << "published " << published << ", learned from " << learned_from;
 
   // keep_best: the stage's first best periodic evaluation is the one kept, and the
   // estimator that masked it went back through the feasibility trainer: the
