@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "../support/run_command.h"
+#include "../support/run_metrics.h"
 
 using cbtrl::testing::runCommand;
 using nlohmann::json;
@@ -175,22 +176,11 @@ TEST_F(CliTraining, KeepBestEndsTheStageWithItsBestEvaluatedPolicy) {
   ASSERT_EQ(runCommand(kCli + " train " + config.string() + " --quiet --out " + (dir / "k").string()).exit_code, 0);
   EXPECT_NE(slurp(dir / "k" / "config.yaml").find("keep_best: true"), std::string::npos);
   // The best periodic evaluation of the Goal stage, and the first time it was made.
-  std::istringstream metrics(slurp(dir / "k" / "metrics.csv"));
-  std::string line;
-  std::getline(metrics, line);
-  double best = -1;
-  long best_at = -1;
-  while (std::getline(metrics, line)) {
-    std::vector<std::string> cells;
-    std::stringstream row(line);
-    for (std::string c; std::getline(row, c, ',');) cells.push_back(c);
-    if (cells.size() < 10 || cells[1] != "Goal" || cells[9].empty()) continue;  // controller, eval_success_rate
-    if (const double e = std::stod(cells[9]); e > best) best = e, best_at = std::stol(cells[3]);
-  }
-  ASSERT_GE(best_at, 0) << "the Goal stage was evaluated";
+  const auto best = cbtrl::testing::bestEvaluation((dir / "k" / "metrics.csv").string(), "Goal");
+  ASSERT_GE(best.controller_steps, 0) << "the Goal stage was evaluated";
   const json kept = json::parse(slurp(dir / "k" / "train_summary.json"))["controllers"]["Goal"]["kept_best"];
-  EXPECT_DOUBLE_EQ(kept["eval_success"].get<double>(), best);
-  EXPECT_EQ(kept["controller_steps"].get<long>(), best_at);
+  EXPECT_DOUBLE_EQ(kept["eval_success"].get<double>(), best.success);
+  EXPECT_EQ(kept["controller_steps"].get<long>(), best.controller_steps);
 }
 
 TEST_F(CliTraining, BadConfigsAndRunsAreNamedErrors) {

@@ -10,12 +10,12 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <string>
 #include <thread>
-#include <vector>
 
 #include <nlohmann/json.hpp>
+
+#include "../support/run_metrics.h"
 
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
@@ -168,22 +168,11 @@ TEST(Launch, DqnActorsArePacedByTheLearnersVersionsAndTheKeptBestPolicyComesBack
   // estimator that masked it went back through the feasibility trainer: the
   // learner's final estimator (its checkpoint, the final evaluation's mask) is the
   // trainer's last version, byte for byte.
-  double best = -1;
-  long best_at = -1;
-  std::ifstream metrics(dir / "metrics.csv");
-  std::string line;
-  std::getline(metrics, line);
-  while (std::getline(metrics, line)) {
-    std::vector<std::string> cells;
-    std::stringstream row(line);
-    for (std::string c; std::getline(row, c, ',');) cells.push_back(c);
-    if (cells.size() < 10 || cells[1] != "Goal" || cells[9].empty()) continue;  // controller, eval_success_rate
-    if (const double e = std::stod(cells[9]); e > best) best = e, best_at = std::stol(cells[3]);
-  }
-  ASSERT_GE(best_at, 0) << "the Goal stage was evaluated";
+  const auto best = cbtrl::testing::bestEvaluation((dir / "metrics.csv").string(), "Goal");
+  ASSERT_GE(best.controller_steps, 0) << "the Goal stage was evaluated";
   const auto kept = summary["controllers"]["Goal"]["kept_best"];
-  EXPECT_DOUBLE_EQ(kept["eval_success"].get<double>(), best) << summary.dump();
-  EXPECT_EQ(kept["controller_steps"].get<long>(), best_at);
+  EXPECT_DOUBLE_EQ(kept["eval_success"].get<double>(), best.success) << summary.dump();
+  EXPECT_EQ(kept["controller_steps"].get<long>(), best.controller_steps);
   EXPECT_NE(slurp(dir / "logs" / "feasibility.log").find("set back to the one that masked the best policy"), std::string::npos)
       << slurp(dir / "logs" / "feasibility.log");
   const std::string learner_q = slurp(dir / "checkpoints" / "estimator_node2.ckpt");
