@@ -103,13 +103,11 @@ int runFeasibility(const ProcessOptions& o) {
       if (!trainer.hasEstimator(*node)) {
         throw std::runtime_error("the learner kept an estimator for node " + std::to_string(*node) + ", which this run does not have");
       }
-      nn::ParameterSnapshot kept = w.snapshot;
-      kept.version = trainer.version(*node) + 1;
-      trainer.load(*node, kept);
+      const std::uint64_t version = trainer.loadAsNextVersion(*node, w.snapshot);
       publishEstimator(weights_out, trainer, *node, control->stage);
       held.insert(*node);
       std::cout << "feasibility: stage " << control->stage << ": Q for node " << *node
-                << " set back to the one that masked the best policy (version " << kept.version << ")" << std::endl;
+                << " set back to the one that masked the best policy (version " << version << ")" << std::endl;
     }
     // The single-process ratio: updates_per_collect updates per batch of new data.
     owed_updates += static_cast<long>(fresh) * config.feasibility.updates_per_collect;

@@ -55,4 +55,10 @@ void FeasibilityTrainer::load(int node, const nn::ParameterSnapshot& snapshot) {
   versions_[node] = snapshot.version;
 }
 
+std::uint64_t FeasibilityTrainer::loadAsNextVersion(int node, nn::ParameterSnapshot snapshot) {
+  snapshot.version = version(node) + 1;
+  load(node, snapshot);
+  return snapshot.version;
+}
+
 }  // namespace cbtrl::feasibility

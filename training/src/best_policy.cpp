@@ -27,10 +27,7 @@ bool BestPolicy::restore(learner::ControllerLearner& learner, feasibility::Feasi
   if (networks_.empty()) return false;
   if (!estimators_.empty() && !feasibility) throw std::invalid_argument("BestPolicy::restore: kept estimators need a feasibility trainer");
   restorePolicy(learner);
-  for (auto [node, snapshot] : estimators_) {
-    snapshot.version = feasibility->version(node) + 1;
-    feasibility->load(node, snapshot);
-  }
+  for (const auto& [node, snapshot] : estimators_) feasibility->loadAsNextVersion(node, snapshot);
   return true;
 }
 

@@ -37,6 +37,10 @@ class FeasibilityTrainer {
 
   nn::ParameterSnapshot snapshot(int node) const;
   void load(int node, const nn::ParameterSnapshot& snapshot);
+  /// Loads the parameters as the node's next version, whatever version they had
+  /// (an earlier one put back): versions only advance, so every copy takes them.
+  /// Returns that version.
+  std::uint64_t loadAsNextVersion(int node, nn::ParameterSnapshot snapshot);
 
  private:
   const analysis::ConvergenceAnalysis& analysis_;
