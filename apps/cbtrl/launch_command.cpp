@@ -36,6 +36,7 @@ int runLaunch(const LaunchCommandOptions& options, const char* argv0, std::ostre
                     ? "runs/" + config.env + "/" + training::toString(config.method) + "-seed" + std::to_string(seed) + "-distributed"
                     : options.out_dir;
     o.profiles = options.profiles;
+    o.stall_seconds = options.stall_seconds;
     o.bin_dir = ownDirectory(argv0);
     o.progress = !options.quiet;
     const int code = distributed::launch(o);

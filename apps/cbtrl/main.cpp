@@ -42,7 +42,12 @@ int main(int argc, char** argv) {
                 "as separate processes on one DDS domain");
   launch_cmd->add_option("config", launch.config_path, "Config file")->required()->check(CLI::ExistingFile);
   launch_cmd->add_option("--actors", launch.actors, "Actor processes")->check(CLI::Range(1, 64));
-  launch_cmd->add_option("--domain", launch.domain, "DDS domain id; give each concurrent run its own")->check(CLI::Range(0, 232));
+  launch_cmd->add_option("--domain", launch.domain,
+                         "DDS domain id (runs sharing one are kept apart by their run ids, as DDS partitions)")
+      ->check(CLI::Range(0, 232));
+  launch_cmd->add_option("--stall-timeout", launch.stall_seconds,
+                         "Seconds a stage may go without transitions before the run fails with an error (0: no limit)")
+      ->check(CLI::NonNegativeNumber);
   launch_cmd->add_option("--seed", launch_seed, "Override the config's seed");
   launch_cmd->add_option("--out", launch.out_dir, "Run directory (default runs/<env>/<method>-seed<N>-distributed)");
   launch_cmd->add_option("--profiles", launch.profiles, "Fast DDS XML profiles (default: this host only)")->check(CLI::ExistingFile);

@@ -187,7 +187,7 @@ int launch(const LaunchOptions& o) {
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
 
-  add("learner", Role::Learner, {"--actors", std::to_string(o.actors)});
+  add("learner", Role::Learner, {"--actors", std::to_string(o.actors), "--stall-timeout", std::to_string(o.stall_seconds)});
   if (has_feasibility) add("feasibility", Role::Feasibility, {"--actors", std::to_string(o.actors)});
   for (int i = 0; i < o.actors; ++i) {
     add("actor-" + std::to_string(i), Role::Actor, {"--id", "actor-" + std::to_string(i), "--index", std::to_string(i), "--actors", std::to_string(o.actors)});
@@ -207,6 +207,7 @@ int launch(const LaunchOptions& o) {
   t.domain_id = o.domain;
   t.profiles_file = o.profiles;
   t.name = "cbtrl/launcher";
+  t.partition = runPartition(run_id);
   // The launcher's own participant, closed before the shared-memory clean-up.
   struct View {
     explicit View(const transport::TransportOptions& t) : participant(t), stats_in(participant), control_in(participant) {}

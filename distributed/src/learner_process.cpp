@@ -96,12 +96,20 @@ int runLearner(const ProcessOptions& o) {
     long next_eval = config.eval_every;
     double last_eval = -1;
     training::BestPolicy best;
+    auto last_arrival = Clock::now();  // for the stall limit
     while (ss.controller_steps < stage.steps && !stopRequested()) {
       for (const auto& w : weights_in.take(0ms)) estimators.apply(w);
       roster.update(stats_in, 0ms);
       if (received.empty()) {
         for (auto& r : transitions.take(50ms)) {
+          last_arrival = Clock::now();
           if (ledger.record(r.actor, r.sequence)) received.push_back(std::move(r));  // a duplicate is never learned from twice
+        }
+        if (o.stall_seconds > 0 && Clock::now() - last_arrival > std::chrono::seconds(o.stall_seconds)) {
+          throw std::runtime_error("stage " + std::to_string(si) + " (" + stage.controller + ") received no transitions for " +
+                                   std::to_string(o.stall_seconds) + " s at " + std::to_string(ss.controller_steps) + " of " +
+                                   std::to_string(stage.steps) + " steps; the actors last reported: " +
+                                   describeActors(roster.actors()));
         }
       }
       while (!received.empty() && ss.controller_steps < stage.steps) {

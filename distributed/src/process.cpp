@@ -39,11 +39,26 @@ training::TrainConfig loadProcessConfig(const ProcessOptions& options) {
 }
 
 
+std::string describeActors(const std::map<std::string, transport::ProcessStats>& actors) {
+  if (actors.empty()) return "no actor has reported";
+  std::string out;
+  for (const auto& [id, s] : actors) {
+    if (!out.empty()) out += "; ";
+    out += id + ": stage " + std::to_string(s.stage) + ", policy version " + std::to_string(s.policy_version) +
+           ", estimator version " + std::to_string(s.estimator_version) + ", " + std::to_string(s.batches_published) +
+           " batches published" + (s.finished ? ", finished" : "");
+  }
+  return out;
+}
+
+std::string runPartition(const std::string& run_id) { return "cbtrl-run:" + run_id; }
+
 transport::TransportOptions transportOptions(const ProcessOptions& options) {
   transport::TransportOptions t;
   t.domain_id = options.domain;
   t.profiles_file = options.profiles;
   t.name = "cbtrl/" + options.id;
+  t.partition = runPartition(options.run_id);
   return t;
 }
 
@@ -81,6 +96,11 @@ int processMain(Role role, int argc, char** argv) {
         ->check(CLI::NonNegativeNumber);
   } else {
     app.add_option("--actors", o.actors, "actors to wait for at the end (0: those that reported)")->check(CLI::NonNegativeNumber);
+  }
+  if (role == Role::Learner) {
+    app.add_option("--stall-timeout", o.stall_seconds,
+                   "seconds a stage may go without transitions before the run ends with an error (0: no limit)")
+        ->check(CLI::NonNegativeNumber);
   }
   try {
     app.parse(argc, argv);

@@ -23,7 +23,12 @@ using namespace std::chrono_literals;
 namespace {
 
 // 210..229: clear of the transport tests' 10..209, so that the suites can run together.
-int testDomain(int offset) { return 210 + static_cast<int>((::getpid() + offset) % 20); }
+// A domain of its own for each test (210 + k; the loopback tests use 10..209).
+// Derived from pids, two tests ctest ran at once once shared one: the DQN test's
+// actor received the PPO test's weights and the PPO test hung. Each run is now in a
+// partition of its own as well (its run id), so a shared domain is harmless to the
+// run; the shared-memory check below still needs the domain to itself.
+int testDomain(int k) { return 210 + k; }
 
 nlohmann::json readJson(const fs::path& p) {
   std::ifstream in(p);
@@ -140,7 +145,7 @@ TEST(Launch, DqnActorsArePacedByTheLearnersVersionsAndTheKeptBestPolicyComesBack
   // the learner (every extra transition is published and stored, never learned).
   // The config also keeps the Goal stage's best policy (evaluation.keep_best).
   const fs::path dir = freshDir("dqn");
-  const int domain = testDomain(13);
+  const int domain = testDomain(1);
   const std::string cmd = std::string(CBTRL_CLI) + " launch " + CBTRL_SOURCE_DIR +
                           "/tests/data/cbtrl_short_dqn.yaml --actors 2 --domain " + std::to_string(domain) + " --out " +
                           dir.string();
@@ -185,7 +190,7 @@ TEST(Launch, DqnActorsArePacedByTheLearnersVersionsAndTheKeptBestPolicyComesBack
 
 TEST(Launch, AProcessThatDiesIsNamedAndEveryOtherIsStoppedAndNothingIsLeftBehind) {
   const fs::path dir = freshDir("kill");
-  const int domain = testDomain(7);
+  const int domain = testDomain(2);
   // The full-size config: long enough to kill an actor in the middle.
   const std::string cmd = std::string(CBTRL_CLI) + " launch " + CBTRL_SOURCE_DIR + "/configs/goal_reach_2d/cbtrl.yaml --actors 2 --domain " +
                           std::to_string(domain) + " --out " + dir.string();
@@ -219,6 +224,25 @@ TEST(Launch, AProcessThatDiesIsNamedAndEveryOtherIsStoppedAndNothingIsLeftBehind
   }
   const auto left = shmPortSegments(domain);
   EXPECT_TRUE(left.empty()) << "shared-memory segments left behind, e.g. /dev/shm/" << (left.empty() ? "" : left.front());
+  fs::remove_all(dir);
+  fs::remove(log);
+}
+
+TEST(Launch, ALearnerThatHearsFromNoActorEndsWithAStallErrorInsteadOfWaitingForEver) {
+  // An actor that never comes (a wrong domain, a crashed pod) must not hang the run.
+  const fs::path dir = freshDir("stall");
+  const std::string learner = (fs::path(CBTRL_CLI).parent_path() / "cbtrl-learner").string();
+  const std::string cmd = learner + " --config " + CBTRL_SOURCE_DIR + "/tests/data/cbtrl_short.yaml --run-dir " + dir.string() +
+                          " --domain " + std::to_string(testDomain(3)) + " --actors 1 --stall-timeout 2";
+  const fs::path log = dir.string() + ".log";
+  const auto start = std::chrono::steady_clock::now();
+  EXPECT_EQ(run(cmd, log), 1) << slurp(log);
+  EXPECT_LT(std::chrono::steady_clock::now() - start, 60s);
+  const std::string out = slurp(log);
+  EXPECT_NE(out.find("cbtrl-learner learner: error: stage 0 (Safety) received no transitions for 2 s at 0 of 16000 steps; "
+                     "the actors last reported: no actor has reported"),
+            std::string::npos)
+      << out;
   fs::remove_all(dir);
   fs::remove(log);
 }

@@ -1,6 +1,7 @@
 // Real Fast DDS on this host (shared memory + UDP on 127.0.0.1), no mocks. Each
-// test binary uses its own domain id, derived from its pid, so that parallel
-// runs on the machine do not see each other.
+// test uses a domain id derived from its pid and a partition named by its pid and
+// name, so that tests ctest runs at once never see each other even when their
+// domains coincide.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -18,6 +19,13 @@ namespace {
 
 // Domain ids must stay <= 232 (port arithmetic); tests add 0, 50, 100 or 150.
 int testDomain() { return 10 + static_cast<int>(::getpid() % 50); }
+
+transport::TransportOptions testOptions(int domain_offset) {
+  transport::TransportOptions o;
+  o.domain_id = testDomain() + domain_offset;
+  o.partition = "cbtrl-test:" + std::to_string(::getpid()) + ":" + ::testing::UnitTest::GetInstance()->current_test_info()->name();
+  return o;
+}
 
 rl::TransitionBatch makeBatch(int n, std::uint64_t tag) {
   rl::TransitionBatch b;
@@ -59,8 +67,7 @@ bool waitFor(F condition, std::chrono::milliseconds limit) {
 }  // namespace
 
 TEST(DdsLoopback, EveryTransitionBatchArrivesExactlyOnceAndUnchanged) {
-  transport::TransportOptions o;
-  o.domain_id = testDomain();
+  transport::TransportOptions o = testOptions(0);
   transport::Participant learner_side(o), actor_a(o), actor_b(o);
   transport::TransitionSubscriber subscriber(learner_side);
   transport::TransitionPublisher pa(actor_a, "actor-a"), pb(actor_b, "actor-b");
@@ -100,8 +107,7 @@ TEST(DdsLoopback, EveryTransitionBatchArrivesExactlyOnceAndUnchanged) {
 }
 
 TEST(DdsLoopback, ALateReaderGetsTheNewestWeightsOfEveryNetwork) {
-  transport::TransportOptions o;
-  o.domain_id = testDomain() + 100;
+  transport::TransportOptions o = testOptions(100);
   transport::Participant learner(o);
   transport::WeightsPublisher publisher(learner);
   for (std::uint64_t v = 1; v <= 3; ++v) {
@@ -132,8 +138,7 @@ TEST(TransitionCheck, AMalformedBatchIsNamedAndNeverSent) {
   } catch (const transport::TransportError& e) {
     EXPECT_NE(std::string(e.what()).find("actor x batch 3: field mask has 9 values, expected 10"), std::string::npos) << e.what();
   }
-  transport::TransportOptions o;
-  o.domain_id = testDomain() + 50;
+  transport::TransportOptions o = testOptions(50);
   transport::Participant p(o);
   transport::TransitionPublisher publisher(p, "actor-x");
   EXPECT_THROW(publisher.publish(b), transport::TransportError);
@@ -141,8 +146,7 @@ TEST(TransitionCheck, AMalformedBatchIsNamedAndNeverSent) {
 }
 
 TEST(DdsLoopback, TheShippedXmlProfileLoadsAndCarriesWeights) {
-  transport::TransportOptions o;
-  o.domain_id = testDomain() + 150;
+  transport::TransportOptions o = testOptions(150);
   o.profiles_file = std::string(CBTRL_SOURCE_DIR) + "/deploy/fastdds/local_profiles.xml";
   transport::Participant a(o), b(o);
   transport::WeightsSubscriber subscriber(b);
@@ -161,8 +165,7 @@ TEST(DdsLoopback, TheShippedXmlProfileLoadsAndCarriesWeights) {
 }
 
 TEST(DdsLoopback, ALateProcessGetsTheCurrentRunControlAndEveryProcessesNewestStats) {
-  transport::TransportOptions o;
-  o.domain_id = testDomain() + 100;
+  transport::TransportOptions o = testOptions(100);
   transport::Participant coordinator(o);
   transport::ControlPublisher control(coordinator);
   transport::StatsPublisher stats(coordinator);
@@ -212,8 +215,7 @@ TEST(DdsLoopback, ALateProcessGetsTheCurrentRunControlAndEveryProcessesNewestSta
 }
 
 TEST(DdsLoopback, BatchesCarryTheirStageAndAreAcknowledged) {
-  transport::TransportOptions o;
-  o.domain_id = testDomain() + 150;
+  transport::TransportOptions o = testOptions(150);
   transport::Participant a(o), b(o);
   transport::TransitionSubscriber in(b);
   transport::TransitionPublisher out(a, "actor-s");
@@ -229,4 +231,34 @@ TEST(DdsLoopback, BatchesCarryTheirStageAndAreAcknowledged) {
   EXPECT_EQ(got[0].stage, 0u);
   EXPECT_EQ(got[1].stage, 4u);
   EXPECT_EQ(got[1].sequence, 1u);
+}
+
+TEST(DdsLoopback, RunsOnOneDomainInOtherPartitionsNeverSeeEachOther) {
+  // Two runs' processes on one domain: each run's messages reach its own readers
+  // only. The first run's name has DDS wildcards, which must not match the second.
+  transport::TransportOptions run_a = testOptions(50), run_b = run_a;
+  run_a.partition += ":/runs/a*";
+  run_b.partition += ":/runs/ab";
+  EXPECT_EQ(transport::literalPartition("/runs/a*[?]\\x"), "/runs/a_____x");
+  transport::Participant a_writer(run_a), a_reader(run_a), b_reader(run_b);
+  transport::TransitionPublisher transitions_out(a_writer, "actor-0");
+  transport::WeightsPublisher weights_out(a_writer);
+  transport::TransitionSubscriber a_transitions(a_reader), b_transitions(b_reader);
+  transport::WeightsSubscriber a_weights(a_reader), b_weights(b_reader);
+  ASSERT_TRUE(waitFor([&] { return transitions_out.matchedReaders() > 0; }, 10s)) << "no discovery within run a";
+  weights_out.publish("controller/Goal/0", {5, "mlp 4-64t-64t-25i", std::vector<float>(64, 1.0f)});
+  for (int k = 0; k < 3; ++k) transitions_out.publish(makeBatch(32, static_cast<std::uint64_t>(k)));
+  int a_batches = 0, a_networks = 0;
+  ASSERT_TRUE(waitFor([&] {
+    a_batches += static_cast<int>(a_transitions.take(20ms).size());
+    a_networks += static_cast<int>(a_weights.take(0ms).size());
+    return a_batches == 3 && a_networks == 1;
+  }, 10s)) << a_batches << " batches and " << a_networks << " networks reached run a's reader";
+  // By now run b's reader has long discovered run a's participant (same domain,
+  // same host); it must have matched none of its writers.
+  EXPECT_TRUE(transitions_out.waitForAcknowledgments(5s));
+  EXPECT_EQ(transitions_out.matchedReaders(), 1) << "only run a's reader";
+  EXPECT_EQ(b_transitions.matchedWriters(), 0);
+  EXPECT_TRUE(b_transitions.take(500ms).empty());
+  EXPECT_TRUE(b_weights.take(0ms).empty());
 }

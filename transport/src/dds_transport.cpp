@@ -6,10 +6,12 @@
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
+#include <fastdds/dds/publisher/qos/PublisherQos.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+#include <fastdds/dds/subscriber/qos/SubscriberQos.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
@@ -109,12 +111,29 @@ Participant::Participant(const TransportOptions& options) : impl_(std::make_uniq
   impl_->weights = topic(kWeightsTopic, new msg::NetworkWeightsPubSubType());
   impl_->control = topic(kControlTopic, new msg::RunControlPubSubType());
   impl_->stats = topic(kStatsTopic, new msg::ProcessStatsPubSubType());
-  impl_->publisher = impl_->participant->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
-  impl_->subscriber = impl_->participant->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT);
+  dds::PublisherQos publisher_qos = impl_->participant->get_default_publisher_qos();
+  dds::SubscriberQos subscriber_qos = impl_->participant->get_default_subscriber_qos();
+  if (!options.partition.empty()) {
+    const std::string partition = literalPartition(options.partition);
+    publisher_qos.partition().clear();
+    publisher_qos.partition().push_back(partition.c_str());
+    subscriber_qos.partition().clear();
+    subscriber_qos.partition().push_back(partition.c_str());
+  }
+  impl_->publisher = impl_->participant->create_publisher(publisher_qos);
+  impl_->subscriber = impl_->participant->create_subscriber(subscriber_qos);
   if (!impl_->publisher || !impl_->subscriber) throw TransportError("cannot create the DDS publisher or subscriber");
 }
 
 Participant::~Participant() = default;
+
+std::string literalPartition(const std::string& name) {
+  std::string out = name;
+  for (char& c : out) {
+    if (c == '*' || c == '?' || c == '[' || c == ']' || c == '\\') c = '_';
+  }
+  return out;
+}
 
 namespace {
 

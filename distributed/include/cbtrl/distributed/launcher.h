@@ -19,6 +19,7 @@ struct LaunchOptions {
   std::optional<std::uint64_t> seed;
   std::filesystem::path run_dir;
   std::string profiles;
+  int stall_seconds = 300;        ///< passed to the learner (--stall-timeout)
   std::filesystem::path bin_dir;  ///< where cbtrl-actor, cbtrl-learner, cbtrl-feasibility are
   bool progress = true;           ///< one progress line a second on stderr
 };

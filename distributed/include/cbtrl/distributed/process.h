@@ -4,6 +4,7 @@
 // same training config, joins one DDS domain and writes into one run directory.
 
 #include <cstdint>
+#include <map>
 #include <optional>
 #include <string>
 
@@ -27,7 +28,13 @@ struct ProcessOptions {
   /// Actors: how many share the run, for each one's share of a PPO batch.
   int actors = 0;
   int index = 0;   ///< actor: its index, for its seed
+  /// Learner: a stage that receives no transitions for this long ends the run with
+  /// an error naming what the actors last reported (0: wait for ever).
+  int stall_seconds = 300;
 };
+
+/// What the actors last reported, one line: for the learner's stall error.
+std::string describeActors(const std::map<std::string, transport::ProcessStats>& actors);
 
 /// Parses the command line of `role` (--help prints the usage) and runs the process.
 /// Returns the exit code: 0 done, 1 error (printed with the process name), 130 stopped by a signal.
@@ -38,6 +45,8 @@ void installStopHandlers();
 bool stopRequested();
 
 training::TrainConfig loadProcessConfig(const ProcessOptions& options);
+/// The DDS partition of a run's topics: another run on the same domain never matches.
+std::string runPartition(const std::string& run_id);
 transport::TransportOptions transportOptions(const ProcessOptions& options);
 
 int runActor(const ProcessOptions& options);

@@ -30,7 +30,15 @@ struct TransportOptions {
   /// settings (shared memory + UDP on 127.0.0.1, large buffers).
   std::string profiles_file;
   std::string name = "cbtrl";
+  /// The DDS partition of every topic this participant writes and reads. Endpoints
+  /// of another partition never match, so runs sharing a domain by accident never
+  /// see each other's messages (the processes of a run use the run id). Empty: the
+  /// default partition. DDS wildcards in it (* ? [ ]) are taken literally.
+  std::string partition;
 };
+
+/// `name` as a DDS partition that matches only itself: wildcard characters become '_'.
+std::string literalPartition(const std::string& name);
 
 class Participant {
  public:
