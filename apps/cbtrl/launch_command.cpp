@@ -37,6 +37,7 @@ int runLaunch(const LaunchCommandOptions& options, const char* argv0, std::ostre
                     : options.out_dir;
     o.profiles = options.profiles;
     o.stall_seconds = options.stall_seconds;
+    o.feasibility_restarts = options.feasibility_restarts;
     o.bin_dir = ownDirectory(argv0);
     o.progress = !options.quiet;
     const int code = distributed::launch(o);

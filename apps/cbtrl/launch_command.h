@@ -15,7 +15,8 @@ struct LaunchCommandOptions {
   std::optional<std::uint64_t> seed;
   std::string out_dir;  ///< default: runs/<env>/<method>-seed<N>-distributed
   std::string profiles;
-  int stall_seconds = 300;  ///< the learner's limit on a stage without transitions (0: none)
+  int stall_seconds = 300;
+  int feasibility_restarts = 0;  ///< restarts of a feasibility trainer that dies  ///< the learner's limit on a stage without transitions (0: none)
   bool quiet = false;
 };
 int runLaunch(const LaunchCommandOptions& options, const char* argv0, std::ostream& out, std::ostream& err);

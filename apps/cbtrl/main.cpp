@@ -48,6 +48,10 @@ int main(int argc, char** argv) {
   launch_cmd->add_option("--stall-timeout", launch.stall_seconds,
                          "Seconds a stage may go without transitions before the run fails with an error (0: no limit)")
       ->check(CLI::NonNegativeNumber);
+  launch_cmd->add_option("--feasibility-restarts", launch.feasibility_restarts,
+                         "Start a feasibility trainer that dies again, up to this many times; it goes on from its "
+                         "dataset and checkpoints (default 0: its death ends the run)")
+      ->check(CLI::NonNegativeNumber);
   launch_cmd->add_option("--seed", launch_seed, "Override the config's seed");
   launch_cmd->add_option("--out", launch.out_dir, "Run directory (default runs/<env>/<method>-seed<N>-distributed)");
   launch_cmd->add_option("--profiles", launch.profiles, "Fast DDS XML profiles (default: this host only)")->check(CLI::ExistingFile);

@@ -1,6 +1,8 @@
 // cbtrl-feasibility: the growing dataset (on disk, append-only) and the estimators.
 #include <chrono>
+#include <fstream>
 #include <iostream>
+#include <map>
 #include <optional>
 #include <set>
 
@@ -17,6 +19,52 @@ namespace {
 using Clock = std::chrono::steady_clock;
 using namespace std::chrono_literals;
 constexpr int kMaxUpdatesPerRound = 5000;  // stay responsive to control while catching up
+
+// What a restarted trainer needs besides its dataset: the stage it trained for,
+// the newest version it published of each node (actors ignore versions at or
+// below the one they hold, so numbering must go on from there), and the nodes
+// whose kept estimator came back in that stage. Rewritten at every publication;
+// the weights themselves are checkpointed once a second.
+struct RestartState {
+  long stage = -1;
+  std::map<int, std::uint64_t> versions;
+  std::set<int> held;
+  long checkpoint_stage = -1;  ///< the stage the estimator checkpoints were last saved in
+};
+
+void writeRestartState(const std::filesystem::path& path, const RestartState& st) {
+  nlohmann::ordered_json j;
+  j["stage"] = st.stage;
+  for (const auto& [node, v] : st.versions) j["versions"][std::to_string(node)] = v;
+  j["held"] = st.held;
+  j["checkpoint_stage"] = st.checkpoint_stage;
+  training::writeFileAtomically(path, j.dump() + "\n");
+}
+
+RestartState readRestartState(const std::filesystem::path& path) {
+  RestartState st;
+  std::ifstream in(path);
+  if (!in) return st;
+  try {
+    const auto j = nlohmann::json::parse(in);
+    st.stage = j.at("stage").get<long>();
+    for (const auto& [node, v] : j.at("versions").items()) st.versions[std::stoi(node)] = v.get<std::uint64_t>();
+    for (const auto& node : j.at("held")) st.held.insert(node.get<int>());
+    st.checkpoint_stage = j.at("checkpoint_stage").get<long>();
+  } catch (const std::exception& e) {
+    throw std::runtime_error(path.string() + ": not a feasibility trainer's restart state: " + e.what());
+  }
+  return st;
+}
+
+std::filesystem::path checkpointPath(const std::filesystem::path& dir, int node) {
+  return dir / ("estimator_node" + std::to_string(node) + ".ckpt");
+}
+/// The update count and Adam's moments, so that training goes on as it was
+/// (the discount's anneal follows the update count).
+std::filesystem::path trainingStatePath(const std::filesystem::path& dir, int node) {
+  return dir / ("estimator_node" + std::to_string(node) + ".training.ckpt");
+}
 }  // namespace
 
 int runFeasibility(const ProcessOptions& o) {
@@ -67,6 +115,60 @@ int runFeasibility(const ProcessOptions& o) {
   std::vector<int> constrained;
   std::set<int> held;  // nodes whose kept estimator came back this stage: not trained further in it
   long owed_updates = 0;
+
+  // A restart in the middle of a stage goes on from the checkpointed estimators
+  // (at most a second old) instead of pretraining again, under new version numbers.
+  const std::filesystem::path state_path = dir / "state.json";
+  RestartState restart = readRestartState(state_path);
+  bool republish = false;
+  if (restart.stage >= 0 && log.records() > 0) {
+    if (restart.stage >= static_cast<long>(config.stages.size())) {
+      throw std::runtime_error(state_path.string() + ": stage " + std::to_string(restart.stage) + ", but the config has " +
+                               std::to_string(config.stages.size()));
+    }
+    for (const auto& [node, version] : restart.versions) {  // version floors, whatever is trained next
+      if (!trainer.hasEstimator(node)) throw std::runtime_error(state_path.string() + ": this run has no estimator for node " + std::to_string(node));
+      nn::ParameterSnapshot floor = trainer.snapshot(node);
+      floor.version = version;
+      trainer.load(node, floor);
+    }
+    if (restart.checkpoint_stage == restart.stage) {
+      trained_stage = restart.stage;
+      constrained = training::constrainedNodes(run, config.stages[static_cast<std::size_t>(trained_stage)].controller);
+      held = restart.held;
+      for (const int node : constrained) {
+        const auto saved = training::loadNetworks(checkpointPath(dir, node));
+        if (saved.size() != 1) throw std::runtime_error(checkpointPath(dir, node).string() + ": expected one network");
+        nn::ParameterSnapshot snapshot = saved.front();
+        snapshot.version = std::max(snapshot.version, restart.versions[node]);
+        trainer.load(node, snapshot);
+        trainer.estimator(node).restoreTrainingState(training::loadNetworks(trainingStatePath(dir, node)));
+        std::cout << "feasibility: restarted in stage " << trained_stage << ": Q for node " << node
+                  << " from its checkpoint (version " << saved.front().version << ", "
+                  << trainer.estimator(node).updates() << " updates); versions go on after " << snapshot.version << std::endl;
+      }
+      republish = true;
+    } else {
+      std::cout << "feasibility: restarted before stage " << restart.stage << " was checkpointed: pretraining it again" << std::endl;
+    }
+  } else {
+    std::filesystem::remove(state_path);  // another run's, or none
+  }
+  auto publish = [&](int node, std::uint32_t stage) {
+    publishEstimator(weights_out, trainer, node, stage);
+    restart.stage = static_cast<long>(stage);
+    restart.versions[node] = trainer.version(node);
+    restart.held = held;
+    writeRestartState(state_path, restart);
+  };
+  auto checkpoint = [&](std::uint32_t stage) {
+    for (const int node : constrained) {
+      training::saveNetworks(checkpointPath(dir, node), {trainer.snapshot(node)});
+      training::saveNetworks(trainingStatePath(dir, node), trainer.estimator(node).trainingState());
+    }
+    restart.checkpoint_stage = static_cast<long>(stage);
+    writeRestartState(state_path, restart);
+  };
   transport::ProcessStats stats;
   stats.process = "feasibility";
   stats.run = o.run_id;
@@ -81,16 +183,26 @@ int runFeasibility(const ProcessOptions& o) {
     }
     if (!control) continue;
     if (control->stop) break;
+    if (republish && static_cast<long>(control->stage) == trained_stage) {
+      // The actors wait for a newer estimator than theirs before they collect again.
+      for (const int node : constrained) {
+        trainer.loadAsNextVersion(node, trainer.snapshot(node));
+        publish(node, control->stage);
+      }
+      republish = false;
+    }
     if (static_cast<long>(control->stage) != trained_stage) {
+      republish = false;
       // Q_i is trained on all data so far before its controller starts; actors wait for it.
       trained_stage = control->stage;
       constrained = training::constrainedNodes(run, control->learning_controller);
       for (const int node : constrained) {
         const auto fs = trainer.train(node, config.feasibility.pretrain_updates);
-        publishEstimator(weights_out, trainer, node, control->stage);
+        publish(node, control->stage);
         std::cout << "feasibility: stage " << control->stage << ": Q for node " << node << " pretrained on "
                   << trainer.datasetSize() << " transitions (" << fs.updates << " updates, loss " << fs.loss << ")" << std::endl;
       }
+      checkpoint(control->stage);
       owed_updates = 0;
       fresh = 0;
       held.clear();
@@ -104,8 +216,9 @@ int runFeasibility(const ProcessOptions& o) {
         throw std::runtime_error("the learner kept an estimator for node " + std::to_string(*node) + ", which this run does not have");
       }
       const std::uint64_t version = trainer.loadAsNextVersion(*node, w.snapshot);
-      publishEstimator(weights_out, trainer, *node, control->stage);
       held.insert(*node);
+      publish(*node, control->stage);
+      checkpoint(control->stage);  // a restart must come back with the kept values, which the learner waits for
       std::cout << "feasibility: stage " << control->stage << ": Q for node " << *node
                 << " set back to the one that masked the best policy (version " << version << ")" << std::endl;
     }
@@ -116,12 +229,13 @@ int runFeasibility(const ProcessOptions& o) {
       for (const int node : constrained) {
         if (held.count(node)) continue;
         trainer.train(node, updates);
-        publishEstimator(weights_out, trainer, node, control->stage);
+        publish(node, control->stage);
       }
       owed_updates -= updates;
     }
     if (Clock::now() - last_sync > 1s) {
       log.sync();
+      if (!constrained.empty()) checkpoint(control->stage);
       stats.stage = control->stage;
       stats.env_steps = static_cast<std::uint64_t>(trainer.datasetSize());
       stats.estimator_version = constrained.empty() ? 0 : trainer.version(constrained.front());
@@ -131,9 +245,7 @@ int runFeasibility(const ProcessOptions& o) {
   }
   const std::string missing = drainActors(transitions, stats_in, ledger, roster, o.actors, consume, drainLimit());
   log.sync();
-  for (const int node : trainer.constraints()) {
-    training::saveNetworks(dir / ("estimator_node" + std::to_string(node) + ".ckpt"), {trainer.snapshot(node)});
-  }
+  for (const int node : trainer.constraints()) training::saveNetworks(checkpointPath(dir, node), {trainer.snapshot(node)});
   writeDeliveryReport(o.run_dir, "feasibility", missing, ledger,
                       {{"dataset_transitions", trainer.datasetSize()}, {"log_records", log.records()}});
   stats.finished = true;

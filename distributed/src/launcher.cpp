@@ -41,17 +41,19 @@ struct Child {
   bool running = false;
   int status = 0;
   std::filesystem::path log;
+  std::vector<std::string> args;
+  int restarts_left = 0;
 };
 
 // fork + exec with the output in the child's log; the child dies with the launcher.
-pid_t spawn(const std::string& path, const std::vector<std::string>& args, const std::filesystem::path& log) {
+pid_t spawn(const std::string& path, const std::vector<std::string>& args, const std::filesystem::path& log, bool append = false) {
   const pid_t parent = ::getpid();
   const pid_t pid = ::fork();
   if (pid < 0) throw std::runtime_error(std::string("fork failed: ") + std::strerror(errno));
   if (pid > 0) return pid;
   ::prctl(PR_SET_PDEATHSIG, SIGTERM);
   if (::getppid() != parent) ::_exit(127);
-  const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | (append ? O_APPEND : O_TRUNC) | O_CLOEXEC, 0644);
   if (fd >= 0) {
     ::dup2(fd, STDOUT_FILENO);
     ::dup2(fd, STDERR_FILENO);
@@ -174,9 +176,9 @@ int launch(const LaunchOptions& o) {
     c.binary = (o.bin_dir / binaryName(role)).string();
     if (!std::filesystem::exists(c.binary)) throw std::runtime_error("cbtrl launch: " + c.binary + " not found (build it first)");
     c.log = o.run_dir / "logs" / (name + ".log");
-    std::vector<std::string> args = common;
-    args.insert(args.end(), extra.begin(), extra.end());
-    c.pid = spawn(c.binary, args, c.log);
+    c.args = common;
+    c.args.insert(c.args.end(), extra.begin(), extra.end());
+    c.pid = spawn(c.binary, c.args, c.log);
     c.running = true;
     children.push_back(std::move(c));
   };
@@ -188,18 +190,22 @@ int launch(const LaunchOptions& o) {
   sigaction(SIGTERM, &sa, nullptr);
 
   add("learner", Role::Learner, {"--actors", std::to_string(o.actors), "--stall-timeout", std::to_string(o.stall_seconds)});
-  if (has_feasibility) add("feasibility", Role::Feasibility, {"--actors", std::to_string(o.actors)});
+  if (has_feasibility) {
+    add("feasibility", Role::Feasibility, {"--actors", std::to_string(o.actors)});
+    children.back().restarts_left = o.feasibility_restarts;
+  }
   for (int i = 0; i < o.actors; ++i) {
     add("actor-" + std::to_string(i), Role::Actor, {"--id", "actor-" + std::to_string(i), "--index", std::to_string(i), "--actors", std::to_string(o.actors)});
   }
-  {
+  auto writeLaunchFile = [&] {
     nlohmann::ordered_json j;
     j["config"] = o.config_path;
     j["domain"] = o.domain;
     j["run_id"] = run_id;
     for (const auto& c : children) j["processes"][c.name] = {{"pid", c.pid}, {"binary", c.binary}, {"log", c.log.string()}};
     training::writeFileAtomically(o.run_dir / "launch.json", j.dump(2) + "\n");
-  }
+  };
+  writeLaunchFile();
   std::cerr << "cbtrl launch: " << children.size() << " processes on DDS domain " << o.domain << ", run directory "
             << o.run_dir.string() << " (logs in " << (o.run_dir / "logs").string() << ")" << std::endl;
 
@@ -261,6 +267,7 @@ int launch(const LaunchOptions& o) {
 
   std::string failure;
   bool learner_done = false;
+  bool restarted_after_a_signal = false;  // its predecessor's shared memory is left to clean up
   const auto started = Clock::now();
   auto last_line = Clock::now();
   const auto learner_end_grace = 60s;
@@ -269,9 +276,25 @@ int launch(const LaunchOptions& o) {
     for (auto& s : stats_in.take(100ms)) stats[s.process] = std::move(s);
     if (const auto c = control_in.take(0ms); c && c->run == run_id && c->stop) run_stopping = true;
     reap(false);
-    for (const auto& c : children) {
+    for (auto& c : children) {
       if (c.running) continue;
       const bool ok = WIFEXITED(c.status) && WEXITSTATUS(c.status) == 0;
+      if (!ok && c.restarts_left > 0 && !run_stopping && !learner_done && !g_interrupted) {
+        // Its dataset is on disk and its estimators checkpointed: a new one goes on from them.
+        --c.restarts_left;
+        std::cerr << "cbtrl launch: " << c.name << " (pid " << c.pid << ") died: " << describeExit(c.status)
+                  << "; restarting it (" << c.restarts_left << " restarts left)" << std::endl;
+        restarted_after_a_signal = restarted_after_a_signal || WIFSIGNALED(c.status);
+        {
+          std::ofstream mark(c.log, std::ios::app);
+          mark << "---- cbtrl launch: restarted after " << describeExit(c.status) << " ----" << std::endl;
+        }
+        c.pid = spawn(c.binary, c.args, c.log, true);
+        c.running = true;
+        c.status = 0;
+        writeLaunchFile();
+        continue;
+      }
       if (c.name == "learner" && ok) {
         if (!learner_done) learner_end = Clock::now();
         learner_done = true;
@@ -300,6 +323,7 @@ int launch(const LaunchOptions& o) {
   for (const auto& c : children) {
     if (WIFSIGNALED(c.status)) killed = true;
   }
+  killed = killed || restarted_after_a_signal;
   view.reset();
   if (killed) cleanSharedMemory(o.domain);
   if (!failure.empty()) {

@@ -246,3 +246,74 @@ TEST(Launch, ALearnerThatHearsFromNoActorEndsWithAStallErrorInsteadOfWaitingForE
   fs::remove_all(dir);
   fs::remove(log);
 }
+
+TEST(Launch, AFeasibilityTrainerKilledInAStageIsRestartedAndGoesOnWithoutLosingATransition) {
+  // --feasibility-restarts 1: the launcher starts a trainer that died again. The
+  // new one reads its log back, goes on from its checkpointed estimator under new
+  // version numbers, and gets the batches it missed from the actors' transient-local
+  // history; duplicates of what it had logged are refused.
+  const fs::path dir = freshDir("restart");
+  const int domain = testDomain(4);
+  const std::string cmd = std::string(CBTRL_CLI) + " launch " + CBTRL_SOURCE_DIR +
+                          "/tests/data/cbtrl_restart.yaml --actors 2 --feasibility-restarts 1 --domain " +
+                          std::to_string(domain) + " --out " + dir.string();
+  const fs::path log = dir.string() + ".log";
+  int code = -1;
+  std::thread launcher([&] { code = run(cmd, log); });
+  // Kill it once it has checkpointed its estimator for the Goal stage (stage 1).
+  pid_t killed = -1;
+  long version_at_kill = -1;
+  const auto deadline = std::chrono::steady_clock::now() + 120s;
+  while (std::chrono::steady_clock::now() < deadline && killed < 0) {
+    std::this_thread::sleep_for(100ms);
+    try {
+      const auto state = readJson(dir / "feasibility" / "state.json");
+      if (state["checkpoint_stage"].get<long>() != 1) continue;
+      version_at_kill = state["versions"]["2"].get<long>();
+      killed = readJson(dir / "launch.json")["processes"]["feasibility"]["pid"].get<pid_t>();
+    } catch (const std::exception&) {
+      continue;  // not written yet
+    }
+    ::kill(killed, SIGKILL);
+  }
+  launcher.join();
+  ASSERT_GT(killed, 0) << "the Goal stage's estimator was never checkpointed: " << slurp(log);
+  ASSERT_EQ(code, 0) << slurp(log);
+  const std::string out = slurp(log);
+  EXPECT_NE(out.find("feasibility (pid " + std::to_string(killed) + ") died: killed by signal 9 (SIGKILL); restarting it"),
+            std::string::npos)
+      << out;
+  const std::string trainer_log = slurp(dir / "logs" / "feasibility.log");
+  EXPECT_NE(trainer_log.find("batches read back from"), std::string::npos) << trainer_log;
+  EXPECT_NE(trainer_log.find("restarted in stage 1: Q for node 2 from its checkpoint"), std::string::npos) << trainer_log;
+  EXPECT_EQ(trainer_log.find("stage 1: Q for node 2 pretrained", trainer_log.find("restarted in stage 1")), std::string::npos)
+      << "the restarted trainer went on from its checkpoint, without pretraining again: " << trainer_log;
+
+  // Nothing lost: every batch of every actor is in the trainer's log once, and the
+  // learner, never interrupted, saw each exactly once.
+  const auto trainer = readJson(dir / "delivery/feasibility.json");
+  const auto learner = readJson(dir / "delivery/learner.json");
+  EXPECT_TRUE(trainer["complete"].get<bool>()) << trainer.dump();
+  EXPECT_TRUE(learner["complete"].get<bool>()) << learner.dump();
+  EXPECT_EQ(learner["duplicates"].get<long>(), 0);
+  long published = 0;
+  for (const std::string actor : {"actor-0", "actor-1"}) {
+    const auto a = readJson(dir / "actors" / (actor + ".json"));
+    published += a["batches_published"].get<long>();
+    EXPECT_EQ(trainer["actors"][actor]["contiguous"].get<long>(), a["batches_published"].get<long>()) << actor;
+  }
+  EXPECT_EQ(trainer["log_records"].get<long>(), published) << "every batch is in the on-disk dataset once";
+  // The actors heard the restarted trainer: its versions went on above its predecessor's.
+  const auto summary = readJson(dir / "train_summary.json");
+  EXPECT_GE(summary["controllers"]["Goal"]["controller_steps"].get<long>(), 32768);
+  const long last_version = readJson(dir / "feasibility" / "state.json")["versions"]["2"].get<long>();
+  EXPECT_GT(last_version, version_at_kill);
+  for (const std::string actor : {"actor-0", "actor-1"}) {
+    const long used = learner["actors"][actor]["max_estimator_version_used"].get<long>();
+    EXPECT_GT(used, version_at_kill) << actor << " acted with an estimator of the restarted trainer";
+    EXPECT_LE(used, last_version) << actor;
+  }
+  EXPECT_TRUE(shmPortSegments(domain).empty());
+  fs::remove_all(dir);
+  fs::remove(log);
+}

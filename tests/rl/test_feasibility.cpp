@@ -216,6 +216,58 @@ TEST(FeasibilityEstimator, AnEnsembleAnswersItsMembersMinimumAndTravelsAsOneSnap
   EXPECT_THROW(FeasibilityEstimator(2, 5, config, 7), std::invalid_argument);
 }
 
+TEST(FeasibilityEstimator, ALoadedEstimatorTrainsAgainstTheLoadedValuesNotItsOwnInitialTarget) {
+  // A restarted feasibility trainer loads its checkpoint into a fresh estimator:
+  // its next updates must bootstrap from the loaded networks. Two fresh estimators
+  // of different seeds (so different initial targets) that load the same snapshot
+  // and train with the same minibatches must stay equal.
+  FeasibilityConfig config = slopeWorldConfig(30);
+  config.ensemble = 2;
+  const FeasibilityDataset data = slopeWorldData(3, [](int s, int a) { return SlopeWorld::next(s, a); });
+  FeasibilityEstimator trained(SlopeWorld::kCells, 3, config, 1);
+  std::mt19937_64 rng(5);
+  trained.train(data, 120, rng);
+  const nn::ParameterSnapshot checkpoint = trained.snapshot(9);
+  FeasibilityEstimator a(SlopeWorld::kCells, 3, config, 2), b(SlopeWorld::kCells, 3, config, 3);
+  a.load(checkpoint);
+  b.load(checkpoint);
+  std::mt19937_64 rng_a(8), rng_b(8);
+  a.train(data, 20, rng_a);
+  b.train(data, 20, rng_b);
+  EXPECT_EQ(a.snapshot(0).values, b.snapshot(0).values);
+  EXPECT_NE(a.snapshot(0).values, checkpoint.values) << "the set-up: they trained";
+}
+
+TEST(FeasibilityEstimator, ARestartFromParametersAndTrainingStateGoesOnExactlyAsWithoutIt) {
+  // After 100 updates the targets were just copied (every 50), so parameters and
+  // training state (update count, Adam) are everything the next updates depend on.
+  FeasibilityConfig config = slopeWorldConfig(30);
+  config.ensemble = 2;
+  const FeasibilityDataset data = slopeWorldData(3, [](int s, int a) { return SlopeWorld::next(s, a); });
+  FeasibilityEstimator original(SlopeWorld::kCells, 3, config, 1);
+  std::mt19937_64 rng(5);
+  original.train(data, 100, rng);
+  FeasibilityEstimator restarted(SlopeWorld::kCells, 3, config, 2);
+  restarted.load(original.snapshot(3));
+  restarted.restoreTrainingState(original.trainingState());
+  EXPECT_EQ(restarted.updates(), 100);
+  EXPECT_FLOAT_EQ(restarted.gamma(), original.gamma()) << "the discount's anneal goes on";
+  std::mt19937_64 rng_a(8), rng_b(8);
+  original.train(data, 30, rng_a);
+  restarted.train(data, 30, rng_b);
+  EXPECT_EQ(restarted.snapshot(0).values, original.snapshot(0).values);
+
+  // Another estimator's state is refused whole.
+  FeasibilityConfig single = config;
+  single.ensemble = 1;
+  FeasibilityEstimator other(SlopeWorld::kCells, 3, single, 4);
+  EXPECT_THROW(other.restoreTrainingState(original.trainingState()), nn::SnapshotError);
+  auto bad = original.trainingState();
+  bad.back().values.back() = -1.0f;  // a negative second moment
+  EXPECT_THROW(restarted.restoreTrainingState(bad), nn::SnapshotError);
+  EXPECT_EQ(restarted.updates(), 130);
+}
+
 TEST(FeasibilityEstimator, AFactoredHeadSumsOneOutputPerFactorLevel) {
   FeasibilityConfig config;
   config.hidden = {8};

@@ -215,6 +215,11 @@ TransitionPublisher::TransitionPublisher(Participant& participant, std::string a
   dds::DataWriterQos qos = participant.impl().publisher->get_default_datawriter_qos();
   qos.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
   qos.reliability().max_blocking_time = {1, 0};
+  // Transient-local: the newest 64 batches reach a reader that joins late, so a
+  // restarted feasibility trainer gets those its predecessor had received but not
+  // yet logged (DDS acknowledged them on arrival); its log refuses the rest as
+  // duplicates.
+  qos.durability().kind = dds::TRANSIENT_LOCAL_DURABILITY_QOS;
   qos.history().kind = dds::KEEP_ALL_HISTORY_QOS;
   qos.resource_limits().max_samples = 64;
   qos.resource_limits().max_instances = 1;
@@ -271,6 +276,7 @@ namespace {
 dds::DataReaderQos transitionsReaderQos(Participant& participant) {
   dds::DataReaderQos qos = participant.impl().subscriber->get_default_datareader_qos();
   qos.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
+  qos.durability().kind = dds::TRANSIENT_LOCAL_DURABILITY_QOS;
   qos.history().kind = dds::KEEP_ALL_HISTORY_QOS;
   return qos;
 }

@@ -9,6 +9,21 @@ namespace cbtrl::nn {
 
 Adam::Adam(std::size_t parameters, AdamConfig config) : config_(config), m_(parameters, 0.0f), v_(parameters, 0.0f) {}
 
+void Adam::restore(std::uint64_t steps, std::span<const float> first, std::span<const float> second) {
+  if (first.size() != m_.size() || second.size() != v_.size()) {
+    throw std::invalid_argument("Adam::restore: expected " + std::to_string(m_.size()) + " moments of each kind, got " +
+                                std::to_string(first.size()) + " and " + std::to_string(second.size()));
+  }
+  for (std::size_t i = 0; i < first.size(); ++i) {
+    if (!std::isfinite(first[i]) || !std::isfinite(second[i]) || second[i] < 0) {
+      throw std::invalid_argument("Adam::restore: moment " + std::to_string(i) + " is not finite or is negative");
+    }
+  }
+  m_.assign(first.begin(), first.end());
+  v_.assign(second.begin(), second.end());
+  t_ = steps;
+}
+
 float Adam::step(std::span<float> parameters, std::span<const float> gradients) {
   if (parameters.size() != m_.size() || gradients.size() != m_.size()) {
     throw std::invalid_argument("Adam::step: expected " + std::to_string(m_.size()) + " parameters and gradients");

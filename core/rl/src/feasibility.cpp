@@ -120,8 +120,56 @@ void FeasibilityEstimator::load(const nn::ParameterSnapshot& snapshot) {
   }
   const std::string& one = members_.front().network.signature();
   for (std::size_t k = 0; k < members_.size(); ++k) {
-    members_[k].network.loadParameters(std::span(snapshot.values).subspan(k * per_member, per_member), one);
+    Member& m = members_[k];
+    m.network.loadParameters(std::span(snapshot.values).subspan(k * per_member, per_member), one);
+    // Training goes on against the loaded values, not a target of other parameters
+    // (a restarted trainer's target would be its fresh initialisation).
+    std::copy(m.network.parameters().begin(), m.network.parameters().end(), m.target.parameters().begin());
   }
+}
+
+namespace {
+constexpr const char* kTrainingStateSignature = "feasibility training state 1";
+}
+
+std::vector<nn::ParameterSnapshot> FeasibilityEstimator::trainingState() const {
+  std::vector<nn::ParameterSnapshot> out;
+  out.push_back({static_cast<std::uint64_t>(updates_), kTrainingStateSignature, {}});
+  for (const Member& m : members_) {
+    nn::ParameterSnapshot adam{m.adam.steps(), "adam of " + m.network.signature(), {}};
+    adam.values.assign(m.adam.firstMoments().begin(), m.adam.firstMoments().end());
+    adam.values.insert(adam.values.end(), m.adam.secondMoments().begin(), m.adam.secondMoments().end());
+    out.push_back(std::move(adam));
+  }
+  return out;
+}
+
+void FeasibilityEstimator::restoreTrainingState(const std::vector<nn::ParameterSnapshot>& state) {
+  if (state.size() != members_.size() + 1 || state.front().signature != kTrainingStateSignature) {
+    throw nn::SnapshotError("not the training state of estimator '" + signature() + "' (" + std::to_string(members_.size()) +
+                            " members)");
+  }
+  const std::size_t n = members_.front().network.parameters().size();
+  for (std::size_t k = 0; k < members_.size(); ++k) {
+    const nn::ParameterSnapshot& adam = state[k + 1];
+    if (adam.signature != "adam of " + members_[k].network.signature() || adam.values.size() != 2 * n) {
+      throw nn::SnapshotError("the training state of member " + std::to_string(k) + " does not fit estimator '" + signature() + "'");
+    }
+  }
+  // Every optimiser is checked by a copy first, so that a bad one leaves all unchanged.
+  std::vector<nn::Adam> restored;
+  for (std::size_t k = 0; k < members_.size(); ++k) {
+    const std::span<const float> values = state[k + 1].values;
+    nn::Adam adam = members_[k].adam;
+    try {
+      adam.restore(state[k + 1].version, values.first(n), values.subspan(n));
+    } catch (const std::invalid_argument& e) {
+      throw nn::SnapshotError("the training state of member " + std::to_string(k) + ": " + e.what());
+    }
+    restored.push_back(std::move(adam));
+  }
+  for (std::size_t k = 0; k < members_.size(); ++k) members_[k].adam = std::move(restored[k]);
+  updates_ = static_cast<long>(state.front().version);
 }
 
 float FeasibilityEstimator::value(const nn::Matrix& outputs, int a, int j) const {

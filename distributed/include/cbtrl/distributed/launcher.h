@@ -20,6 +20,9 @@ struct LaunchOptions {
   std::filesystem::path run_dir;
   std::string profiles;
   int stall_seconds = 300;        ///< passed to the learner (--stall-timeout)
+  /// Times a feasibility trainer that dies is started again (it goes on from its
+  /// log and checkpoints); 0: its death ends the run, like any other process's.
+  int feasibility_restarts = 0;
   std::filesystem::path bin_dir;  ///< where cbtrl-actor, cbtrl-learner, cbtrl-feasibility are
   bool progress = true;           ///< one progress line a second on stderr
 };

@@ -26,6 +26,12 @@ class Adam {
   void setLearningRate(float lr) { config_.learning_rate = lr; }
   float learningRate() const { return config_.learning_rate; }
   std::uint64_t steps() const { return t_; }
+  /// The moment estimates, for a checkpoint that a restart goes on from.
+  std::span<const float> firstMoments() const { return m_; }
+  std::span<const float> secondMoments() const { return v_; }
+  /// Puts back a checkpoint's state; throws std::invalid_argument on a wrong size
+  /// or a non-finite or negative second moment, leaving the optimiser unchanged.
+  void restore(std::uint64_t steps, std::span<const float> first, std::span<const float> second);
   const AdamConfig& config() const { return config_; }
 
  private:

@@ -121,9 +121,18 @@ class FeasibilityEstimator {
   /// Every member's parameters in one snapshot (signature "ensemble K: mlp ...",
   /// or the network's own for one member), for the wire and for checkpoints.
   nn::ParameterSnapshot snapshot(std::uint64_t version) const;
-  /// Throws nn::SnapshotError if it does not fit (signature, size, non-finite
-  /// value); on error the estimator is unchanged.
+  /// Sets every member's network and its target to the snapshot's values. Throws
+  /// nn::SnapshotError if it does not fit (signature, size, non-finite value); on
+  /// error the estimator is unchanged. Adam's moments are kept.
   void load(const nn::ParameterSnapshot& snapshot);
+
+  /// What training goes on from besides the parameters, for a restart: the number
+  /// of updates (the discount's anneal follows it) and each member's Adam state,
+  /// as snapshots for a checkpoint file. The target networks are not in it (load()
+  /// sets them to the loaded values) nor the hard set (found again).
+  std::vector<nn::ParameterSnapshot> trainingState() const;
+  /// Throws nn::SnapshotError if it is not this estimator's; unchanged then.
+  void restoreTrainingState(const std::vector<nn::ParameterSnapshot>& state);
 
   /// The discount the next update uses (annealed by the number of updates so far).
   float gamma() const;
