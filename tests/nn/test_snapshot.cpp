@@ -31,6 +31,16 @@ TEST(ParameterSnapshot, EncodeDecodeRoundTripIsBitExact) {
   EXPECT_EQ(a.forward(x, ca), b.forward(x, cb));
 }
 
+TEST(ParameterSnapshot, ASnapshotWithoutValuesRoundTrips) {
+  // A feasibility training state's first snapshot carries only its version (the
+  // update count); decoding it once passed a null pointer to memcpy (UBSan).
+  const ParameterSnapshot empty{22140, "feasibility training state 1", {}};
+  const ParameterSnapshot back = decodeSnapshot(encodeSnapshot(empty));
+  EXPECT_EQ(back.version, 22140u);
+  EXPECT_EQ(back.signature, empty.signature);
+  EXPECT_TRUE(back.values.empty());
+}
+
 TEST(ParameterSnapshot, WrongShapeIsAnErrorAndLeavesTheNetworkUnchanged) {
   Mlp a(smallSpec(), 1);
   Mlp other(MlpSpec{.inputs = 4, .hidden = {8}, .outputs = 25}, 1);

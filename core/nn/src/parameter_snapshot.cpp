@@ -106,7 +106,7 @@ ParameterSnapshot decodeSnapshot(std::span<const std::uint8_t> bytes) {
   const auto count = r.get<std::uint64_t>("value count");
   if (count > (bytes.size() - r.pos()) / 4) r.need(bytes.size(), "values");  // throws with position
   s.values.resize(count);
-  std::memcpy(s.values.data(), r.here(), 4 * count);
+  if (count > 0) std::memcpy(s.values.data(), r.here(), 4 * count);  // an empty vector's data() may be null
   r.skip(4 * count);
   const std::size_t body = r.pos();
   const auto stored = r.get<std::uint32_t>("checksum");
