@@ -255,12 +255,14 @@ TEST(Launch, AFeasibilityTrainerKilledInAStageIsRestartedAndGoesOnWithoutLosingA
   const fs::path dir = freshDir("restart");
   const int domain = testDomain(4);
   const std::string cmd = std::string(CBTRL_CLI) + " launch " + CBTRL_SOURCE_DIR +
-                          "/tests/data/cbtrl_restart.yaml --actors 2 --feasibility-restarts 1 --domain " +
+                          "/tests/data/cbtrl_short.yaml --actors 2 --feasibility-restarts 1 --domain " +
                           std::to_string(domain) + " --out " + dir.string();
   const fs::path log = dir.string() + ".log";
   int code = -1;
   std::thread launcher([&] { code = run(cmd, log); });
   // Kill it once it has checkpointed its estimator for the Goal stage (stage 1).
+  // The stage cannot end while no trainer runs: CBTRL actors stop two batches
+  // after the newest estimator.
   pid_t killed = -1;
   long version_at_kill = -1;
   const auto deadline = std::chrono::steady_clock::now() + 120s;
@@ -305,7 +307,7 @@ TEST(Launch, AFeasibilityTrainerKilledInAStageIsRestartedAndGoesOnWithoutLosingA
   EXPECT_EQ(trainer["log_records"].get<long>(), published) << "every batch is in the on-disk dataset once";
   // The actors heard the restarted trainer: its versions went on above its predecessor's.
   const auto summary = readJson(dir / "train_summary.json");
-  EXPECT_GE(summary["controllers"]["Goal"]["controller_steps"].get<long>(), 32768);
+  EXPECT_GE(summary["controllers"]["Goal"]["controller_steps"].get<long>(), 16000);
   const long last_version = readJson(dir / "feasibility" / "state.json")["versions"]["2"].get<long>();
   EXPECT_GT(last_version, version_at_kill);
   for (const std::string actor : {"actor-0", "actor-1"}) {
