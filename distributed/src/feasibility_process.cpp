@@ -126,11 +126,8 @@ int runFeasibility(const ProcessOptions& o) {
       throw std::runtime_error(state_path.string() + ": stage " + std::to_string(restart.stage) + ", but the config has " +
                                std::to_string(config.stages.size()));
     }
-    for (const auto& [node, version] : restart.versions) {  // version floors, whatever is trained next
+    for (const auto& [node, version] : restart.versions) {
       if (!trainer.hasEstimator(node)) throw std::runtime_error(state_path.string() + ": this run has no estimator for node " + std::to_string(node));
-      nn::ParameterSnapshot floor = trainer.snapshot(node);
-      floor.version = version;
-      trainer.load(node, floor);
     }
     if (restart.checkpoint_stage == restart.stage) {
       trained_stage = restart.stage;
@@ -139,17 +136,20 @@ int runFeasibility(const ProcessOptions& o) {
       for (const int node : constrained) {
         const auto saved = training::loadNetworks(checkpointPath(dir, node));
         if (saved.size() != 1) throw std::runtime_error(checkpointPath(dir, node).string() + ": expected one network");
-        nn::ParameterSnapshot snapshot = saved.front();
-        snapshot.version = std::max(snapshot.version, restart.versions[node]);
-        trainer.load(node, snapshot);
+        trainer.load(node, saved.front());
         trainer.estimator(node).restoreTrainingState(training::loadNetworks(trainingStatePath(dir, node)));
         std::cout << "feasibility: restarted in stage " << trained_stage << ": Q for node " << node
-                  << " from its checkpoint (version " << saved.front().version << ", "
-                  << trainer.estimator(node).updates() << " updates); versions go on after " << snapshot.version << std::endl;
+                  << " from its checkpoint (version " << saved.front().version << ", " << trainer.estimator(node).updates()
+                  << " updates)" << std::endl;
       }
       republish = true;
     } else {
       std::cout << "feasibility: restarted before stage " << restart.stage << " was checkpointed: pretraining it again" << std::endl;
+    }
+    // Whatever is trained next, published versions go on after the old ones.
+    for (const auto& [node, version] : restart.versions) {
+      trainer.continueVersionsAfter(node, version);
+      std::cout << "feasibility: versions of Q for node " << node << " go on after " << trainer.version(node) << std::endl;
     }
   } else {
     std::filesystem::remove(state_path);  // another run's, or none

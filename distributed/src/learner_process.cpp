@@ -109,7 +109,7 @@ int runLearner(const ProcessOptions& o) {
           throw std::runtime_error("stage " + std::to_string(si) + " (" + stage.controller + ") received no transitions for " +
                                    std::to_string(o.stall_seconds) + " s at " + std::to_string(ss.controller_steps) + " of " +
                                    std::to_string(stage.steps) + " steps; the actors last reported: " +
-                                   describeActors(roster.actors()));
+                                   roster.describe());
         }
       }
       while (!received.empty() && ss.controller_steps < stage.steps) {

@@ -39,18 +39,6 @@ training::TrainConfig loadProcessConfig(const ProcessOptions& options) {
 }
 
 
-std::string describeActors(const std::map<std::string, transport::ProcessStats>& actors) {
-  if (actors.empty()) return "no actor has reported";
-  std::string out;
-  for (const auto& [id, s] : actors) {
-    if (!out.empty()) out += "; ";
-    out += id + ": stage " + std::to_string(s.stage) + ", policy version " + std::to_string(s.policy_version) +
-           ", estimator version " + std::to_string(s.estimator_version) + ", " + std::to_string(s.batches_published) +
-           " batches published" + (s.finished ? ", finished" : "");
-  }
-  return out;
-}
-
 std::string runPartition(const std::string& run_id) { return "cbtrl-run:" + run_id; }
 
 transport::TransportOptions transportOptions(const ProcessOptions& options) {

@@ -19,6 +19,18 @@ int ActorRoster::finished() const {
   return n;
 }
 
+std::string ActorRoster::describe() const {
+  if (actors_.empty()) return "no actor has reported";
+  std::string out;
+  for (const auto& [id, s] : actors_) {
+    if (!out.empty()) out += "; ";
+    out += id + ": stage " + std::to_string(s.stage) + ", policy version " + std::to_string(s.policy_version) +
+           ", estimator version " + std::to_string(s.estimator_version) + ", " + std::to_string(s.batches_published) +
+           " batches published" + (s.finished ? ", finished" : "");
+  }
+  return out;
+}
+
 std::string drainActors(transport::TransitionSubscriber& transitions, transport::StatsSubscriber& stats,
                         DeliveryLedger& ledger, ActorRoster& roster, int expected_actors,
                         const std::function<void(transport::ReceivedTransitions&&)>& consume, std::chrono::seconds limit) {

@@ -1,5 +1,6 @@
 #include "cbtrl/feasibility/feasibility_trainer.h"
 
+#include <algorithm>
 #include <stdexcept>
 #include <string>
 
@@ -53,6 +54,11 @@ nn::ParameterSnapshot FeasibilityTrainer::snapshot(int node) const {
 void FeasibilityTrainer::load(int node, const nn::ParameterSnapshot& snapshot) {
   estimator(node).load(snapshot);
   versions_[node] = snapshot.version;
+}
+
+void FeasibilityTrainer::continueVersionsAfter(int node, std::uint64_t version) {
+  std::uint64_t& v = versions_.at(node);
+  v = std::max(v, version);
 }
 
 std::uint64_t FeasibilityTrainer::loadAsNextVersion(int node, nn::ParameterSnapshot snapshot) {

@@ -4,7 +4,6 @@
 // same training config, joins one DDS domain and writes into one run directory.
 
 #include <cstdint>
-#include <map>
 #include <optional>
 #include <string>
 
@@ -32,9 +31,6 @@ struct ProcessOptions {
   /// an error naming what the actors last reported (0: wait for ever).
   int stall_seconds = 300;
 };
-
-/// What the actors last reported, one line: for the learner's stall error.
-std::string describeActors(const std::map<std::string, transport::ProcessStats>& actors);
 
 /// Parses the command line of `role` (--help prints the usage) and runs the process.
 /// Returns the exit code: 0 done, 1 error (printed with the process name), 130 stopped by a signal.

@@ -20,6 +20,8 @@ class ActorRoster {
   void update(transport::StatsSubscriber& in, std::chrono::milliseconds wait);
   const std::map<std::string, transport::ProcessStats>& actors() const { return actors_; }
   int finished() const;
+  /// What each actor last reported, one line (stage, versions, batches): for errors.
+  std::string describe() const;
 
  private:
   std::map<std::string, transport::ProcessStats> actors_;

@@ -41,6 +41,9 @@ class FeasibilityTrainer {
   /// (an earlier one put back): versions only advance, so every copy takes them.
   /// Returns that version.
   std::uint64_t loadAsNextVersion(int node, nn::ParameterSnapshot snapshot);
+  /// The node's next versions come after `version` (a restarted trainer goes on
+  /// from the newest one its predecessor published); a higher own version stays.
+  void continueVersionsAfter(int node, std::uint64_t version);
 
  private:
   const analysis::ConvergenceAnalysis& analysis_;
