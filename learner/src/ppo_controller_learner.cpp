@@ -8,13 +8,25 @@ namespace cbtrl::learner {
 
 namespace {
 
+std::vector<int> headFactors(const std::string& head, const std::vector<int>& action_factors, int actions) {
+  if (head == "flat") return {};
+  if (head != "factored") throw std::invalid_argument("ppo.head '" + head + "' is not one of flat, factored");
+  if (action_factors.empty()) {
+    throw std::invalid_argument("ppo.head is factored, but the environment's " + std::to_string(actions) +
+                                " actions are not a product of factors");
+  }
+  return action_factors;
+}
+
 class PpoControllerLearner final : public ControllerLearner {
  public:
   PpoControllerLearner(const std::string& controller, std::set<int> nodes, int observations, int actions,
-                       const PpoLearnerSettings& settings, std::uint64_t seed)
+                       const std::vector<int>& action_factors, const PpoLearnerSettings& settings, std::uint64_t seed)
       : ControllerLearner(controller, std::move(nodes)),
         settings_(settings),
-        learner_(rl::ActorCriticSpec{observations, actions, settings.hidden, nn::Activation::Tanh}, settings.ppo, seed),
+        learner_(rl::ActorCriticSpec{observations, actions, settings.hidden, nn::Activation::Tanh,
+                                     headFactors(settings.head, action_factors, actions)},
+                 settings.ppo, seed),
         policy_(learner_.model()),
         actions_(actions) {
     resetPending();
@@ -128,8 +140,10 @@ class PpoControllerLearner final : public ControllerLearner {
 }  // namespace
 
 std::unique_ptr<ControllerLearner> makePpoLearner(const std::string& controller, std::set<int> nodes, int observations,
-                                                  int actions, const PpoLearnerSettings& settings, std::uint64_t seed) {
-  return std::make_unique<PpoControllerLearner>(controller, std::move(nodes), observations, actions, settings, seed);
+                                                  int actions, const std::vector<int>& action_factors,
+                                                  const PpoLearnerSettings& settings, std::uint64_t seed) {
+  return std::make_unique<PpoControllerLearner>(controller, std::move(nodes), observations, actions, action_factors, settings,
+                                                seed);
 }
 
 }  // namespace cbtrl::learner

@@ -91,9 +91,10 @@ TEST(PpoLosses, PolicyGradientMatchesFiniteDifferencesAndIsZeroAtMaskedLogits) {
   const float shift[] = {0.05f, -0.4f, 0.4f, 0.0f, -0.1f};
   for (int b = 0; b < batch; ++b) behaviour[b] = lp(taken[b], b) + shift[b];
 
+  auto head = makeFlatHead(actions);
   for (const float ent_coef : {0.0f, 0.05f}) {
     nn::Matrix grad;
-    policyLoss(logits, masks, taken, behaviour, adv, 0.2f, ent_coef, grad);
+    policyLoss(logits, *head, masks, taken, behaviour, adv, 0.2f, ent_coef, grad);
     for (int b = 0; b < batch; ++b) {
       for (int a = 0; a < actions; ++a) {
         if (!masks.allowed(b, a)) {
@@ -104,8 +105,8 @@ TEST(PpoLosses, PolicyGradientMatchesFiniteDifferencesAndIsZeroAtMaskedLogits) {
         nn::Matrix up = logits, down = logits, unused;
         up(a, b) += eps;
         down(a, b) -= eps;
-        const double numeric = (policyLoss(up, masks, taken, behaviour, adv, 0.2f, ent_coef, unused) -
-                                policyLoss(down, masks, taken, behaviour, adv, 0.2f, ent_coef, unused)) / (2.0 * eps);
+        const double numeric = (policyLoss(up, *head, masks, taken, behaviour, adv, 0.2f, ent_coef, unused) -
+                                policyLoss(down, *head, masks, taken, behaviour, adv, 0.2f, ent_coef, unused)) / (2.0 * eps);
         EXPECT_NEAR(grad(a, b), numeric, 2e-3) << "logit (" << a << "," << b << ")";
       }
     }

@@ -65,10 +65,15 @@ std::unique_ptr<RunContext> makeRunContext(const TrainConfig& config) {
     if (ctx->learners.count(stage.controller)) continue;
     const std::uint64_t seed = config.seed * 1000003ULL + (++salt);
     auto nodes = nodesOf(*ctx->analysis, stage.controller);
-    ctx->learners[stage.controller] =
-        config.algorithm == "dqn"
-            ? learner::makeDqnLearner(stage.controller, nodes, obs, ctx->spec.actions, config.dqn, seed)
-            : learner::makePpoLearner(stage.controller, nodes, obs, ctx->spec.actions, config.ppo, seed);
+    try {
+      ctx->learners[stage.controller] =
+          config.algorithm == "dqn"
+              ? learner::makeDqnLearner(stage.controller, nodes, obs, ctx->spec.actions, config.dqn, seed)
+              : learner::makePpoLearner(stage.controller, nodes, obs, ctx->spec.actions, ctx->spec.action_factors, config.ppo,
+                                        seed);
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(config.source + ": controller " + stage.controller + " (environment " + config.env + "): " + e.what());
+    }
   }
   for (const auto& [id, action] : config.scripted) {
     if (ctx->learners.count(id)) throw std::runtime_error(config.source + ": controller '" + id + "' is both scripted and trained");

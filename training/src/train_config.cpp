@@ -161,6 +161,10 @@ TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& so
   ppo.get("normalise_advantages", c.ppo.ppo.normalise_advantages);
   ppo.get("target_kl", c.ppo.ppo.target_kl);
   ppo.get("hidden", c.ppo.hidden);
+  ppo.get("head", c.ppo.head);
+  if (c.ppo.head != "flat" && c.ppo.head != "factored") {
+    throw std::runtime_error(source + ": ppo.head '" + c.ppo.head + "' is not one of flat, factored");
+  }
   ppo.get("batch_transitions", c.ppo.batch_transitions);
   ppo.get("anneal_learning_rate", c.ppo.anneal_learning_rate);
   ppo.get("max_policy_lag", c.ppo.max_policy_lag);
@@ -281,7 +285,8 @@ std::string toYaml(const TrainConfig& c) {
       << "max_grad_norm" << YAML::Value << p.ppo.max_grad_norm << YAML::Key << "epochs" << YAML::Value << p.ppo.epochs
       << YAML::Key << "minibatch_size" << YAML::Value << p.ppo.minibatch_size << YAML::Key << "normalise_advantages"
       << YAML::Value << p.ppo.normalise_advantages << YAML::Key << "target_kl" << YAML::Value << p.ppo.target_kl
-      << YAML::Key << "hidden" << YAML::Value << YAML::Flow << p.hidden << YAML::Key << "batch_transitions"
+      << YAML::Key << "hidden" << YAML::Value << YAML::Flow << p.hidden << YAML::Key << "head" << YAML::Value << p.head
+      << YAML::Key << "batch_transitions"
       << YAML::Value << p.batch_transitions << YAML::Key << "anneal_learning_rate" << YAML::Value
       << p.anneal_learning_rate << YAML::Key << "max_policy_lag" << YAML::Value << p.max_policy_lag << YAML::EndMap;
   const auto& d = c.dqn.dqn;

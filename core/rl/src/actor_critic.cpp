@@ -1,15 +1,21 @@
 #include "cbtrl/rl/actor_critic.h"
 
 #include <stdexcept>
-
-#include "cbtrl/rl/masked_categorical.h"
+#include <string>
 
 namespace cbtrl::rl {
 
 // Output gains as CleanRL: 0.01 for the policy head (near-uniform start), 1 for the value.
 ActorCritic::ActorCritic(const ActorCriticSpec& spec, std::uint64_t seed)
-    : spec_(spec), policy_(nn::mlpSpec(spec.observations, spec.hidden, spec.actions, spec.activation, 0.01f), seed),
-      value_(nn::mlpSpec(spec.observations, spec.hidden, 1, spec.activation, 1.0f), seed + 1) {}
+    : spec_(spec),
+      policy_(nn::mlpSpec(spec.observations, spec.hidden, makePolicyHead(spec.actions, spec.action_factors)->outputs(),
+                          spec.activation, 0.01f),
+              seed),
+      value_(nn::mlpSpec(spec.observations, spec.hidden, 1, spec.activation, 1.0f), seed + 1),
+      head_(makePolicyHead(spec.actions, spec.action_factors)) {}
+
+ActorCritic::ActorCritic(const ActorCritic& other)
+    : spec_(other.spec_), policy_(other.policy_), value_(other.value_), head_(other.head_->clone()) {}
 
 ActionChoice ActorCritic::act(std::span<const float> observation, std::span<const std::uint64_t> mask,
                               std::mt19937_64& rng, bool greedy) const {
@@ -18,20 +24,29 @@ ActionChoice ActorCritic::act(std::span<const float> observation, std::span<cons
                                 " values, expected " + std::to_string(spec_.observations));
   }
   const Eigen::Map<const nn::Matrix> x(observation.data(), spec_.observations, 1);
-  const nn::Matrix& logits = policy_.forward(x, policy_cache_);
-  nn::Matrix log_probs;
-  if (mask.empty()) {
-    maskedLogSoftmax(logits, nullptr, log_probs);
-  } else {
-    ActionMasks one(spec_.actions, 0);
-    one.append(mask);
-    maskedLogSoftmax(logits, &one, log_probs);
-  }
+  std::mt19937_64* rngs[] = {&rng};
   ActionChoice c;
-  c.action = greedy ? greedyAction(log_probs.col(0)) : sampleAction(log_probs.col(0), rng);
-  c.log_prob = log_probs(c.action, 0);
-  c.value = value_.forward(x, value_cache_)(0, 0);
+  actBatch(x, std::span(&mask, 1), rngs, greedy, std::span(&c, 1));
   return c;
+}
+
+void ActorCritic::actBatch(const nn::ConstMatrixRef& observations, std::span<const std::span<const std::uint64_t>> masks,
+                           std::span<std::mt19937_64* const> rngs, bool greedy, std::span<ActionChoice> out) const {
+  const auto n = static_cast<std::size_t>(observations.cols());
+  if (observations.rows() != spec_.observations || masks.size() != n || rngs.size() != n || out.size() != n) {
+    throw std::invalid_argument("ActorCritic::actBatch: " + std::to_string(observations.rows()) + " x " + std::to_string(n) +
+                                " observations (the policy takes " + std::to_string(spec_.observations) + ") with " +
+                                std::to_string(masks.size()) + " masks, " + std::to_string(rngs.size()) + " streams and " +
+                                std::to_string(out.size()) + " outputs");
+  }
+  const nn::Matrix& outputs = policy_.forward(observations, policy_cache_);
+  const nn::Matrix& values = value_.forward(observations, value_cache_);
+  const auto rows = static_cast<std::size_t>(outputs.rows());
+  for (std::size_t j = 0; j < n; ++j) {
+    const HeadChoice c =
+        head_->choose(std::span<const float>(outputs.col(static_cast<Eigen::Index>(j)).data(), rows), masks[j], *rngs[j], greedy);
+    out[j] = {c.action, c.log_prob, values(0, static_cast<Eigen::Index>(j))};
+  }
 }
 
 }  // namespace cbtrl::rl

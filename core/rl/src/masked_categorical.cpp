@@ -13,6 +13,46 @@ constexpr float kMinusInf = -std::numeric_limits<float>::infinity();
 constexpr float kExpFloor = -80.0f;  // exp(-80) = 1.8e-35, above the smallest normal float
 }
 
+namespace {
+enum class SoftmaxOutcome { Ok, NothingAllowed, NotFinite };
+
+SoftmaxOutcome logSoftmaxInto(std::span<const float> logits, std::span<const std::uint64_t> mask,
+                              Eigen::Ref<Eigen::VectorXf> log_probs) {
+  const auto actions = static_cast<Eigen::Index>(logits.size());
+  log_probs = Eigen::Map<const Eigen::VectorXf>(logits.data(), actions);
+  for (std::size_t w = 0; w < mask.size(); ++w) {
+    // Visit only the forbidden bits of each word.
+    std::uint64_t forbidden = ~mask[w];
+    if (w + 1 == mask.size() && (actions & 63)) forbidden &= (std::uint64_t{1} << (actions & 63)) - 1;
+    while (forbidden) {
+      log_probs[static_cast<Eigen::Index>(w * 64) + std::countr_zero(forbidden)] = kMinusInf;
+      forbidden &= forbidden - 1;
+    }
+  }
+  const float top = log_probs.maxCoeff();
+  if (top == kMinusInf) return SoftmaxOutcome::NothingAllowed;
+  if (!std::isfinite(top)) return SoftmaxOutcome::NotFinite;
+  // Arguments are floored at kExpFloor so exp stays a normal float (a vectorised
+  // exp(-inf) yields slow denormals); the floored terms add < 1e-30 to the sum.
+  const float lse = top + std::log((log_probs.array() - top).max(kExpFloor).exp().sum());
+  log_probs.array() -= lse;  // masked entries stay -inf
+  return SoftmaxOutcome::Ok;
+}
+
+void throwIfFailed(SoftmaxOutcome outcome, const std::string& sample) {
+  if (outcome == SoftmaxOutcome::NothingAllowed) throw std::invalid_argument("maskedLogSoftmax: " + sample + " allows no action");
+  if (outcome == SoftmaxOutcome::NotFinite) throw std::invalid_argument("maskedLogSoftmax: " + sample + " has a non-finite logit");
+}
+}  // namespace
+
+void maskedLogSoftmax(std::span<const float> logits, std::span<const std::uint64_t> mask,
+                      Eigen::Ref<Eigen::VectorXf> log_probs) {
+  if (log_probs.size() != static_cast<Eigen::Index>(logits.size())) {
+    throw std::invalid_argument("maskedLogSoftmax: output size differs from the logits'");
+  }
+  throwIfFailed(logSoftmaxInto(logits, mask, log_probs), "the sample");
+}
+
 void maskedLogSoftmax(const nn::ConstMatrixRef& logits, const ActionMasks* masks, nn::Matrix& log_probs) {
   const Eigen::Index actions = logits.rows(), batch = logits.cols();
   if (masks && (masks->actions() != actions || masks->size() != batch)) {
@@ -20,28 +60,12 @@ void maskedLogSoftmax(const nn::ConstMatrixRef& logits, const ActionMasks* masks
                                 std::to_string(masks->actions()) + " actions for logits of " + std::to_string(actions) +
                                 " x " + std::to_string(batch));
   }
-  log_probs = logits;
+  log_probs.resize(actions, batch);
   for (Eigen::Index b = 0; b < batch; ++b) {
-    auto col = log_probs.col(b);
-    if (masks) {
-      const auto row = masks->row(static_cast<int>(b));
-      for (std::size_t w = 0; w < row.size(); ++w) {
-        // Visit only the forbidden bits of each word.
-        std::uint64_t forbidden = ~row[w];
-        if (w + 1 == row.size() && (actions & 63)) forbidden &= (std::uint64_t{1} << (actions & 63)) - 1;
-        while (forbidden) {
-          col[static_cast<Eigen::Index>(w * 64) + std::countr_zero(forbidden)] = kMinusInf;
-          forbidden &= forbidden - 1;
-        }
-      }
-    }
-    const float top = col.maxCoeff();
-    if (top == kMinusInf) throw std::invalid_argument("maskedLogSoftmax: sample " + std::to_string(b) + " allows no action");
-    if (!std::isfinite(top)) throw std::invalid_argument("maskedLogSoftmax: sample " + std::to_string(b) + " has a non-finite logit");
-    // Arguments are floored at kExpFloor so exp stays a normal float (a vectorised
-    // exp(-inf) yields slow denormals); the floored terms add < 1e-30 to the sum.
-    const float lse = top + std::log((col.array() - top).max(kExpFloor).exp().sum());
-    col.array() -= lse;  // masked entries stay -inf
+    const std::span<const float> column(logits.col(b).data(), static_cast<std::size_t>(actions));
+    throwIfFailed(logSoftmaxInto(column, masks ? masks->row(static_cast<int>(b)) : std::span<const std::uint64_t>{},
+                                 log_probs.col(b)),
+                  "sample " + std::to_string(b));
   }
 }
 

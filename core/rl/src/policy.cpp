@@ -3,8 +3,23 @@
 #include <bit>
 #include <limits>
 #include <stdexcept>
+#include <string>
 
 namespace cbtrl::rl {
+
+void Policy::actBatch(const nn::ConstMatrixRef& observations, std::span<const std::span<const std::uint64_t>> masks,
+                      std::span<std::mt19937_64* const> rngs, bool greedy, std::span<ActionChoice> out) const {
+  const auto n = static_cast<std::size_t>(observations.cols());
+  if (masks.size() != n || rngs.size() != n || out.size() != n) {
+    throw std::invalid_argument("Policy::actBatch: " + std::to_string(n) + " observations with " + std::to_string(masks.size()) +
+                                " masks, " + std::to_string(rngs.size()) + " streams and " + std::to_string(out.size()) +
+                                " outputs");
+  }
+  for (std::size_t j = 0; j < n; ++j) {
+    const auto col = observations.col(static_cast<Eigen::Index>(j));
+    out[j] = act(std::span<const float>(col.data(), static_cast<std::size_t>(col.size())), masks[j], *rngs[j], greedy);
+  }
+}
 
 ActionChoice FixedActionPolicy::act(std::span<const float>, std::span<const std::uint64_t> mask, std::mt19937_64&,
                                     bool) const {

@@ -120,7 +120,7 @@ PpoStats PpoLearner::update(const PpoBatch& batch) {
         old_values[j] = batch.values[idx[j]];
       }
       PolicyLossTerms terms;
-      policyLoss(policy.forward(x, policy_cache_), masks, actions, behaviour, adv, config_.clip_coef,
+      policyLoss(policy.forward(x, policy_cache_), model_.head(), masks, actions, behaviour, adv, config_.clip_coef,
                  config_.entropy_coef, d_logits_, &terms);
       policy.zeroGradients();
       policy.backward(policy_cache_, d_logits_);

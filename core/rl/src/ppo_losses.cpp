@@ -4,35 +4,38 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "cbtrl/rl/masked_categorical.h"
+#include <string>
 
 namespace cbtrl::rl {
 
-float policyLoss(const nn::ConstMatrixRef& logits, const ActionMasks& masks, std::span<const int> actions,
+float policyLoss(const nn::ConstMatrixRef& outputs, PolicyHead& head, const ActionMasks& masks, std::span<const int> actions,
                  std::span<const float> behaviour_log_probs, std::span<const float> advantages, float clip,
-                 float entropy_coef, nn::Matrix& d_logits, PolicyLossTerms* terms) {
+                 float entropy_coef, nn::Matrix& d_outputs, PolicyLossTerms* terms) {
   const auto m = static_cast<Eigen::Index>(actions.size());
-  if (logits.cols() != m || static_cast<Eigen::Index>(behaviour_log_probs.size()) != m ||
-      static_cast<Eigen::Index>(advantages.size()) != m) {
-    throw std::invalid_argument("policyLoss: logits, actions, log-probabilities and advantages differ in size");
+  if (outputs.cols() != m || static_cast<Eigen::Index>(behaviour_log_probs.size()) != m ||
+      static_cast<Eigen::Index>(advantages.size()) != m || masks.size() != m) {
+    throw std::invalid_argument("policyLoss: outputs, masks, actions, log-probabilities and advantages differ in size");
   }
-  nn::Matrix log_probs;
-  maskedLogSoftmax(logits, &masks, log_probs);
-  d_logits.setZero(logits.rows(), m);
+  if (outputs.rows() != head.outputs() || masks.actions() != head.actions()) {
+    throw std::invalid_argument("policyLoss: " + std::to_string(outputs.rows()) + " outputs and masks over " +
+                                std::to_string(masks.actions()) + " actions for a " + head.describe() + " head");
+  }
+  d_outputs.setZero(outputs.rows(), m);
+  const auto rows = static_cast<std::size_t>(outputs.rows());
   const float inv_m = 1.0f / static_cast<float>(m);
   PolicyLossTerms t;
   for (Eigen::Index j = 0; j < m; ++j) {
-    const int a = actions[j];
-    const float log_ratio = log_probs(a, j) - behaviour_log_probs[j];
+    const HeadTerms h = head.evaluate(std::span<const float>(outputs.col(j).data(), rows), masks.row(static_cast<int>(j)), actions[j]);
+    const float log_ratio = h.log_prob - behaviour_log_probs[j];
     const float ratio = std::exp(log_ratio);
     const float unclipped = -advantages[j] * ratio;
     const float clipped = -advantages[j] * std::clamp(ratio, 1 - clip, 1 + clip);
     t.surrogate += std::max(unclipped, clipped) * inv_m;
     // The clipped term can only exceed the unclipped one where the ratio is
     // clamped, and there its gradient is 0.
-    if (unclipped >= clipped) addLogProbGradient(log_probs.col(j), a, -advantages[j] * ratio * inv_m, d_logits.col(j));
-    t.entropy += entropy(log_probs.col(j)) * inv_m;
-    if (entropy_coef != 0) addEntropyGradient(log_probs.col(j), -entropy_coef * inv_m, d_logits.col(j));
+    const float c_log_prob = unclipped >= clipped ? -advantages[j] * ratio * inv_m : 0.0f;
+    head.addGradient(c_log_prob, -entropy_coef * inv_m, std::span<float>(d_outputs.col(j).data(), rows));
+    t.entropy += h.entropy * inv_m;
     t.approx_kl += ((ratio - 1) - log_ratio) * inv_m;
     t.clip_fraction += (std::abs(ratio - 1) > clip ? 1.0f : 0.0f) * inv_m;
   }

@@ -63,6 +63,7 @@ GoalReach2d::GoalReach2d() : physics_(std::make_unique<Physics>()) {
   spec_.observation_scale = {10.0f, 5.0f, 1.5f, 1.5f};
   spec_.actions = C::kActions;
   spec_.action_decoding = "acceleration (a / 5 - 2, a % 5 - 2) m/s^2, integer division; a = 12 is zero";
+  spec_.action_factors = {5, 5};  // a % 5 (y) fastest, then a / 5 (x)
   spec_.conditions = {"Safe", "AtGoal"};
   spec_.reward_channels = {"Safety", "Goal", "Standard"};
   spec_.setups = {"task", "Safety"};

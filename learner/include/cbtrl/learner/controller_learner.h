@@ -27,6 +27,9 @@ struct LearnerStats {
 struct PpoLearnerSettings {
   rl::PpoConfig ppo;
   std::vector<int> hidden = {64, 64};
+  /// The policy head: "flat" (one logit per action) or "factored" (one logit per
+  /// level of each factor of the environment's product action space; policy_head.h).
+  std::string head = "flat";
   int batch_transitions = 2048;  ///< own transitions gathered before an update
   bool anneal_learning_rate = true;
   int max_policy_lag = 1;  ///< drop transitions acted by a policy more than this many versions old
@@ -68,8 +71,11 @@ class ControllerLearner {
   std::set<int> nodes_;
 };
 
+/// `action_factors`: the environment's product structure (empty if none); a
+/// factored head needs it (std::invalid_argument otherwise).
 std::unique_ptr<ControllerLearner> makePpoLearner(const std::string& controller, std::set<int> nodes, int observations,
-                                                  int actions, const PpoLearnerSettings& settings, std::uint64_t seed);
+                                                  int actions, const std::vector<int>& action_factors,
+                                                  const PpoLearnerSettings& settings, std::uint64_t seed);
 std::unique_ptr<ControllerLearner> makeDqnLearner(const std::string& controller, std::set<int> nodes, int observations,
                                                   int actions, const DqnLearnerSettings& settings, std::uint64_t seed);
 

@@ -2,11 +2,13 @@
 // A policy network (logits) and a value network, separate as in CleanRL's PPO.
 
 #include <cstdint>
+#include <memory>
 #include <random>
 #include <span>
 
 #include "cbtrl/nn/mlp.h"
 #include "cbtrl/rl/action_masks.h"
+#include "cbtrl/rl/policy_head.h"
 
 namespace cbtrl::rl {
 
@@ -15,6 +17,9 @@ struct ActorCriticSpec {
   int actions = 2;
   std::vector<int> hidden = {64, 64};
   nn::Activation activation = nn::Activation::Tanh;
+  /// Empty: a flat head (one logit per action). Else a factored head over these
+  /// mixed-radix factors, whose product must be `actions` (policy_head.h).
+  std::vector<int> action_factors = {};
 };
 
 /// What an actor stores with each step, so a learner can train on it later.
@@ -27,6 +32,8 @@ struct ActionChoice {
 class ActorCritic {
  public:
   ActorCritic(const ActorCriticSpec& spec, std::uint64_t seed);
+  ActorCritic(const ActorCritic& other);
+  ActorCritic& operator=(const ActorCritic&) = delete;
 
   int observations() const { return spec_.observations; }
   int actions() const { return spec_.actions; }
@@ -34,16 +41,24 @@ class ActorCritic {
   const nn::Mlp& policy() const { return policy_; }
   nn::Mlp& value() { return value_; }
   const nn::Mlp& value() const { return value_; }
+  /// How the policy network's outputs become a distribution (flat or factored).
+  PolicyHead& head() const { return *head_; }
 
   /// Acts on one observation under one mask (mask == empty span: all allowed).
   ActionChoice act(std::span<const float> observation, std::span<const std::uint64_t> mask, std::mt19937_64& rng,
                    bool greedy = false) const;
+  /// Acts on a batch with one forward pass of each network: observations are
+  /// observations() x B, masks[j] the mask of column j (empty: all allowed),
+  /// rngs[j] its random stream; writes out[j].
+  void actBatch(const nn::ConstMatrixRef& observations, std::span<const std::span<const std::uint64_t>> masks,
+                std::span<std::mt19937_64* const> rngs, bool greedy, std::span<ActionChoice> out) const;
 
  private:
   ActorCriticSpec spec_;
   nn::Mlp policy_;
   nn::Mlp value_;
-  mutable nn::MlpCache policy_cache_, value_cache_;  // inference scratch, one sample
+  std::unique_ptr<PolicyHead> head_;                 // scratch inside: used by one thread
+  mutable nn::MlpCache policy_cache_, value_cache_;  // inference scratch
 };
 
 }  // namespace cbtrl::rl

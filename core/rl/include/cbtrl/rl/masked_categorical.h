@@ -6,7 +6,9 @@
 //
 // Logits are actions x batch (one sample a column). A null mask allows everything.
 
+#include <cstdint>
 #include <random>
+#include <span>
 
 #include "cbtrl/nn/matrix.h"
 #include "cbtrl/rl/action_masks.h"
@@ -16,6 +18,9 @@ namespace cbtrl::rl {
 /// log pi(a|x) for every action and sample; masked entries are -inf. A sample with
 /// no allowed action is an error (std::invalid_argument naming it).
 void maskedLogSoftmax(const nn::ConstMatrixRef& logits, const ActionMasks* masks, nn::Matrix& log_probs);
+/// One sample: `mask` of ceil(actions/64) words, empty: all allowed.
+void maskedLogSoftmax(std::span<const float> logits, std::span<const std::uint64_t> mask,
+                      Eigen::Ref<Eigen::VectorXf> log_probs);
 
 /// Entropy of one column of log-probabilities, over the allowed actions.
 float entropy(const Eigen::Ref<const Eigen::VectorXf>& log_probs);

@@ -17,6 +17,11 @@ class Policy {
   /// `mask` empty: every action allowed. `greedy`: the most likely / best action.
   virtual ActionChoice act(std::span<const float> observation, std::span<const std::uint64_t> mask,
                                std::mt19937_64& rng, bool greedy) const = 0;
+  /// A batch: observations are inputs x B (one column a sample), masks[j] the
+  /// mask of column j, rngs[j] its random stream. The default acts column by column;
+  /// network policies override it with one forward pass for the batch.
+  virtual void actBatch(const nn::ConstMatrixRef& observations, std::span<const std::span<const std::uint64_t>> masks,
+                        std::span<std::mt19937_64* const> rngs, bool greedy, std::span<ActionChoice> out) const;
 };
 
 /// Samples from a masked categorical policy.
@@ -26,6 +31,10 @@ class ActorCriticPolicy final : public Policy {
   ActionChoice act(std::span<const float> observation, std::span<const std::uint64_t> mask, std::mt19937_64& rng,
                        bool greedy) const override {
     return model_.act(observation, mask, rng, greedy);
+  }
+  void actBatch(const nn::ConstMatrixRef& observations, std::span<const std::span<const std::uint64_t>> masks,
+                std::span<std::mt19937_64* const> rngs, bool greedy, std::span<ActionChoice> out) const override {
+    model_.actBatch(observations, masks, rngs, greedy, out);
   }
 
  private:

@@ -22,6 +22,10 @@ struct EnvSpec {
   std::vector<float> observation_scale;
   int actions = 0;
   std::string action_decoding;          ///< how an action index maps to a command
+  /// The action space as a mixed-radix product a = a_0 + n_0 (a_1 + n_1 (...)),
+  /// first factor fastest (goal-reach-2d: {5, 5}; the warehouse: {5, 5, 5, 5, 5, 2});
+  /// empty if it is not one. Factored policy heads need it.
+  std::vector<int> action_factors;
   std::vector<std::string> conditions;  ///< bit k of conditions() is conditions[k]
   /// Reward functions by name: one per controller set-up ("Safety", "Goal", ...) and
   /// "Standard" for flat RL without a BT. step() fills one reward per name.
