@@ -28,6 +28,11 @@ struct ActorLoop::Slot {
   int node = 0;  // active node at the current state
   EpisodeRecord episode;
   bool record = false;
+  bool idle = false;  // runEpisodes: no episode left for this environment
+  // This step's decisions (decide, maskSlots, actSlots).
+  int accounting_node = 0, acting_node = 0, controller = -1;
+  bool greedy = false, fallback = false;
+  rl::ActionChoice choice;
 };
 
 ActorLoop::ActorLoop(const EnvFactory& make_env, const analysis::ConvergenceAnalysis& analysis, ActorConfig config)
@@ -38,11 +43,11 @@ ActorLoop::ActorLoop(const EnvFactory& make_env, const analysis::ConvergenceAnal
     slot->env = make_env();
     slot->index = i;
     slot->rng.seed(mix(config_.seed ^ mix(static_cast<std::uint64_t>(i) + 1)));
+    all_slots_.push_back(slot.get());
     slots_.push_back(std::move(slot));
   }
   spec_ = slots_.front()->env->spec();
   mask_words_ = (spec_.actions + 63) / 64;
-  q_scratch_.resize(spec_.actions);
 
   conditions_ = std::make_unique<ConditionMap>(spec_, analysis_.tree());
   flat_node_ = config_.under_tree ? 0 : nodeOfController(config_.acting_controller);
@@ -59,16 +64,25 @@ ActorLoop::ActorLoop(const EnvFactory& make_env, const analysis::ConvergenceAnal
   node_of_action_.assign(analysis_.tree().actions().size(), 0);
   for (const auto& n : analysis_.progression()) node_of_action_[n.action] = n.index;
 
-  // Every controller that can act needs a reward channel.
-  std::vector<std::string> controllers;
-  for (const auto& n : analysis_.progression()) controllers.push_back(n.controller);
-  if (!config_.acting_controller.empty()) controllers.push_back(config_.acting_controller);
-  for (const auto& c : controllers) {
+  // Every controller that can act, by index, each with its reward channel.
+  auto addController = [&](const std::string& c) {
+    const int known = controllerIndex(c);
+    if (known >= 0) return known;
+    controllers_.push_back(c);
+    return static_cast<int>(controllers_.size()) - 1;
+  };
+  controller_of_node_.assign(analysis_.progression().size() + 1, -1);
+  for (const auto& n : analysis_.progression()) controller_of_node_[n.index] = addController(n.controller);
+  if (!config_.acting_controller.empty()) acting_controller_ = addController(config_.acting_controller);
+  learning_controller_ = controllerIndex(config_.learning_controller);
+  policies_.assign(controllers_.size(), nullptr);
+  for (const auto& c : controllers_) {
     const auto named = config_.reward_channels.find(c);
     const std::string channel = named == config_.reward_channels.end() ? c : named->second;
     const auto it = std::find(spec_.reward_channels.begin(), spec_.reward_channels.end(), channel);
-    reward_channel_[c] = it == spec_.reward_channels.end() ? -1 : static_cast<int>(it - spec_.reward_channels.begin());
+    reward_channel_.push_back(it == spec_.reward_channels.end() ? -1 : static_cast<int>(it - spec_.reward_channels.begin()));
   }
+  estimators_.assign(analysis_.progression().size() + 1, {nullptr, 0});
   for (auto& s : slots_) {
     s->env->setSetup(config_.setup);
     const auto n = static_cast<std::size_t>(observationSize());
@@ -76,16 +90,27 @@ ActorLoop::ActorLoop(const EnvFactory& make_env, const analysis::ConvergenceAnal
     s->rewards.resize(spec_.reward_channels.size());
     s->mask.resize(mask_words_), s->next_mask.resize(mask_words_);
     s->state.resize(spec_.state_columns.size());
-    startEpisode(*s);
+    startEpisode(*s, episodes_started_++);
   }
 }
 
 ActorLoop::~ActorLoop() = default;
 
-void ActorLoop::setPolicy(const std::string& controller, const rl::Policy* policy) { policies_[controller] = policy; }
+int ActorLoop::controllerIndex(const std::string& controller) const {
+  const auto it = std::find(controllers_.begin(), controllers_.end(), controller);
+  return it == controllers_.end() ? -1 : static_cast<int>(it - controllers_.begin());
+}
+
+void ActorLoop::setPolicy(const std::string& controller, const rl::Policy* policy) {
+  const int c = controllerIndex(controller);
+  if (c >= 0) policies_[static_cast<std::size_t>(c)] = policy;  // a controller this loop never runs needs none
+}
 
 void ActorLoop::setEstimator(int node_index, const rl::FeasibilityEstimator* estimator, std::uint64_t version) {
-  estimators_[node_index] = {estimator, version};
+  if (node_index < 1 || node_index >= static_cast<int>(estimators_.size())) {
+    throw std::invalid_argument("ActorLoop::setEstimator: node " + std::to_string(node_index) + " is not in the tree");
+  }
+  estimators_[static_cast<std::size_t>(node_index)] = {estimator, version};
 }
 
 int ActorLoop::nodeOfController(const std::string& controller) const {
@@ -107,112 +132,163 @@ int ActorLoop::activeNode(bt::Valuation v, bt::Status* status) const {
   return t.active_action < 0 ? 0 : node_of_action_[t.active_action];
 }
 
-void ActorLoop::startEpisode(Slot& s) {
+void ActorLoop::startEpisode(Slot& s, std::uint64_t id) {
   s.episode = EpisodeRecord{};
-  s.episode.id = episodes_started_++;
-  s.record = recorded_ < config_.record_trajectories;
-  if (s.record) ++recorded_;
-  const std::uint64_t seed = mix(config_.seed ^ mix((static_cast<std::uint64_t>(s.index) << 40) ^ s.episode.id));
-  s.env->reset(seed, s.raw);
+  s.episode.id = id;
+  s.record = id < static_cast<std::uint64_t>(std::max(0, config_.record_trajectories));
+  s.idle = false;
+  const std::uint64_t slot_part = seed_by_episode_ ? 0 : static_cast<std::uint64_t>(s.index) << 40;
+  s.env->reset(mix(config_.seed ^ mix(slot_part ^ id)), s.raw);
   normalise(s.raw, s.obs);
   s.valuation = treeValuation(*s.env);
   s.node = activeNode(s.valuation, nullptr);
 }
 
-// Fills `mask` for node `node` at normalised observation `obs`; returns true if the
-// estimator had to fall back to its least-bad action.
-bool ActorLoop::maskFor(int node, std::span<const float> obs, std::span<std::uint64_t> mask) const {
+void ActorLoop::allowAll(std::span<std::uint64_t> mask) const {
   std::fill(mask.begin(), mask.end(), ~std::uint64_t{0});
   if (spec_.actions % 64) mask.back() = (std::uint64_t{1} << (spec_.actions % 64)) - 1;
-  if (!config_.progress_constraints) return false;
-  const auto it = estimators_.find(node);
-  if (it == estimators_.end() || !it->second.first) return false;
-  it->second.first->qValues(obs, q_scratch_);
-  return rl::feasibilityMask(q_scratch_, config_.mask_threshold, mask).fallback;
 }
 
-void ActorLoop::stepSlot(Slot& s, rl::TransitionBatch* out) {
-  // Who acts: the tree's active node, or the one controller of a flat set-up. A
-  // flat set-up's controller answers for its own node's constraint; one the tree
-  // does not know (standard RL) for that of the node the tree would run.
-  const int accounting_node = flat_node_ > 0 ? flat_node_ : s.node;
-  if (config_.under_tree && accounting_node == 0) throw std::logic_error("ActorLoop: no action runs at the current state");
-  const int acting_node = config_.under_tree ? accounting_node : flat_node_;
-  const std::string& controller =
-      config_.under_tree ? analysis_.progression()[acting_node - 1].controller : config_.acting_controller;
-  const auto policy = policies_.find(controller);
-  if (policy == policies_.end() || !policy->second) {
-    throw std::logic_error("ActorLoop: no policy for controller '" + controller + "'");
+// Who acts: the tree's active node, or the one controller of a flat set-up. A
+// flat set-up's controller answers for its own node's constraint (and is masked
+// by it); one the tree does not know (standard RL) for that of the node the tree
+// would run.
+void ActorLoop::decide(Slot& s) const {
+  s.accounting_node = flat_node_ > 0 ? flat_node_ : s.node;
+  if (config_.under_tree && s.accounting_node == 0) throw std::logic_error("ActorLoop: no action runs at the current state");
+  s.acting_node = config_.under_tree ? s.accounting_node : flat_node_;
+  s.controller = config_.under_tree ? controller_of_node_[static_cast<std::size_t>(s.acting_node)] : acting_controller_;
+  if (!policies_[static_cast<std::size_t>(s.controller)]) {
+    throw std::logic_error("ActorLoop: no policy for controller '" + controllers_[static_cast<std::size_t>(s.controller)] + "'");
   }
-  // A flat set-up's controller is masked by the node it stands in for.
-  const int masked_node = acting_node;
-  const bool fallback = maskFor(masked_node, s.obs, s.mask);
-  if (fallback) ++s.episode.mask_fallbacks;
-  const bool greedy = config_.greedy || controller != config_.learning_controller;
-  const rl::ActionChoice choice = policy->second->act(s.obs, s.mask, s.rng, greedy);
+  s.greedy = config_.greedy || s.controller != learning_controller_;
+}
 
+void ActorLoop::maskSlots(std::span<Slot* const> slots) {
+  for (Slot* s : slots) {
+    allowAll(s->mask);
+    s->fallback = false;
+  }
+  if (!config_.progress_constraints) return;
+  const int obs = observationSize();
+  for (std::size_t node = 1; node < estimators_.size(); ++node) {
+    const rl::FeasibilityEstimator* estimator = estimators_[node].first;
+    if (!estimator) continue;
+    group_.clear();
+    for (Slot* s : slots) {
+      if (s->acting_node == static_cast<int>(node)) group_.push_back(s);
+    }
+    if (group_.empty()) continue;
+    batch_obs_.resize(obs, static_cast<Eigen::Index>(group_.size()));
+    for (std::size_t j = 0; j < group_.size(); ++j) {
+      batch_obs_.col(static_cast<Eigen::Index>(j)) = Eigen::Map<const Eigen::VectorXf>(group_[j]->obs.data(), obs);
+    }
+    estimator->qValues(batch_obs_, batch_q_);
+    for (std::size_t j = 0; j < group_.size(); ++j) {
+      Slot& s = *group_[j];
+      const std::span<const float> q(batch_q_.col(static_cast<Eigen::Index>(j)).data(), static_cast<std::size_t>(spec_.actions));
+      s.fallback = rl::feasibilityMask(q, config_.mask_threshold, s.mask).fallback;
+      if (s.fallback) ++s.episode.mask_fallbacks;
+    }
+  }
+}
+
+void ActorLoop::actSlots(std::span<Slot* const> slots) {
+  const int obs = observationSize();
+  for (std::size_t c = 0; c < controllers_.size(); ++c) {
+    group_.clear();
+    for (Slot* s : slots) {
+      if (s->controller == static_cast<int>(c)) group_.push_back(s);
+    }
+    if (group_.empty()) continue;
+    const auto n = group_.size();
+    batch_obs_.resize(obs, static_cast<Eigen::Index>(n));
+    batch_masks_.resize(n);
+    batch_rngs_.resize(n);
+    batch_choices_.resize(n);
+    for (std::size_t j = 0; j < n; ++j) {
+      batch_obs_.col(static_cast<Eigen::Index>(j)) = Eigen::Map<const Eigen::VectorXf>(group_[j]->obs.data(), obs);
+      batch_masks_[j] = group_[j]->mask;
+      batch_rngs_[j] = &group_[j]->rng;
+    }
+    // Every slot of one controller has the same greediness (it depends on the controller).
+    policies_[c]->actBatch(batch_obs_, batch_masks_, batch_rngs_, group_.front()->greedy, batch_choices_);
+    for (std::size_t j = 0; j < n; ++j) group_[j]->choice = batch_choices_[j];
+  }
+}
+
+void ActorLoop::recordViolation(Slot& s, bt::Valuation next) {
+  ++s.episode.violations;
+  ViolationEvent event;
+  event.step = s.episode.steps;
+  event.node = analysis_.progression()[static_cast<std::size_t>(s.accounting_node) - 1].name;
+  event.action = s.choice.action;
+  event.mask_fallback = s.fallback;
+  event.observation = s.raw;
+  for (const int k : monitor_.blame(s.accounting_node, s.valuation, next)) {
+    const std::string& condition = analysis_.tree().conditions()[static_cast<std::size_t>(k)];
+    ++s.episode.violations_by_condition[condition];
+    event.blamed.push_back(condition);
+  }
+  s.episode.violation_events.push_back(std::move(event));
+}
+
+void ActorLoop::advance(Slot& s, rl::TransitionBatch* out) {
   if (s.record) {
     s.env->logState(s.state);
     s.episode.trajectory.insert(s.episode.trajectory.end(), s.state.begin(), s.state.end());
-    s.episode.trajectory.push_back(accounting_node);
+    s.episode.trajectory.push_back(s.accounting_node);
   }
-  const envs::StepResult result = s.env->step(choice.action, s.next_raw, s.rewards);
+  const envs::StepResult result = s.env->step(s.choice.action, s.next_raw, s.rewards);
   ++env_steps_;
   normalise(s.next_raw, s.next_obs);
   const bt::Valuation next = treeValuation(*s.env);
   bt::Status next_status = bt::Status::Running;
   const int next_node = activeNode(next, &next_status);
 
-  const int channel = reward_channel_.at(controller);
-  if (channel < 0) throw std::logic_error("ActorLoop: environment '" + spec_.name + "' has no reward for controller '" + controller + "'");
-  float reward = s.rewards[channel];
-  if (monitor_.violates(accounting_node, s.valuation, next)) {
-    ++s.episode.violations;
-    ViolationEvent event;
-    event.step = s.episode.steps;
-    event.node = analysis_.progression()[accounting_node - 1].name;
-    event.action = choice.action;
-    event.mask_fallback = fallback;
-    event.observation = s.raw;
-    for (const int k : monitor_.blame(accounting_node, s.valuation, next)) {
-      const std::string& condition = analysis_.tree().conditions()[k];
-      ++s.episode.violations_by_condition[condition];
-      event.blamed.push_back(condition);
-    }
-    s.episode.violation_events.push_back(std::move(event));
-    if (config_.penalty > 0 && controller == config_.learning_controller) reward -= config_.penalty;
+  const int channel = reward_channel_[static_cast<std::size_t>(s.controller)];
+  if (channel < 0) {
+    throw std::logic_error("ActorLoop: environment '" + spec_.name + "' has no reward for controller '" +
+                           controllers_[static_cast<std::size_t>(s.controller)] + "'");
+  }
+  const bool learning = s.controller == learning_controller_;
+  float reward = s.rewards[static_cast<std::size_t>(channel)];
+  if (monitor_.violates(s.accounting_node, s.valuation, next)) {
+    recordViolation(s, next);
+    if (config_.penalty > 0 && learning) reward -= config_.penalty;
   }
   const bool root_done = config_.under_tree && next_status != bt::Status::Running;
   const bool terminated = result.terminated || root_done;
   const bool truncated = !terminated && result.truncated;
-  const bool cut = !terminated && !truncated && config_.under_tree && next_node != acting_node;
-  if (controller == config_.learning_controller || config_.learning_controller.empty()) s.episode.episode_return += reward;
+  const bool cut = !terminated && !truncated && config_.under_tree && next_node != s.acting_node;
+  if (learning || config_.learning_controller.empty()) s.episode.episode_return += reward;
   ++s.episode.steps;
 
   if (out) {
     out->env.push_back(static_cast<std::uint32_t>(s.index));
     out->episode.push_back(s.episode.id);
-    out->node.push_back(acting_node);
+    out->node.push_back(s.acting_node);
     out->obs.insert(out->obs.end(), s.obs.begin(), s.obs.end());
     out->next_obs.insert(out->next_obs.end(), s.next_obs.begin(), s.next_obs.end());
-    out->action.push_back(choice.action);
+    out->action.push_back(s.choice.action);
     out->reward.push_back(reward);
     out->flags.push_back(static_cast<std::uint8_t>((terminated ? rl::kTerminated : 0) | (truncated ? rl::kTruncated : 0) |
                                                    (cut ? rl::kCut : 0)));
     out->mask.insert(out->mask.end(), s.mask.begin(), s.mask.end());
-    if (config_.record_next_masks && !terminated && !cut) {
-      maskFor(masked_node, s.next_obs, s.next_mask);
-    } else {
-      maskFor(0, s.next_obs, s.next_mask);  // all allowed
+    allowAll(s.next_mask);
+    const rl::FeasibilityEstimator* estimator = estimators_[static_cast<std::size_t>(s.acting_node)].first;
+    if (config_.record_next_masks && config_.progress_constraints && estimator && !terminated && !cut) {
+      std::vector<float> q(static_cast<std::size_t>(spec_.actions));  // DQN on small action sets only
+      estimator->qValues(s.next_obs, q);
+      rl::feasibilityMask(q, config_.mask_threshold, s.next_mask);
     }
     out->next_mask.insert(out->next_mask.end(), s.next_mask.begin(), s.next_mask.end());
-    out->log_prob.push_back(choice.log_prob);
-    out->value.push_back(choice.value);
+    out->log_prob.push_back(s.choice.log_prob);
+    out->value.push_back(s.choice.value);
     out->conditions.push_back(s.valuation);
     out->next_conditions.push_back(next);
     out->policy_version.push_back(policy_version_);
-    const auto est = estimators_.find(masked_node);
-    out->estimator_version.push_back(est == estimators_.end() ? 0 : est->second.second);
+    out->estimator_version.push_back(estimator ? estimators_[static_cast<std::size_t>(s.acting_node)].second : 0);
   }
 
   if (terminated || truncated) {
@@ -225,7 +301,13 @@ void ActorLoop::stepSlot(Slot& s, rl::TransitionBatch* out) {
       s.episode.trajectory.push_back(next_node);
     }
     finished_.push_back(std::move(s.episode));
-    startEpisode(s);
+    if (run_episodes_ < 0) {
+      startEpisode(s, episodes_started_++);
+    } else if (next_run_episode_ < run_episodes_) {
+      startEpisode(s, static_cast<std::uint64_t>(next_run_episode_++));
+    } else {
+      s.idle = true;
+    }
   } else {
     std::swap(s.raw, s.next_raw);
     std::swap(s.obs, s.next_obs);
@@ -234,41 +316,50 @@ void ActorLoop::stepSlot(Slot& s, rl::TransitionBatch* out) {
   }
 }
 
+void ActorLoop::stepSlots(std::span<Slot* const> slots, rl::TransitionBatch* out) {
+  for (Slot* s : slots) decide(*s);
+  maskSlots(slots);
+  actSlots(slots);
+  for (Slot* s : slots) advance(*s, out);
+}
+
 rl::TransitionBatch ActorLoop::collect(int steps_per_env) {
   rl::TransitionBatch batch;
   batch.observations = observationSize();
   batch.mask_words = mask_words_;
   batch.reserve(steps_per_env * config_.num_envs);
-  for (int t = 0; t < steps_per_env; ++t) {
-    for (auto& s : slots_) stepSlot(*s, &batch);
-  }
+  for (int t = 0; t < steps_per_env; ++t) stepSlots(all_slots_, &batch);
   return batch;
 }
 
 std::vector<EpisodeRecord> ActorLoop::runEpisodes(int episodes) {
-  // Fresh episodes, and a fixed quota per environment, so that short episodes are
-  // not favoured by whichever environment finishes first.
   finished_.clear();
-  recorded_ = 0;
-  for (auto& s : slots_) startEpisode(*s);
-  const int n = static_cast<int>(slots_.size());
-  std::vector<int> quota(n);
-  for (int i = 0; i < n; ++i) quota[i] = episodes / n + (i < episodes % n ? 1 : 0);
-  std::vector<EpisodeRecord> done;
-  for (bool any = true; any;) {
-    any = false;
-    for (auto& s : slots_) {
-      if (quota[s->index] == 0) continue;
-      any = true;
-      stepSlot(*s, nullptr);
-      if (!finished_.empty()) {
-        done.push_back(std::move(finished_.back()));
-        finished_.clear();
-        --quota[s->index];
-      }
+  seed_by_episode_ = true;
+  run_episodes_ = std::max(0, episodes);
+  next_run_episode_ = 0;
+  for (auto& s : slots_) {
+    if (next_run_episode_ < run_episodes_) {
+      startEpisode(*s, static_cast<std::uint64_t>(next_run_episode_++));
+    } else {
+      s->idle = true;
     }
   }
+  std::vector<Slot*> active;
+  for (;;) {
+    active.clear();
+    for (Slot* s : all_slots_) {
+      if (!s->idle) active.push_back(s);
+    }
+    if (active.empty()) break;
+    stepSlots(active, nullptr);
+  }
+  std::vector<EpisodeRecord> done = std::move(finished_);
+  finished_.clear();
   std::sort(done.begin(), done.end(), [](const EpisodeRecord& a, const EpisodeRecord& b) { return a.id < b.id; });
+  // Back to collecting: fresh episodes, seeded by environment as before.
+  seed_by_episode_ = false;
+  run_episodes_ = -1;
+  for (auto& s : slots_) startEpisode(*s, episodes_started_++);
   return done;
 }
 
@@ -284,7 +375,7 @@ std::vector<EpisodeRecord> ActorLoop::takeUnfinishedEpisodes() {
     if (s->episode.steps == 0) continue;
     s->episode.complete = false;
     out.push_back(std::move(s->episode));
-    startEpisode(*s);
+    startEpisode(*s, episodes_started_++);
   }
   return out;
 }

@@ -15,9 +15,23 @@ void checkSize(std::span<const float> q, std::span<std::uint64_t> mask) {
 
 MaskOutcome feasibilityMask(std::span<const float> q, float threshold, std::span<std::uint64_t> mask) {
   checkSize(q, mask);
-  std::fill(mask.begin(), mask.end(), ~std::uint64_t{0});
-  if (q.size() % 64) mask.back() = (std::uint64_t{1} << (q.size() % 64)) - 1;
-  return intersectFeasibilityMask(q, threshold, mask);
+  // Word by word, branch-free (this runs for every masked step of 6250 actions).
+  MaskOutcome out;
+  const std::size_t n = q.size();
+  for (std::size_t w = 0; w < mask.size(); ++w) {
+    const std::size_t begin = w * 64, end = std::min(n, begin + 64);
+    std::uint64_t bits = 0;
+    for (std::size_t a = begin; a < end; ++a) bits |= static_cast<std::uint64_t>(q[a] >= threshold) << (a - begin);
+    mask[w] = bits;
+    out.allowed += std::popcount(bits);
+  }
+  if (out.allowed == 0) {
+    const auto best = static_cast<std::size_t>(std::max_element(q.begin(), q.end()) - q.begin());  // the first largest
+    mask[best >> 6] |= std::uint64_t{1} << (best & 63);
+    out.allowed = 1;
+    out.fallback = true;
+  }
+  return out;
 }
 
 MaskOutcome intersectFeasibilityMask(std::span<const float> q, float threshold, std::span<std::uint64_t> mask) {

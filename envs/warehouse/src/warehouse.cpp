@@ -57,8 +57,21 @@ int WarehouseConstants::encode(const Command& c) {
 
 // One episode's Bullet world, built anew at each reset so that a seed gives the
 // same episode whatever ran before (no solver or broadphase state carries over).
+// Bullet's default pools (4096 manifolds and collision algorithms) are zeroed at
+// every world's construction, which made a reset cost as much as 20 steps; this
+// world has a few dozen bodies and contacts (Bullet allocates beyond a pool if it
+// must).
+namespace {
+btDefaultCollisionConstructionInfo smallPools() {
+  btDefaultCollisionConstructionInfo info;
+  info.m_defaultMaxPersistentManifoldPoolSize = 64;
+  info.m_defaultMaxCollisionAlgorithmPoolSize = 64;
+  return info;
+}
+}  // namespace
+
 struct Warehouse::World {
-  btDefaultCollisionConfiguration config;
+  btDefaultCollisionConfiguration config{smallPools()};
   btCollisionDispatcher dispatcher{&config};
   btDbvtBroadphase broadphase;
   btSequentialImpulseConstraintSolver solver;
@@ -128,6 +141,7 @@ Warehouse::Warehouse() : layout_(WarehouseLayout::training()) {
   spec_.observation_offset.assign(C::kObservations, 0.0f);
   spec_.observation_scale.assign(C::kObservations, 1.0f);
   spec_.actions = C::kActions;
+  spec_.action_factors = {5, 5, 5, 5, 5, 2};
   spec_.action_decoding =
       "a = l + 5 r + 25 p + 125 y + 625 e + 3125 s: left wheel, right wheel, arm pitch, arm yaw, arm extension as level "
       "indices 0..4 = {-2..2} (wheels x 0.5 m/s, pitch/yaw x 0.5 rad/s, extension x 0.25 m/s), s = suction off/on";

@@ -11,6 +11,7 @@
 #include <memory>
 #include <random>
 #include <string>
+#include <span>
 #include <vector>
 
 #include "cbtrl/actors/condition_map.h"
@@ -85,8 +86,10 @@ class ActorLoop {
 
   /// Steps every environment `steps_per_env` times and returns the transitions.
   rl::TransitionBatch collect(int steps_per_env);
-  /// Steps until `episodes` more episodes have finished (started ones are finished
-  /// too, so that short episodes are not favoured) and returns them.
+  /// Runs episodes 0 .. episodes-1 to their end, in parallel over the
+  /// environments, and returns them in that order. Episode k starts from a state
+  /// that depends on the seed and k only, so the same episodes are run whatever
+  /// the number of environments (short episodes are not favoured: all finish).
   std::vector<EpisodeRecord> runEpisodes(int episodes);
   /// Episodes finished since the last call.
   std::vector<EpisodeRecord> takeFinishedEpisodes();
@@ -100,15 +103,26 @@ class ActorLoop {
   long envSteps() const { return env_steps_; }
   /// 1-based index of the first node using the controller, 0 if none.
   int nodeOfController(const std::string& controller) const;
+  int environments() const { return static_cast<int>(slots_.size()); }
 
  private:
   struct Slot;
-  void stepSlot(Slot& s, rl::TransitionBatch* out);
-  void startEpisode(Slot& s);
+  // One control step of a set of slots, in phases, so that the networks see every
+  // slot that needs them at once: who acts (decide), the estimators' masks for all
+  // slots of a node (maskSlots), the policies' actions for all slots of a
+  // controller (actSlots), then each environment's step (advance).
+  void stepSlots(std::span<Slot* const> slots, rl::TransitionBatch* out);
+  void decide(Slot& s) const;
+  void maskSlots(std::span<Slot* const> slots);
+  void actSlots(std::span<Slot* const> slots);
+  void advance(Slot& s, rl::TransitionBatch* out);
+  void recordViolation(Slot& s, bt::Valuation next);
+  void startEpisode(Slot& s, std::uint64_t id);
   void normalise(std::span<const float> raw, std::span<float> out) const;
   bt::Valuation treeValuation(const envs::Environment& env) const;
   int activeNode(bt::Valuation v, bt::Status* status) const;
-  bool maskFor(int node, std::span<const float> obs, std::span<std::uint64_t> mask) const;
+  void allowAll(std::span<std::uint64_t> mask) const;
+  int controllerIndex(const std::string& controller) const;
 
   const analysis::ConvergenceAnalysis& analysis_;
   ConstraintMonitor monitor_;
@@ -117,17 +131,30 @@ class ActorLoop {
   std::unique_ptr<ConditionMap> conditions_;
   std::vector<int> node_of_action_;        // tree action -> 1-based progression index
   int flat_node_ = 0;                      // flat set-up: the acting controller's node (0: not in the tree)
-  std::map<std::string, const rl::Policy*> policies_;
-  std::map<int, std::pair<const rl::FeasibilityEstimator*, std::uint64_t>> estimators_;
-  std::map<std::string, int> reward_channel_;
+  // Controllers by index, resolved at construction: the tree's, then a flat set-up's own.
+  std::vector<std::string> controllers_;
+  std::vector<int> controller_of_node_;    // 1-based node -> controller index
+  int acting_controller_ = -1;             // a flat set-up's controller
+  int learning_controller_ = -1;
+  std::vector<const rl::Policy*> policies_;  // by controller index
+  std::vector<int> reward_channel_;          // by controller index; -1: the environment has none
+  std::vector<std::pair<const rl::FeasibilityEstimator*, std::uint64_t>> estimators_;  // by node
   std::vector<std::unique_ptr<Slot>> slots_;
+  std::vector<Slot*> all_slots_;
   std::vector<EpisodeRecord> finished_;
   std::uint64_t policy_version_ = 0;
   long env_steps_ = 0;
   std::uint64_t episodes_started_ = 0;
-  int recorded_ = 0;
+  bool seed_by_episode_ = false;  // runEpisodes: an episode's start depends on its index only
+  int run_episodes_ = -1;         // runEpisodes: how many; -1 while collecting
+  int next_run_episode_ = 0;
   int mask_words_ = 0;
-  mutable std::vector<float> q_scratch_;
+  // Batch scratch.
+  std::vector<Slot*> group_;
+  nn::Matrix batch_obs_, batch_q_;
+  std::vector<std::span<const std::uint64_t>> batch_masks_;
+  std::vector<std::mt19937_64*> batch_rngs_;
+  std::vector<rl::ActionChoice> batch_choices_;
 };
 
 }  // namespace cbtrl::actors
