@@ -37,7 +37,8 @@ cbtrl_add_test(test_report SOURCES report/test_canvas.cpp DEPS cbtrl::report)
 if(CBTRL_BUILD_TRANSPORT)
   cbtrl_add_test(test_transport SOURCES transport/test_dds_loopback.cpp DEPS cbtrl::transport)
 endif()
-cbtrl_add_test(test_feasibility SOURCES feasibility/test_transition_log.cpp DEPS cbtrl::feasibility)
+cbtrl_add_test(test_feasibility SOURCES feasibility/test_transition_log.cpp feasibility/test_feasibility_trainer.cpp
+  DEPS cbtrl::feasibility cbtrl::btxml)
 if(CBTRL_BUILD_TRANSPORT)
   cbtrl_add_test(test_distributed SOURCES distributed/test_launch.cpp distributed/test_delivery_ledger.cpp
     DEPS cbtrl::distributed)

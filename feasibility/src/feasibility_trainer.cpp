@@ -8,27 +8,35 @@ namespace cbtrl::feasibility {
 
 FeasibilityTrainer::FeasibilityTrainer(const analysis::ConvergenceAnalysis& analysis, int observations, int actions,
                                        const rl::FeasibilityConfig& config, std::uint64_t seed)
-    : analysis_(analysis), rng_(seed) {
+    : analysis_(analysis), store_(std::make_shared<rl::TransitionStore>(observations)), rng_(seed), actions_(actions) {
   for (const auto& node : analysis.progression()) {
     if (node.convergence.isTrue()) continue;  // nothing can leave C_i: no constraint
     constraints_.push_back(node.index);
     estimators_.emplace(node.index, std::make_unique<rl::FeasibilityEstimator>(observations, actions, config,
                                                                                seed + static_cast<std::uint64_t>(node.index)));
-    datasets_.emplace(node.index, rl::FeasibilityDataset(observations));
+    datasets_.emplace(node.index, rl::FeasibilityDataset(store_));
     versions_[node.index] = 0;
   }
 }
 
 void FeasibilityTrainer::add(const rl::TransitionBatch& batch) {
-  for (const int node : constraints_) {
-    const auto& c = analysis_.progression()[node - 1].convergence;
-    auto& data = datasets_.at(node);
-    for (int i = 0; i < batch.size(); ++i) {
-      data.add(batch.observation(i), batch.action[i], batch.nextObservation(i), c(batch.conditions[i]) ? 1 : -1,
-               c(batch.next_conditions[i]) ? 1 : -1, batch.terminated(i));
-    }
+  const std::string problem =
+      batch.problem(store_->observations(), actions_, static_cast<int>(analysis_.progression().size()));
+  if (!problem.empty()) throw std::invalid_argument("feasibility dataset: refused a batch: " + problem);
+  for (int i = 0; i < batch.size(); ++i) {
+    store_->add(batch.observation(i), batch.action[static_cast<std::size_t>(i)], batch.nextObservation(i), batch.terminated(i),
+                batch.conditions[static_cast<std::size_t>(i)], batch.next_conditions[static_cast<std::size_t>(i)]);
   }
-  dataset_size_ += batch.size();
+  const int first = store_->size() - batch.size();
+  for (const int node : constraints_) {
+    const auto& c = analysis_.progression()[static_cast<std::size_t>(node) - 1].convergence;
+    auto& data = datasets_.at(node);
+    for (int i = first; i < store_->size(); ++i) data.label(c(store_->conditions(i)) ? 1 : -1, c(store_->nextConditions(i)) ? 1 : -1);
+  }
+}
+
+std::size_t FeasibilityTrainer::bytesPerTransition() const {
+  return rl::TransitionStore::bytesPerTransition(store_->observations()) + 2 * constraints_.size();
 }
 
 rl::FeasibilityStats FeasibilityTrainer::train(int node, int updates) {

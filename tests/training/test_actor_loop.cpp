@@ -159,3 +159,31 @@ TEST(ActorLoop, EvaluationEpisodesAreReproducible) {
     EXPECT_TRUE(ea[i].success || ea[i].timeout);
   }
 }
+
+TEST(ActorLoop, EvaluationEpisodesAreTheSameWhateverTheNumberOfEnvironments) {
+  // Episode k starts from a state of the seed and k alone; greedy policies and
+  // masks are deterministic, so running the episodes in 1 or 7 parallel slots
+  // gives the same episodes (the batch sizes of the forward passes differ, so this
+  // also checks that batching does not change a greedy decision here).
+  Fixture f;
+  f.allowOnly({0, 3, 7, 12, 17, 24});
+  std::vector<std::vector<actors::EpisodeRecord>> runs;
+  for (const int envs : {1, 7}) {
+    actors::ActorConfig c;
+    c.num_envs = envs;
+    c.greedy = true;
+    c.progress_constraints = true;
+    c.seed = 11;
+    runs.push_back(f.make(c)->runEpisodes(20));
+  }
+  ASSERT_EQ(runs[0].size(), 20u);
+  ASSERT_EQ(runs[1].size(), 20u);
+  for (std::size_t k = 0; k < 20; ++k) {
+    EXPECT_EQ(runs[0][k].id, k);
+    EXPECT_EQ(runs[1][k].id, k);
+    EXPECT_EQ(runs[0][k].steps, runs[1][k].steps) << "episode " << k;
+    EXPECT_EQ(runs[0][k].success, runs[1][k].success) << "episode " << k;
+    EXPECT_EQ(runs[0][k].violations, runs[1][k].violations) << "episode " << k;
+    EXPECT_DOUBLE_EQ(runs[0][k].episode_return, runs[1][k].episode_return) << "episode " << k;
+  }
+}

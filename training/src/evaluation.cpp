@@ -1,5 +1,6 @@
 #include "cbtrl/training/evaluation.h"
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 #include <sstream>
@@ -42,7 +43,7 @@ EvalOptions finalEvalOptions(const TrainConfig& config) {
 EvalResult evaluate(RunContext& run, const EvalOptions& options) {
   const auto& config = run.config;
   actors::ActorConfig ac;
-  ac.num_envs = 1;  // sequential episodes: no bias towards short ones, reproducible
+  ac.num_envs = std::min(config.eval_envs, std::max(1, options.episodes));
   ac.setup = config.eval_setup;
   ac.greedy = true;
   ac.seed = options.seed;

@@ -42,7 +42,12 @@ PriorDataset loadPriorDataset(RunContext& run) {
                                std::to_string(r.batch.observations) + " observations, environment " + run.config.env +
                                " has " + std::to_string(run.spec.observation_names.size()));
     }
-    run.feasibility->add(r.batch);
+    try {
+      run.feasibility->add(r.batch);
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(prior.path + ": batch " + std::to_string(prior.batches) + " (actor " + r.actor + ", sequence " +
+                               std::to_string(r.sequence) + "): " + e.what() + "; nothing of the prior dataset is used");
+    }
     ++prior.batches;
     prior.transitions += r.batch.size();
   });

@@ -224,6 +224,7 @@ TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& so
   e.get("setup", c.eval_setup);
   e.get("every", c.eval_every);
   e.get("final_episodes", c.final_eval_episodes);
+  e.get("envs", c.eval_envs);
   e.get("success_target", c.success_target);
   e.get("stop_at_target", c.stop_at_target);
   e.get("keep_best", c.keep_best);
@@ -231,6 +232,7 @@ TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& so
   requirePositive(e, "episodes", c.eval_episodes);
   requirePositive(e, "every", c.eval_every);
   requirePositive(e, "final_episodes", c.final_eval_episodes);
+  requirePositive(e, "envs", c.eval_envs);
   r.finish();
   if (c.tree.empty() && c.method != Method::Standard) throw std::runtime_error(source + ": tree is missing");
   return c;
@@ -321,7 +323,7 @@ std::string toYaml(const TrainConfig& c) {
       << f.prior_dataset << YAML::EndMap;
   out << YAML::Key << "evaluation" << YAML::Value << YAML::BeginMap << YAML::Key << "episodes" << YAML::Value
       << c.eval_episodes << YAML::Key << "setup" << YAML::Value << c.eval_setup << YAML::Key << "every" << YAML::Value << c.eval_every << YAML::Key << "final_episodes"
-      << YAML::Value << c.final_eval_episodes << YAML::Key << "success_target" << YAML::Value << c.success_target
+      << YAML::Value << c.final_eval_episodes << YAML::Key << "envs" << YAML::Value << c.eval_envs << YAML::Key << "success_target" << YAML::Value << c.success_target
       << YAML::Key << "stop_at_target" << YAML::Value << c.stop_at_target << YAML::Key << "keep_best" << YAML::Value
       << c.keep_best << YAML::EndMap;
   out << YAML::EndMap;

@@ -11,14 +11,17 @@
 
 namespace cbtrl::rl {
 
-void FeasibilityDataset::add(std::span<const float> x, int action, std::span<const float> next_x, int label,
-                             int next_label, bool terminal) {
-  const auto fail = [](const std::string& what) { throw std::invalid_argument("FeasibilityDataset::add: " + what); };
+TransitionStore::TransitionStore(int observations) : observations_(observations) {
+  if (observations <= 0) throw std::invalid_argument("TransitionStore: observations must be positive");
+}
+
+void TransitionStore::add(std::span<const float> x, int action, std::span<const float> next_x, bool terminal,
+                          std::uint64_t conditions, std::uint64_t next_conditions) {
+  const auto fail = [](const std::string& what) { throw std::invalid_argument("TransitionStore::add: " + what); };
   if (static_cast<int>(x.size()) != observations_ || static_cast<int>(next_x.size()) != observations_) {
     fail("observation sizes " + std::to_string(x.size()) + "/" + std::to_string(next_x.size()) + ", expected " +
          std::to_string(observations_));
   }
-  if ((label != 1 && label != -1) || (next_label != 1 && next_label != -1)) fail("labels must be +1 or -1");
   if (action < 0) fail("negative action");
   for (std::size_t i = 0; i < x.size(); ++i) {
     if (!std::isfinite(x[i]) || !std::isfinite(next_x[i])) fail("observation value " + std::to_string(i) + " is not finite");
@@ -26,17 +29,52 @@ void FeasibilityDataset::add(std::span<const float> x, int action, std::span<con
   x_.insert(x_.end(), x.begin(), x.end());
   next_x_.insert(next_x_.end(), next_x.begin(), next_x.end());
   actions_.push_back(action);
-  labels_.push_back(static_cast<std::int8_t>(label));
-  next_labels_.push_back(static_cast<std::int8_t>(next_label));
   terminal_.push_back(terminal ? 1 : 0);
-  if (label != next_label) boundary_.push_back(static_cast<int>(actions_.size()) - 1);
+  conditions_.push_back(conditions);
+  next_conditions_.push_back(next_conditions);
 }
 
-std::span<const float> FeasibilityDataset::observation(int i) const {
+std::span<const float> TransitionStore::observation(int i) const {
   return {x_.data() + static_cast<std::size_t>(i) * observations_, static_cast<std::size_t>(observations_)};
 }
-std::span<const float> FeasibilityDataset::nextObservation(int i) const {
+std::span<const float> TransitionStore::nextObservation(int i) const {
   return {next_x_.data() + static_cast<std::size_t>(i) * observations_, static_cast<std::size_t>(observations_)};
+}
+
+std::size_t TransitionStore::bytesPerTransition(int observations) {
+  return 2 * sizeof(float) * static_cast<std::size_t>(observations) + sizeof(int) + sizeof(std::uint8_t) +
+         2 * sizeof(std::uint64_t);
+}
+
+FeasibilityDataset::FeasibilityDataset(int observations)
+    : own_(std::make_shared<TransitionStore>(observations)), store_(own_) {}
+
+FeasibilityDataset::FeasibilityDataset(std::shared_ptr<const TransitionStore> store) : store_(std::move(store)) {
+  if (!store_) throw std::invalid_argument("FeasibilityDataset: no store");
+}
+
+void FeasibilityDataset::add(std::span<const float> x, int action, std::span<const float> next_x, int label,
+                             int next_label, bool terminal) {
+  if (!own_) throw std::logic_error("FeasibilityDataset::add: the store is shared; add to it and label() the rows");
+  if ((label != 1 && label != -1) || (next_label != 1 && next_label != -1)) {
+    throw std::invalid_argument("FeasibilityDataset::add: labels must be +1 or -1");
+  }
+  own_->add(x, action, next_x, terminal);
+  appendLabels(label, next_label);
+}
+
+void FeasibilityDataset::label(int label, int next_label) {
+  if (size() >= store_->size()) throw std::logic_error("FeasibilityDataset::label: every row of the store is labelled");
+  if ((label != 1 && label != -1) || (next_label != 1 && next_label != -1)) {
+    throw std::invalid_argument("FeasibilityDataset::label: labels must be +1 or -1");
+  }
+  appendLabels(label, next_label);
+}
+
+void FeasibilityDataset::appendLabels(int label, int next_label) {
+  labels_.push_back(static_cast<std::int8_t>(label));
+  next_labels_.push_back(static_cast<std::int8_t>(next_label));
+  if (label != next_label) boundary_.push_back(static_cast<int>(labels_.size()) - 1);
 }
 
 namespace {

@@ -26,14 +26,21 @@ class FeasibilityTrainer {
   const std::vector<int>& constraints() const { return constraints_; }
   bool hasEstimator(int node) const { return estimators_.count(node) > 0; }
 
-  /// Appends every transition of the batch to the dataset of every constraint.
+  /// Appends every transition of the batch to the shared store, labelled for every
+  /// constraint from its condition bits. Throws std::invalid_argument naming what is
+  /// wrong with a batch that does not fit (TransitionBatch::problem); nothing is
+  /// added then.
   void add(const rl::TransitionBatch& batch);
   rl::FeasibilityStats train(int node, int updates);
+  /// Node `node`'s labels over the shared store.
+  const rl::FeasibilityDataset& dataset(int node) const { return datasets_.at(node); }
 
   const rl::FeasibilityEstimator& estimator(int node) const;
   rl::FeasibilityEstimator& estimator(int node);
   std::uint64_t version(int node) const { return versions_.at(node); }
-  long datasetSize() const { return dataset_size_; }
+  long datasetSize() const { return store_->size(); }
+  /// Bytes the dataset holds per transition: the shared store's plus 2 label bytes a constraint.
+  std::size_t bytesPerTransition() const;
 
   nn::ParameterSnapshot snapshot(int node) const;
   void load(int node, const nn::ParameterSnapshot& snapshot);
@@ -49,10 +56,11 @@ class FeasibilityTrainer {
   const analysis::ConvergenceAnalysis& analysis_;
   std::vector<int> constraints_;
   std::map<int, std::unique_ptr<rl::FeasibilityEstimator>> estimators_;
+  std::shared_ptr<rl::TransitionStore> store_;  // every constraint's transitions, once
   std::map<int, rl::FeasibilityDataset> datasets_;
   std::map<int, std::uint64_t> versions_;
   std::mt19937_64 rng_;
-  long dataset_size_ = 0;
+  int actions_;
 };
 
 }  // namespace cbtrl::feasibility

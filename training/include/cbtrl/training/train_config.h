@@ -65,6 +65,10 @@ struct TrainConfig {
   std::string eval_setup = "task";  ///< the environment's set-up of evaluations (warehouse: task_eval)
   long eval_every = 10'000;  ///< controller steps between them
   int final_eval_episodes = 1000;
+  /// Environments an evaluation runs its episodes in, in parallel. Episode k starts
+  /// from the same state whatever this is; only float rounding of the batched
+  /// networks can differ, so a result reproduces for a given value.
+  int eval_envs = 16;
   double success_target = 0.95;  ///< "steps to reach" is measured against it
   bool stop_at_target = false;   ///< end a stage once it is reached
   /// End each evaluated stage with its best policy by the periodic evaluations

@@ -9,6 +9,7 @@
 // Q_j(x, u) >= 0 estimates "from x, after u, the state can be kept in C_j for ever".
 
 #include <cstdint>
+#include <memory>
 #include <random>
 #include <span>
 #include <string>
@@ -70,33 +71,70 @@ struct FeasibilityConfig {
 /// config, and the run config reports it with its file.
 std::string feasibilityConfigError(const FeasibilityConfig& config);
 
-/// Transitions for one constraint, stored column-wise. Labels are those of the
-/// constraint being learned: l(x) and l(x').
-class FeasibilityDataset {
+/// The transitions the feasibility estimators learn from, stored once for every
+/// constraint: x, u, x', whether x' is terminal, and the condition bits of x and x'
+/// (from which each constraint's labels are computed).
+class TransitionStore {
  public:
-  explicit FeasibilityDataset(int observations) : observations_(observations) {}
+  explicit TransitionStore(int observations);
 
-  /// Throws std::invalid_argument on a wrong size, a non-finite value or a label
-  /// other than +1/-1; the dataset is unchanged then.
-  void add(std::span<const float> x, int action, std::span<const float> next_x, int label, int next_label, bool terminal);
+  /// Throws std::invalid_argument on a wrong size, a non-finite value or a
+  /// negative action; the store is unchanged then.
+  void add(std::span<const float> x, int action, std::span<const float> next_x, bool terminal,
+           std::uint64_t conditions = 0, std::uint64_t next_conditions = 0);
 
   int observations() const { return observations_; }
   int size() const { return static_cast<int>(actions_.size()); }
   std::span<const float> observation(int i) const;
   std::span<const float> nextObservation(int i) const;
-  int action(int i) const { return actions_[i]; }
-  int label(int i) const { return labels_[i]; }
-  int nextLabel(int i) const { return next_labels_[i]; }
-  bool terminal(int i) const { return terminal_[i] != 0; }
-  /// Rows whose label changes between x and x'.
-  const std::vector<int>& boundaryRows() const { return boundary_; }
+  int action(int i) const { return actions_[static_cast<std::size_t>(i)]; }
+  bool terminal(int i) const { return terminal_[static_cast<std::size_t>(i)] != 0; }
+  std::uint64_t conditions(int i) const { return conditions_[static_cast<std::size_t>(i)]; }
+  std::uint64_t nextConditions(int i) const { return next_conditions_[static_cast<std::size_t>(i)]; }
+  /// What one transition takes here: both observations, the action, the flag and both condition words.
+  static std::size_t bytesPerTransition(int observations);
 
  private:
   int observations_;
   std::vector<float> x_, next_x_;
   std::vector<int> actions_;
-  std::vector<std::int8_t> labels_, next_labels_;
   std::vector<std::uint8_t> terminal_;
+  std::vector<std::uint64_t> conditions_, next_conditions_;
+};
+
+/// One constraint's view of a store: the labels l(x), l(x') of its rows (2 bytes a
+/// row) and which rows change label. The store may be shared by every
+/// constraint's dataset, or owned (add()).
+class FeasibilityDataset {
+ public:
+  /// A dataset with a store of its own, filled by add().
+  explicit FeasibilityDataset(int observations);
+  /// Labels for the rows of a shared store, given in row order by label().
+  explicit FeasibilityDataset(std::shared_ptr<const TransitionStore> store);
+
+  /// Own store only. Throws std::invalid_argument on a wrong size, a non-finite
+  /// value or a label other than +1/-1; the dataset is unchanged then.
+  void add(std::span<const float> x, int action, std::span<const float> next_x, int label, int next_label, bool terminal);
+  /// Labels the shared store's next unlabelled row (std::logic_error if there is none).
+  void label(int label, int next_label);
+
+  int observations() const { return store_->observations(); }
+  /// Labelled rows.
+  int size() const { return static_cast<int>(labels_.size()); }
+  std::span<const float> observation(int i) const { return store_->observation(i); }
+  std::span<const float> nextObservation(int i) const { return store_->nextObservation(i); }
+  int action(int i) const { return store_->action(i); }
+  int label(int i) const { return labels_[static_cast<std::size_t>(i)]; }
+  int nextLabel(int i) const { return next_labels_[static_cast<std::size_t>(i)]; }
+  bool terminal(int i) const { return store_->terminal(i); }
+  /// Rows whose label changes between x and x'.
+  const std::vector<int>& boundaryRows() const { return boundary_; }
+
+ private:
+  void appendLabels(int label, int next_label);
+  std::shared_ptr<TransitionStore> own_;  // set when the store is this dataset's
+  std::shared_ptr<const TransitionStore> store_;
+  std::vector<std::int8_t> labels_, next_labels_;
   std::vector<int> boundary_;
 };
 

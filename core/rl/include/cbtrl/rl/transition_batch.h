@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <span>
+#include <string>
 #include <vector>
 
 namespace cbtrl::rl {
@@ -49,6 +50,13 @@ struct TransitionBatch {
     return {next_mask.data() + static_cast<std::size_t>(i) * mask_words, static_cast<std::size_t>(mask_words)};
   }
   bool terminated(int i) const { return flags[i] & kTerminated; }
+  /// What makes this batch unusable for an environment of `observations` values and
+  /// `actions` actions in a tree of `nodes` action nodes, or empty if nothing: arrays
+  /// of inconsistent lengths, other sizes, an action out of range or forbidden by its
+  /// own mask, a node index out of range, unknown flag bits, or a non-finite
+  /// observation, reward, log-probability or value. Receivers check it before
+  /// anything is stored or learned.
+  std::string problem(int observations, int actions, int nodes) const;
   /// The segment of one environment's steps ends here (for GAE).
   bool segmentEnds(int i) const { return flags[i] != 0; }
   void clear();
