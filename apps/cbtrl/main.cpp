@@ -65,6 +65,8 @@ int main(int argc, char** argv) {
   eval_cmd->add_option("--episodes", eval.episodes, "Episodes")->check(CLI::PositiveNumber);
   eval_cmd->add_option("--seed", eval.seed, "Seed of the evaluation episodes");
   eval_cmd->add_flag("--with-pc", eval.with_pc, "Apply the progress constraints (the run's estimators) at evaluation");
+  eval_cmd->add_option("--setup", eval.setup,
+                       "Another set-up of the environment to evaluate the full task in (results go to eval_<setup>.json)");
 
   cbtrl::apps::CheckEstimatorOptions check;
   auto* check_cmd = app.add_subcommand(

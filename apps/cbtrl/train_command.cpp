@@ -64,6 +64,10 @@ int runTrain(const TrainOptions& options, std::ostream& out, std::ostream& err) 
       out << st.controller << ": " << st.controller_steps << " controller steps, " << st.env_steps << " env steps, "
           << st.violations << " violations during training";
       if (st.steps_to_target >= 0) out << ", reached the success target after " << st.steps_to_target << " steps";
+      if (st.setup_success >= 0) {
+        out << "; alone in its set-up " << training::formatNumber(100 * st.setup_success, 3) << "% of " << st.setup_episodes
+            << " episodes reach its goal";
+      }
       out << "\n";
     }
     out << "wall time " << training::formatNumber(s.wall_seconds, 3) << " s\n";
@@ -89,6 +93,7 @@ int runEval(const EvalCommandOptions& options, std::ostream& out, std::ostream& 
     const bool own_masks = config.method == training::Method::Cbtrl;
     eo.with_pc = options.with_pc || own_masks;
     eo.record_trajectories = 20;
+    eo.setup = options.setup;
     if (options.with_pc && !run->feasibility) throw std::runtime_error("--with-pc: a standard-RL run has no estimators");
     const training::EvalResult r = training::evaluate(*run, eo);
     const std::string md = training::toMarkdown(r);
@@ -96,12 +101,15 @@ int runEval(const EvalCommandOptions& options, std::ostream& out, std::ostream& 
     const std::string json = training::toJson(r).dump(2) + "\n";
     // "w. pc" is another evaluation of the same run: it never replaces the plain one.
     const bool extra = options.with_pc && !own_masks;
-    const std::string stem = extra ? "eval_with_pc" : "eval";
+    const std::string stem = std::string(extra ? "eval_with_pc" : "eval") + (options.setup.empty() ? "" : "_" + options.setup);
     training::writeFileAtomically(dir / (stem + ".json"), json);
     training::writeFileAtomically(dir / (stem + ".md"), md);
-    if (config.env == "goal_reach_2d") {
-      training::writeTrajectories(dir / "plots" / (extra ? "eval_trajectories_with_pc.png" : "eval_trajectories.png"),
-                                  r, r.method + (extra ? " W. PC" : "") + ": EVALUATION TRAJECTORIES");
+    const std::filesystem::path figure = dir / "plots" / ("trajectories_" + stem + ".png");
+    const std::string figure_title = r.method + (extra ? " W. PC" : "") + ": EVALUATION TRAJECTORIES";
+    if (config.env == "goal_reach_2d") training::writeTrajectories(figure, r, figure_title);
+    if (config.env == "warehouse") {
+      const std::string setup = options.setup.empty() ? config.eval_setup : options.setup;
+      training::writeWarehouseTrajectories(figure, r, setup == "task_eval", run->analysis->progressionNames(), figure_title);
     }
     return 0;
   } catch (const std::exception& e) {

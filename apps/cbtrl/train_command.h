@@ -20,6 +20,7 @@ struct EvalCommandOptions {
   int episodes = 1000;
   std::uint64_t seed = 20261213;
   bool with_pc = false;
+  std::string setup;  ///< empty: the run's evaluation set-up
 };
 int runEval(const EvalCommandOptions& options, std::ostream& out, std::ostream& err);
 

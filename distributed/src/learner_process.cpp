@@ -180,6 +180,7 @@ int runLearner(const ProcessOptions& o) {
       handBackKeptEstimators(best, static_cast<std::uint32_t>(si));
     }
     ss.wall_seconds = std::chrono::duration<double>(Clock::now() - stage_start).count();
+    if (!stopRequested()) training::evaluateInSetup(run, si, ss);
     recorder.endStage(ss);
     publishController(weights_out, learner, static_cast<std::uint32_t>(si));
     training::saveCheckpoints(run, o.run_dir);

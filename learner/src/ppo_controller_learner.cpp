@@ -1,8 +1,10 @@
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 #include "cbtrl/learner/controller_learner.h"
 #include "cbtrl/rl/gae.h"
+#include "cbtrl/rl/running_stats.h"
 
 namespace cbtrl::learner {
 
@@ -52,6 +54,11 @@ class PpoControllerLearner final : public ControllerLearner {
     }
     // Segments end at a flag or at the batch end; V after a non-terminal end is
     // bootstrapped from x' with the current value network.
+    struct Segment {
+      std::span<const int> steps;
+      float bootstrap;
+    };
+    std::vector<Segment> segments;
     nn::MlpCache cache;
     for (const auto& steps : per_env) {
       std::size_t start = 0;
@@ -66,10 +73,24 @@ class PpoControllerLearner final : public ControllerLearner {
           const Eigen::Map<const nn::Matrix> x(next.data(), batch.observations, 1);
           bootstrap = learner_.model().value().forward(x, cache)(0, 0);
         }
-        appendSegment(batch, std::span(steps).subspan(start, j + 1 - start), bootstrap);
+        segments.push_back({std::span(steps).subspan(start, j + 1 - start), bootstrap});
         start = j + 1;
       }
     }
+    float reward_scale = 1.0f;
+    if (settings_.normalise_rewards) {
+      // Gymnasium's NormalizeReward: rewards divided by the running standard
+      // deviation of the discounted return, accumulated along each segment.
+      for (const Segment& seg : segments) {
+        double discounted = 0;
+        for (const int i : seg.steps) {
+          discounted = settings_.ppo.gamma * discounted + batch.reward[static_cast<std::size_t>(i)];
+          return_stats_.add(discounted);
+        }
+      }
+      reward_scale = static_cast<float>(1.0 / std::sqrt(return_stats_.variance() + 1e-8));
+    }
+    for (const Segment& seg : segments) appendSegment(batch, seg.steps, seg.bootstrap, reward_scale);
     if (pending_.size() >= settings_.batch_transitions) {
       if (settings_.anneal_learning_rate) {
         learner_.setLearningRate(settings_.ppo.learning_rate * std::max(0.0f, 1.0f - progress));
@@ -106,11 +127,14 @@ class PpoControllerLearner final : public ControllerLearner {
     pending_obs_.clear();
   }
 
-  void appendSegment(const rl::TransitionBatch& batch, std::span<const int> steps, float bootstrap) {
+  // GAE over one segment; rewards scaled by reward_scale (clipped at +-10, as
+  // Gymnasium's NormalizeReward, when rewards are normalised).
+  void appendSegment(const rl::TransitionBatch& batch, std::span<const int> steps, float bootstrap, float reward_scale) {
     const auto n = steps.size();
     std::vector<float> rewards(n), values(n), advantages(n), returns(n);
     for (std::size_t k = 0; k < n; ++k) {
       rewards[k] = batch.reward[steps[k]];
+      if (settings_.normalise_rewards) rewards[k] = std::clamp(rewards[k] * reward_scale, -10.0f, 10.0f);
       values[k] = batch.value[steps[k]];
     }
     rl::computeGae(rewards, values, bootstrap, batch.terminated(steps.back()), settings_.ppo.gamma,
@@ -134,6 +158,7 @@ class PpoControllerLearner final : public ControllerLearner {
   int actions_;
   rl::PpoBatch pending_;
   std::vector<float> pending_obs_;  // observations of pending_, column by column
+  rl::RunningStats return_stats_;   // of the discounted return, for normalise_rewards
   std::uint64_t version_ = 0;
 };
 

@@ -9,6 +9,7 @@
 
 #include "cbtrl/envs/registry.h"
 #include "cbtrl/envs/warehouse.h"
+#include "cbtrl/envs/distance_field.h"
 
 using namespace cbtrl::envs;
 using C = WarehouseConstants;
@@ -114,16 +115,25 @@ TEST(Warehouse, TheBaseDrivesAndTurnsAsCommandedAndWallsStopIt) {
   for (int k = 0; k < 10; ++k) r.step(act(-1, 1));  // 0.5 m/s each way over a 0.5 m track: 2 rad/s
   EXPECT_NEAR(r.env.base().yaw, 2.0, 0.02);
   EXPECT_NEAR(r.env.base().x, 15.0, 0.02);
-  // Into the wall at x = 30: the base stops at it, and Move is penalised.
+  // Into the wall at x = 30: the base stops at it, and Move is penalised for the
+  // hit, not again for every step it keeps pressing against the wall.
   r.env.placeBase(29.0, 9.0, 0);
-  bool hit = false;
-  float move = 0;
+  int hits = 0, contacts = 0;
+  float hit_reward = 0, pressing_reward = -1;
   for (int k = 0; k < 20; ++k) {
     r.step(act(2, 2));
-    if (r.env.hitStatic()) hit = true, move = r.rewards[Warehouse::kMoveReward];
+    if (!r.env.hitStatic()) continue;
+    if (contacts++ == 0) {
+      hit_reward = r.rewards[Warehouse::kMoveReward];
+      ++hits;
+    } else {
+      pressing_reward = std::min(pressing_reward < -0.5f ? 1.0f : pressing_reward, r.rewards[Warehouse::kMoveReward]);
+    }
   }
-  EXPECT_TRUE(hit);
-  EXPECT_LT(move, -0.05f);
+  EXPECT_EQ(hits, 1);
+  EXPECT_GT(contacts, 5) << "it keeps pressing against the wall";
+  EXPECT_LT(hit_reward, -0.05f);
+  EXPECT_GT(pressing_reward, -0.01f) << "resting against the wall is not hit again";
   EXPECT_LT(r.env.base().x, 30.0 - C::kBaseLength / 2 + 0.02);
   EXPECT_GT(r.env.base().x, 30.0 - C::kBaseLength / 2 - 0.05);
 }
@@ -307,4 +317,64 @@ TEST(Warehouse, EveryGraspAndPlaceStartCanReachItsItemOrPlacingPoint) {
     EXPECT_LE(k[2], C::kExtMax) << "Place seed " << seed << ": the placing point is out of reach";
     EXPECT_TRUE(p.condition(Warehouse::kAtGoal) && p.condition(Warehouse::kHaveItem)) << "Place seed " << seed;
   }
+}
+
+TEST(Warehouse, MovesDistanceIsTheFreePathAroundShelvesNotTheStraightLine) {
+  const auto& fields = MoveFields::training();
+  const WarehouseLayout layout = WarehouseLayout::training();
+  const Vec2 table = layout.pick_tables[1];  // (2, 9)
+  const DistanceField& to_table = fields.to_pick[1];
+  const double half = WarehouseLayout::kTableSize / 2;
+  auto straight = [&](Vec2 p) { return distanceToRectangle(p, table, 0, half, half); };
+  // Near the table, with nothing in between, it is the straight line.
+  EXPECT_NEAR(to_table({3.5, 9.0}), straight({3.5, 9.0}), 0.02);
+  EXPECT_NEAR(to_table({2.0, 10.2}), straight({2.0, 10.2}), 0.02);
+  // Behind the middle shelf of the first column (x 5..13 at y = 9): the straight
+  // line runs through it; the free path goes round its end at x = 5, keeping
+  // the clearance: from (9, 9.9) west along the aisle to (4.65, 9.85), then to the table.
+  const Vec2 behind{9.0, 9.9};
+  const double around = std::hypot(9.0 - 4.65, 0.05) + straight({4.65, 9.85});
+  EXPECT_GT(to_table(behind), straight(behind) + 0.05);
+  EXPECT_NEAR(to_table(behind), around, 0.15);
+  // Along a free aisle it falls by the distance driven (8-connected grid: within 8%).
+  const double a = to_table({20.0, 6.75}), b = to_table({18.0, 6.75});
+  EXPECT_NEAR(a - b, 2.0, 0.16);
+  // Pressed against a shelf (inside the clearance), a finite distance no smaller
+  // than that of the free aisle next to it.
+  const Vec2 against{9.0, 9.55};
+  EXPECT_FALSE(to_table.free(against));
+  EXPECT_TRUE(std::isfinite(to_table(against)));
+  EXPECT_GE(to_table(against) + 1e-9, to_table({9.0, 9.9}) - 0.36);
+  // The Move to goal fields measure to AtGoal's region: 0 within 1.5 of the table.
+  const Vec2 delivery = layout.delivery_tables[0];
+  EXPECT_NEAR(fields.to_goal[0]({delivery.x - half - 1.0, delivery.y}), 0.0, 1e-9);
+  EXPECT_NEAR(fields.to_goal[0]({delivery.x - half - 2.5, delivery.y}), 1.0, 0.02);
+}
+
+TEST(Warehouse, MovesSetUpsEndAtTheirGoalWithTheArrivalBonusOrAtTheEmergencyStop) {
+  // Move to item: the item coming within reach ends the set-up (the tree hands
+  // over to Grasp there) and is the arrival, worth +0.5.
+  Episode r("MoveToItem", 2);
+  r.farForklift();
+  const auto item = r.env.item();
+  r.env.placeBase(item[0] + 2.4, item[1], 3.14159);  // facing the item, just out of reach
+  r.env.setArm(0, 0, C::kExtMin);
+  ASSERT_FALSE(r.condition(Warehouse::kNearItem));
+  StepResult s;
+  float arrival = 0;
+  for (int k = 0; k < 20 && !s.terminated; ++k) {
+    s = r.step(act(1, 1));
+    arrival = r.rewards[Warehouse::kMoveReward];
+  }
+  EXPECT_TRUE(s.terminated && s.success);
+  EXPECT_TRUE(r.condition(Warehouse::kNearItem));
+  EXPECT_GT(arrival, 0.45f);
+  // The forklift coming within 3.7 m is the emergency stop: the set-up ends, not a success.
+  Episode f("MoveToGoal", 4);
+  f.env.placeBase(15, 9, 0);
+  f.env.placeForklift(15, 9 + 0.6 + 3.5, 0, true);
+  const StepResult stop = f.step(act(0, 0));
+  EXPECT_FALSE(f.condition(Warehouse::kSafe));
+  EXPECT_TRUE(stop.terminated);
+  EXPECT_FALSE(stop.success);
 }

@@ -40,17 +40,32 @@ EvalOptions finalEvalOptions(const TrainConfig& config) {
   return eo;
 }
 
+EvalOptions setupEvalOptions(const TrainConfig& config, std::size_t stage) {
+  EvalOptions eo;
+  eo.episodes = config.setup_eval_episodes;
+  eo.seed = config.seed + 7 * (stage + 1);
+  eo.with_pc = config.method == Method::Cbtrl;
+  eo.stage = static_cast<int>(stage);
+  return eo;
+}
+
 EvalResult evaluate(RunContext& run, const EvalOptions& options) {
   const auto& config = run.config;
   actors::ActorConfig ac;
   ac.num_envs = std::min(config.eval_envs, std::max(1, options.episodes));
-  ac.setup = config.eval_setup;
+  ac.setup = options.setup.empty() ? config.eval_setup : options.setup;
   ac.greedy = true;
   ac.seed = options.seed;
   ac.record_trajectories = options.record_trajectories;
   ac.progress_constraints = options.with_pc && run.feasibility != nullptr;
   ac.mask_threshold = config.feasibility.threshold;
-  if (config.method == Method::Standard) {
+  if (options.stage >= 0) {
+    const StageConfig& stage = config.stages.at(static_cast<std::size_t>(options.stage));
+    ac.setup = options.setup.empty() ? stage.setup : options.setup;
+    ac.under_tree = false;
+    ac.acting_controller = stage.controller;
+    ac.acting_node = config.method == Method::Standard ? "" : stage.node;
+  } else if (config.method == Method::Standard) {
     ac.under_tree = false;
     ac.acting_controller = config.stages.front().controller;
   }

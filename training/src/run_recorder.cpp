@@ -74,6 +74,10 @@ TrainSummary RunRecorder::finish(RunContext& run, long env_steps) {
   writeFileAtomically(run_dir_ / "eval.md", toMarkdown(summary_.final_eval));
   const std::string title = toString(config_.method) + " seed " + std::to_string(config_.seed);
   writeLearningCurves(run_dir_ / "plots", curves_, title);
+  if (config_.env == "warehouse") {
+    writeWarehouseTrajectories(run_dir_ / "plots" / "trajectories.png", summary_.final_eval, config_.eval_setup == "task_eval",
+                               run.analysis->progressionNames(), title + ": EVALUATION EPISODES");
+  }
   if (config_.env == "goal_reach_2d") {
     writeTrajectories(run_dir_ / "plots" / "trajectories.png", summary_.final_eval, title + ": EVALUATION TRAJECTORIES");
     if (run.feasibility) {

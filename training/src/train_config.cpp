@@ -168,6 +168,7 @@ TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& so
   ppo.get("batch_transitions", c.ppo.batch_transitions);
   ppo.get("anneal_learning_rate", c.ppo.anneal_learning_rate);
   ppo.get("max_policy_lag", c.ppo.max_policy_lag);
+  ppo.get("normalise_rewards", c.ppo.normalise_rewards);
   ppo.finish();
   requirePositive(ppo, "batch_transitions", c.ppo.batch_transitions);
   requirePositive(ppo, "minibatch_size", c.ppo.ppo.minibatch_size);
@@ -225,6 +226,7 @@ TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& so
   e.get("every", c.eval_every);
   e.get("final_episodes", c.final_eval_episodes);
   e.get("envs", c.eval_envs);
+  e.get("setup_episodes", c.setup_eval_episodes);
   e.get("success_target", c.success_target);
   e.get("stop_at_target", c.stop_at_target);
   e.get("keep_best", c.keep_best);
@@ -233,6 +235,7 @@ TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& so
   requirePositive(e, "every", c.eval_every);
   requirePositive(e, "final_episodes", c.final_eval_episodes);
   requirePositive(e, "envs", c.eval_envs);
+  if (c.setup_eval_episodes < 0) throw std::runtime_error(source + ": evaluation.setup_episodes must be >= 0");
   r.finish();
   if (c.tree.empty() && c.method != Method::Standard) throw std::runtime_error(source + ": tree is missing");
   return c;
@@ -290,7 +293,8 @@ std::string toYaml(const TrainConfig& c) {
       << YAML::Key << "hidden" << YAML::Value << YAML::Flow << p.hidden << YAML::Key << "head" << YAML::Value << p.head
       << YAML::Key << "batch_transitions"
       << YAML::Value << p.batch_transitions << YAML::Key << "anneal_learning_rate" << YAML::Value
-      << p.anneal_learning_rate << YAML::Key << "max_policy_lag" << YAML::Value << p.max_policy_lag << YAML::EndMap;
+      << p.anneal_learning_rate << YAML::Key << "max_policy_lag" << YAML::Value << p.max_policy_lag << YAML::Key
+      << "normalise_rewards" << YAML::Value << p.normalise_rewards << YAML::EndMap;
   const auto& d = c.dqn.dqn;
   out << YAML::Key << "dqn" << YAML::Value << YAML::BeginMap << YAML::Key << "hidden" << YAML::Value << YAML::Flow
       << d.hidden << YAML::Key << "learning_rate" << YAML::Value << d.learning_rate << YAML::Key << "gamma"
@@ -323,7 +327,7 @@ std::string toYaml(const TrainConfig& c) {
       << f.prior_dataset << YAML::EndMap;
   out << YAML::Key << "evaluation" << YAML::Value << YAML::BeginMap << YAML::Key << "episodes" << YAML::Value
       << c.eval_episodes << YAML::Key << "setup" << YAML::Value << c.eval_setup << YAML::Key << "every" << YAML::Value << c.eval_every << YAML::Key << "final_episodes"
-      << YAML::Value << c.final_eval_episodes << YAML::Key << "envs" << YAML::Value << c.eval_envs << YAML::Key << "success_target" << YAML::Value << c.success_target
+      << YAML::Value << c.final_eval_episodes << YAML::Key << "envs" << YAML::Value << c.eval_envs << YAML::Key << "setup_episodes" << YAML::Value << c.setup_eval_episodes << YAML::Key << "success_target" << YAML::Value << c.success_target
       << YAML::Key << "stop_at_target" << YAML::Value << c.stop_at_target << YAML::Key << "keep_best" << YAML::Value
       << c.keep_best << YAML::EndMap;
   out << YAML::EndMap;

@@ -39,6 +39,9 @@ nlohmann::json TrainSummary::toJson(const TrainConfig& config) const {
                                  {"steps_to_target", s.steps_to_target},
                                  {"final_eval_success", s.final_success},
                                  {"wall_seconds", s.wall_seconds}};
+    if (s.setup_success >= 0) {
+      controllers[stageName(config, i)]["setup_eval"] = {{"success", s.setup_success}, {"episodes", s.setup_episodes}};
+    }
     if (config.keep_best && s.kept_at_steps >= 0) {
       controllers[stageName(config, i)]["kept_best"] = {{"eval_success", s.kept_success}, {"controller_steps", s.kept_at_steps}};
     }
@@ -51,6 +54,13 @@ nlohmann::json TrainSummary::toJson(const TrainConfig& config) const {
 
 Trainer::Trainer(TrainConfig config, std::filesystem::path run_dir, ProgressFn progress)
     : config_(std::move(config)), run_dir_(std::move(run_dir)), progress_(std::move(progress)) {}
+
+void evaluateInSetup(RunContext& run, std::size_t stage, StageSummary& summary) {
+  if (run.config.setup_eval_episodes <= 0) return;
+  const EvalResult r = evaluate(run, setupEvalOptions(run.config, stage));
+  summary.setup_success = r.success_rate;
+  summary.setup_episodes = r.episodes;
+}
 
 void saveCheckpoints(const RunContext& run, const std::filesystem::path& run_dir) {
   for (const auto& [id, l] : run.learners) saveNetworks(run_dir / "checkpoints" / (id + ".ckpt"), l->snapshots());
@@ -168,6 +178,7 @@ TrainSummary Trainer::run() {
     ss.final_success = last_eval;
     if (config_.keep_best && best.restore(learner, run.feasibility.get())) ss.kept_success = best.success(), ss.kept_at_steps = best.controllerSteps();
     ss.wall_seconds = secondsSince(stage_start);
+    evaluateInSetup(run, si, ss);
     total_env_steps += ss.env_steps;
     recorder.endStage(ss);
     saveCheckpoints(run, run_dir_);

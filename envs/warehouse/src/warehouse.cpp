@@ -1,5 +1,7 @@
 #include "cbtrl/envs/warehouse.h"
 
+#include "cbtrl/envs/distance_field.h"
+
 #include <btBulletDynamicsCommon.h>
 
 #include <algorithm>
@@ -320,7 +322,7 @@ void Warehouse::startEpisode() {
     w.item->getMotionState()->setWorldTransform(t);
   }
   ee_velocity_ = ee_angular_ = {0, 0, 0};
-  hit_forklift_ = hit_static_ = arrived_ = false;
+  hit_forklift_ = hit_static_ = arrived_ = touched_forklift_ = touched_static_ = false;
   steps_ = 0;
 }
 
@@ -353,11 +355,12 @@ void Warehouse::placeForklift(double x, double y, double yaw, bool frozen) {
 }
 
 double Warehouse::moveDistance() const {
-  // Move's target: the item's table (no item held), else the AtGoal region.
+  // Move's target: the item's table (no item held), else the AtGoal region, by the
+  // free path around the static layout (distance_field.h).
   const Pose b = base();
-  const double T = WarehouseLayout::kTableSize;
-  if (!attached_) return distanceToRectangle({b.x, b.y}, layout_.pick_tables[static_cast<std::size_t>(pick_table_)], 0, T / 2, T / 2);
-  return std::max(0.0, distanceToRectangle({b.x, b.y}, target(), 0, T / 2, T / 2) - C::kAtGoal);
+  const MoveFields& f = setup_ == Setup::TaskEvaluation ? MoveFields::evaluation() : MoveFields::training();
+  const auto& field = attached_ ? f.to_goal[static_cast<std::size_t>(target_table_)] : f.to_pick[static_cast<std::size_t>(pick_table_)];
+  return field({b.x, b.y});
 }
 
 bool Warehouse::itemPlaced() const {
@@ -486,12 +489,21 @@ StepResult Warehouse::step(int action, std::span<float> observation, std::span<f
   auto clamp1 = [](double r) { return static_cast<float>(std::clamp(r, -1.0, 1.0)); };
   const double move_after = moveDistance();
   double move = 0.5 * (move_before - move_after) / 40.0 - 0.01 / C::kMoveSteps;
-  if (!arrived_ && move_after <= 0.3 && was_attached == attached_) {
+  // Arriving: within 0.3 of the target; for Move to item also the step where the
+  // item comes within reach (NearItem), since the tree hands over to Grasp there,
+  // before the base is ever within 0.3 of the table. Once per target.
+  if (was_attached != attached_) arrived_ = false;
+  const bool near_item = after >> kNearItem & 1;
+  if (!arrived_ && (move_after <= 0.3 || (!attached_ && near_item))) {
     arrived_ = true;
     move += 0.5;
   }
-  if (hit_forklift_) move -= 0.4;
-  if (hit_static_) move -= 0.1;
+  // A hit is the step a contact begins: resting or sliding against geometry is
+  // not hit again at every step (docs/warehouse.md).
+  if (hit_forklift_ && !touched_forklift_) move -= 0.4;
+  if (hit_static_ && !touched_static_) move -= 0.1;
+  touched_forklift_ = hit_forklift_;
+  touched_static_ = hit_static_;
   double grasp = 0.75 * (grasp_before - norm(sub(item(), ee))) / 2.5;
   if (attached_ && !was_attached) grasp += 0.25;
   double place = 0.75 * (place_before - placeDistance()) / 1.5;
@@ -515,8 +527,16 @@ StepResult Warehouse::step(int action, std::span<float> observation, std::span<f
       r.terminated = placed || !safe;  // not Safe: the root fails, an emergency stop
       r.success = placed;
       break;
-    case Setup::MoveToItem: r.terminated = r.success = after >> kNearItem & 1; break;
-    case Setup::MoveToGoal: r.terminated = r.success = after >> kAtGoal & 1; break;
+    // Move's set-ups end where the tree would leave the node: at its goal, or at the
+    // emergency stop when the forklift comes near (the root's Safe fails).
+    case Setup::MoveToItem:
+      r.success = after >> kNearItem & 1;
+      r.terminated = r.success || !safe;
+      break;
+    case Setup::MoveToGoal:
+      r.success = after >> kAtGoal & 1;
+      r.terminated = r.success || !safe;
+      break;
     case Setup::Grasp: r.terminated = r.success = attached_; break;
     case Setup::Place:
       r.success = placed;

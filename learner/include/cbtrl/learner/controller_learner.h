@@ -33,6 +33,10 @@ struct PpoLearnerSettings {
   int batch_transitions = 2048;  ///< own transitions gathered before an update
   bool anneal_learning_rate = true;
   int max_policy_lag = 1;  ///< drop transitions acted by a policy more than this many versions old
+  /// Divide rewards by the running standard deviation of the discounted return
+  /// (Gymnasium's NormalizeReward, Stable-Baselines3's VecNormalize): returns of
+  /// order 1 whatever the reward's scale (the warehouse's are 1e-3 a step).
+  bool normalise_rewards = false;
 };
 
 struct DqnLearnerSettings {

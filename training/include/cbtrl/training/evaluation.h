@@ -17,6 +17,11 @@ struct EvalOptions {
   std::uint64_t seed = 20261213;
   bool with_pc = false;          ///< mask with the feasibility estimators ("w. pc")
   int record_trajectories = 0;   ///< keep the states of the first K episodes
+  /// The environment's set-up; empty: the config's evaluation set-up.
+  std::string setup;
+  /// >= 0: stage `stage`'s controller acts alone in its own set-up (the subtask's
+  /// goal is success), as in its training; -1: the full task under the tree.
+  int stage = -1;
 };
 
 struct ViolationStat {
@@ -42,6 +47,9 @@ EvalResult evaluate(RunContext& run, const EvalOptions& options);
 /// the final one (config.final_eval_episodes, 20 recorded trajectories).
 EvalOptions periodicEvalOptions(const TrainConfig& config);
 EvalOptions finalEvalOptions(const TrainConfig& config);
+/// Stage `stage`'s controller alone in its set-up (config.setup_eval_episodes, greedy,
+/// masked for CBTRL): how often it reaches its subtask's goal.
+EvalOptions setupEvalOptions(const TrainConfig& config, std::size_t stage);
 
 nlohmann::json toJson(const EvalResult& result);
 /// The paper-style table, as Markdown.

@@ -27,6 +27,11 @@ struct StageCurve {
 void writeLearningCurves(const std::filesystem::path& dir, const std::vector<StageCurve>& stages, const std::string& title);
 /// plots/trajectories.png: recorded evaluation episodes over the arena (goal-reach-2d).
 void writeTrajectories(const std::filesystem::path& path, const EvalResult& result, const std::string& title);
+/// The warehouse from above: the layout (evaluation layout or training layout),
+/// the forklift's route, and each recorded episode's path coloured by the acting
+/// node (node_names: the progression, 1-based nodes).
+void writeWarehouseTrajectories(const std::filesystem::path& path, const EvalResult& result, bool evaluation_layout,
+                                const std::vector<std::string>& node_names, const std::string& title);
 /// plots/feasibility.png: V_node(x, y, 0, 0) = max_u Q over the arena, and the mask
 /// at one state (goal-reach-2d).
 void writeFeasibilityMap(const std::filesystem::path& path, RunContext& run, int node, const std::string& title);

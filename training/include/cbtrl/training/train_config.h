@@ -69,6 +69,9 @@ struct TrainConfig {
   /// from the same state whatever this is; only float rounding of the batched
   /// networks can differ, so a result reproduces for a given value.
   int eval_envs = 16;
+  /// Greedy episodes of each stage's controller alone in its set-up after the stage
+  /// (train_summary.json's setup_eval); 0: none.
+  int setup_eval_episodes = 100;
   double success_target = 0.95;  ///< "steps to reach" is measured against it
   bool stop_at_target = false;   ///< end a stage once it is reached
   /// End each evaluated stage with its best policy by the periodic evaluations

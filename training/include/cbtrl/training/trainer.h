@@ -38,6 +38,10 @@ struct StageSummary {
   /// ended with, and when it was made (-1: the last policy was kept).
   double kept_success = -1;
   long kept_at_steps = -1;
+  /// The controller alone in its set-up after the stage (setupEvalOptions): share
+  /// of episodes that reached the subtask's goal; -1: not evaluated.
+  double setup_success = -1;
+  int setup_episodes = 0;
 };
 
 struct TrainSummary {
@@ -61,6 +65,10 @@ class Trainer {
   std::filesystem::path run_dir_;
   ProgressFn progress_;
 };
+
+/// After stage `stage`: its controller alone in its set-up
+/// (config.setup_eval_episodes episodes; none if 0), into summary.setup_*.
+void evaluateInSetup(RunContext& run, std::size_t stage, StageSummary& summary);
 
 /// Saves every learner and estimator of a run into run_dir/checkpoints.
 void saveCheckpoints(const RunContext& run, const std::filesystem::path& run_dir);

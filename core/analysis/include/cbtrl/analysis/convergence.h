@@ -42,6 +42,12 @@ class ConvergenceAnalysis {
   const bt::Tree& tree() const { return tree_; }
   /// Action nodes in progression order: progression()[i-1] has index i.
   const std::vector<ActionNode>& progression() const { return actions_; }
+  /// Their names, in progression order.
+  std::vector<std::string> progressionNames() const {
+    std::vector<std::string> names;
+    for (const auto& n : actions_) names.push_back(n.name);
+    return names;
+  }
   /// The action node of Tree::actions()[action].
   const ActionNode& ofAction(int action) const;
   const NodeRegions& regions(int node) const { return regions_.at(node); }

@@ -69,7 +69,8 @@ class Warehouse final : public Environment {
   const WarehouseLayout& layout() const { return layout_; }
   Vec2 target() const;  ///< the centre of the target delivery table
   int maxSteps() const;
-  /// Contacts of the last step.
+  /// Contacts during the last step (a hit, penalised in Move, is a contact that
+  /// the step before did not have).
   bool hitForklift() const { return hit_forklift_; }
   bool hitStatic() const { return hit_static_; }
 
@@ -98,6 +99,7 @@ class Warehouse final : public Environment {
   std::array<double, 3> carry_offset_{};  // item centre - end effector, in the arm's yaw frame
   std::array<double, 3> ee_velocity_{}, ee_angular_{};
   bool hit_forklift_ = false, hit_static_ = false, arrived_ = false;
+  bool touched_forklift_ = false, touched_static_ = false;  // contact at the previous step
   int steps_ = 0;
 };
 

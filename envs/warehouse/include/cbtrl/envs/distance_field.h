@@ -1,0 +1,48 @@
+#pragma once
+// Free-path distances over the warehouse's static layout: the length of the
+// shortest path for the base's centre around walls, shelves and tables (inflated
+// by the base's clearance) to a target region, on a grid of the floor (Dijkstra,
+// 8-connected), read back with bilinear interpolation. Move's reward potential
+// uses it instead of the straight line, which runs through shelves
+// (docs/warehouse.md).
+
+#include <vector>
+
+#include "cbtrl/envs/warehouse_layout.h"
+
+namespace cbtrl::envs {
+
+class DistanceField {
+ public:
+  static constexpr double kCell = 0.1;        ///< grid spacing, m
+  static constexpr double kClearance = 0.35;  ///< the base's centre keeps this far from static geometry, m
+  static constexpr double kSeedRadius = 1.0;  ///< cells this near the target start from their straight-line distance
+
+  /// Distances to the region within `reach` of the axis-aligned footprint of
+  /// `target` (a table: kTableSize square): 0 inside it.
+  DistanceField(const WarehouseLayout& layout, Vec2 target, double reach);
+
+  /// The free-path distance from p (clamped to the floor). A point in the
+  /// inflated obstacles (the base pressed against a shelf) has the distance of the
+  /// free cells next to it plus the way out.
+  double operator()(Vec2 p) const;
+  /// Whether the grid cell at p is free of the inflated static geometry.
+  bool free(Vec2 p) const;
+
+ private:
+  double at(int ix, int iy) const { return distance_[static_cast<std::size_t>(iy) * nx_ + static_cast<std::size_t>(ix)]; }
+  int nx_ = 0, ny_ = 0;
+  std::vector<double> distance_;
+  std::vector<unsigned char> free_;
+};
+
+/// The fields of one layout for Move: to each pick table (Move to item: reach 0)
+/// and to each delivery table's AtGoal region (Move to goal: reach kAtGoal). Built
+/// once per layout and shared (read-only) by every environment of the process.
+struct MoveFields {
+  std::vector<DistanceField> to_pick, to_goal;
+  static const MoveFields& training();
+  static const MoveFields& evaluation();
+};
+
+}  // namespace cbtrl::envs

@@ -1,0 +1,126 @@
+#include "cbtrl/envs/distance_field.h"
+
+#include "cbtrl/envs/warehouse.h"
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <queue>
+
+namespace cbtrl::envs {
+
+namespace {
+
+using Entry = std::pair<double, std::size_t>;  // distance, cell
+using MinHeap = std::priority_queue<Entry, std::vector<Entry>, std::greater<>>;
+
+// The 8 neighbours of a cell and their step lengths in cells.
+constexpr int kDx[8] = {1, -1, 0, 0, 1, 1, -1, -1};
+constexpr int kDy[8] = {0, 0, 1, -1, 1, -1, 1, -1};
+const double kStep[8] = {1, 1, 1, 1, std::sqrt(2.0), std::sqrt(2.0), std::sqrt(2.0), std::sqrt(2.0)};
+
+}  // namespace
+
+DistanceField::DistanceField(const WarehouseLayout& layout, Vec2 target, double reach) {
+  nx_ = static_cast<int>(std::lround(WarehouseLayout::kFloorX / kCell)) + 1;
+  ny_ = static_cast<int>(std::lround(WarehouseLayout::kFloorY / kCell)) + 1;
+  const std::size_t cells = static_cast<std::size_t>(nx_) * static_cast<std::size_t>(ny_);
+  const double half_table = WarehouseLayout::kTableSize / 2;
+  free_.assign(cells, 1);
+  distance_.assign(cells, std::numeric_limits<double>::infinity());
+  std::vector<double> seed(cells, std::numeric_limits<double>::infinity());
+  for (int iy = 0; iy < ny_; ++iy) {
+    for (int ix = 0; ix < nx_; ++ix) {
+      const Vec2 p{ix * kCell, iy * kCell};
+      const std::size_t c = static_cast<std::size_t>(iy) * nx_ + ix;
+      bool blocked = p.x < kClearance || p.y < kClearance || p.x > WarehouseLayout::kFloorX - kClearance ||
+                     p.y > WarehouseLayout::kFloorY - kClearance;
+      for (const auto& s : layout.shelves) {
+        blocked = blocked || distanceToRectangle(p, {s.x, s.y}, 0, s.size_x / 2, s.size_y / 2) < kClearance;
+      }
+      for (const auto* tables : {&layout.pick_tables, &layout.delivery_tables}) {
+        for (const Vec2 t : *tables) blocked = blocked || distanceToRectangle(p, t, 0, half_table, half_table) < kClearance;
+      }
+      free_[c] = blocked ? 0 : 1;
+      // Near the target the straight line is the free path.
+      const double d = distanceToRectangle(p, target, 0, half_table, half_table);
+      if (d <= reach + kSeedRadius) seed[c] = std::max(0.0, d - reach);
+    }
+  }
+  // Free cells: Dijkstra from the seeded ones, never cutting an obstacle's corner.
+  MinHeap heap;
+  for (std::size_t c = 0; c < cells; ++c) {
+    if (free_[c] && std::isfinite(seed[c])) {
+      distance_[c] = seed[c];
+      heap.push({seed[c], c});
+    }
+  }
+  auto relax = [&](bool over_free) {
+    while (!heap.empty()) {
+      const auto [d, c] = heap.top();
+      heap.pop();
+      if (d > distance_[c]) continue;
+      const int ix = static_cast<int>(c % static_cast<std::size_t>(nx_)), iy = static_cast<int>(c / static_cast<std::size_t>(nx_));
+      for (int k = 0; k < 8; ++k) {
+        const int jx = ix + kDx[k], jy = iy + kDy[k];
+        if (jx < 0 || jy < 0 || jx >= nx_ || jy >= ny_) continue;
+        const std::size_t n = static_cast<std::size_t>(jy) * nx_ + jx;
+        if ((free_[n] != 0) != over_free) continue;
+        if (over_free && k >= 4) {  // a diagonal step needs both side cells free
+          if (!free_[static_cast<std::size_t>(iy) * nx_ + jx] || !free_[static_cast<std::size_t>(jy) * nx_ + ix]) continue;
+        }
+        const double nd = d + kStep[k] * kCell;
+        if (nd < distance_[n]) {
+          distance_[n] = nd;
+          heap.push({nd, n});
+        }
+      }
+    }
+  };
+  relax(true);
+  // Blocked cells (the base pressed against geometry): the way out to the nearest
+  // free cell plus its distance; next to the target, the straight line.
+  for (std::size_t c = 0; c < cells; ++c) {
+    if (free_[c]) {
+      if (std::isfinite(distance_[c])) heap.push({distance_[c], c});
+    } else if (std::isfinite(seed[c])) {
+      distance_[c] = seed[c];
+    }
+  }
+  relax(false);
+}
+
+bool DistanceField::free(Vec2 p) const {
+  const int ix = std::clamp(static_cast<int>(std::lround(p.x / kCell)), 0, nx_ - 1);
+  const int iy = std::clamp(static_cast<int>(std::lround(p.y / kCell)), 0, ny_ - 1);
+  return free_[static_cast<std::size_t>(iy) * nx_ + ix] != 0;
+}
+
+double DistanceField::operator()(Vec2 p) const {
+  const double fx = std::clamp(p.x / kCell, 0.0, nx_ - 1.0), fy = std::clamp(p.y / kCell, 0.0, ny_ - 1.0);
+  const int ix = std::min(static_cast<int>(fx), nx_ - 2), iy = std::min(static_cast<int>(fy), ny_ - 2);
+  const double tx = fx - ix, ty = fy - iy;
+  return (1 - ty) * ((1 - tx) * at(ix, iy) + tx * at(ix + 1, iy)) + ty * ((1 - tx) * at(ix, iy + 1) + tx * at(ix + 1, iy + 1));
+}
+
+namespace {
+MoveFields makeFields(const WarehouseLayout& layout) {
+  MoveFields f;
+  for (const Vec2 t : layout.pick_tables) f.to_pick.emplace_back(layout, t, 0.0);
+  for (const Vec2 t : layout.delivery_tables) f.to_goal.emplace_back(layout, t, WarehouseConstants::kAtGoal);
+  return f;
+}
+}  // namespace
+
+const MoveFields& MoveFields::training() {
+  static const MoveFields fields = makeFields(WarehouseLayout::training());
+  return fields;
+}
+
+const MoveFields& MoveFields::evaluation() {
+  static const MoveFields fields = makeFields(WarehouseLayout::evaluation());
+  return fields;
+}
+
+}  // namespace cbtrl::envs
