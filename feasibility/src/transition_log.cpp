@@ -5,7 +5,10 @@
 
 #include <cerrno>
 #include <cstring>
+#include <algorithm>
 #include <fstream>
+#include <string_view>
+#include <unordered_map>
 #include <type_traits>
 #include <vector>
 
@@ -16,7 +19,10 @@ namespace cbtrl::feasibility {
 namespace {
 
 constexpr char kMagic[8] = {'C', 'B', 'T', 'R', 'L', 'T', 'L', '1'};
-constexpr std::uint32_t kFormatVersion = 1;
+// Version 2 stores each batch's masks as a table of its distinct rows and an index
+// per transition (an unmasked 6250-action mask is 98 words: version 1's masks were
+// 1.5 KB of every 1.9 KB transition). Version 1 is still read.
+constexpr std::uint32_t kFormatVersion = 2;
 constexpr std::uint64_t kMaxRecordBytes = std::uint64_t{1} << 31;  // a bad length is not an allocation
 constexpr std::size_t kRecordHeader = 12;                          // u64 length + u32 CRC
 
@@ -34,6 +40,24 @@ class Writer {
     put<std::uint64_t>(v.size());
     const auto* p = reinterpret_cast<const std::uint8_t*>(v.data());
     bytes.insert(bytes.end(), p, p + v.size() * sizeof(T));
+  }
+  // Rows of `words` words: the distinct rows, then one index per row.
+  void masks(const std::vector<std::uint64_t>& v, int words) {
+    const std::size_t w = static_cast<std::size_t>(std::max(words, 0));
+    const std::size_t rows = w == 0 ? 0 : v.size() / w;
+    std::unordered_map<std::string_view, std::uint32_t> seen;
+    std::vector<std::uint64_t> distinct;
+    std::vector<std::uint32_t> index(rows);
+    for (std::size_t r = 0; r < rows; ++r) {
+      const std::string_view key(reinterpret_cast<const char*>(v.data() + r * w), w * sizeof(std::uint64_t));
+      const auto [it, added] = seen.emplace(key, static_cast<std::uint32_t>(seen.size()));
+      if (added) distinct.insert(distinct.end(), v.begin() + static_cast<std::ptrdiff_t>(r * w),
+                                 v.begin() + static_cast<std::ptrdiff_t>((r + 1) * w));
+      index[r] = it->second;
+    }
+    put<std::uint64_t>(v.size());
+    array(distinct);
+    array(index);
   }
   void string(const std::string& s) {
     put<std::uint64_t>(s.size());
@@ -68,6 +92,22 @@ class Reader {
     p_ += n;
     return s;
   }
+  void masks(std::vector<std::uint64_t>& v, int words) {
+    const auto total = get<std::uint64_t>();
+    std::vector<std::uint64_t> distinct;
+    std::vector<std::uint32_t> index;
+    array(distinct);
+    array(index);
+    const std::size_t w = static_cast<std::size_t>(std::max(words, 0));
+    if (w == 0 ? total != 0 || !index.empty() : total != index.size() * w || distinct.size() % w != 0) {
+      fail("a mask table that does not match its rows");
+    }
+    v.resize(total);
+    for (std::size_t r = 0; r < index.size(); ++r) {
+      if (static_cast<std::size_t>(index[r]) * w >= distinct.size() && w > 0) fail("a mask index past its table");
+      std::copy_n(distinct.begin() + static_cast<std::ptrdiff_t>(index[r] * w), w, v.begin() + static_cast<std::ptrdiff_t>(r * w));
+    }
+  }
   bool done() const { return p_ == end_; }
   [[noreturn]] void fail(const std::string& why) const { throw TransitionLogError(where_ + ": " + why); }
 
@@ -96,8 +136,8 @@ std::vector<std::uint8_t> encode(const LoggedBatch& r) {
   w.array(b.action);
   w.array(b.reward);
   w.array(b.flags);
-  w.array(b.mask);
-  w.array(b.next_mask);
+  w.masks(b.mask, b.mask_words);
+  w.masks(b.next_mask, b.mask_words);
   w.array(b.log_prob);
   w.array(b.value);
   w.array(b.conditions);
@@ -107,7 +147,7 @@ std::vector<std::uint8_t> encode(const LoggedBatch& r) {
   return std::move(w.bytes);
 }
 
-LoggedBatch decode(const std::uint8_t* data, std::size_t size, const std::string& where) {
+LoggedBatch decode(const std::uint8_t* data, std::size_t size, std::uint32_t version, const std::string& where) {
   Reader in(data, size, where);
   LoggedBatch r;
   r.actor = in.string();
@@ -124,8 +164,13 @@ LoggedBatch decode(const std::uint8_t* data, std::size_t size, const std::string
   in.array(b.action);
   in.array(b.reward);
   in.array(b.flags);
-  in.array(b.mask);
-  in.array(b.next_mask);
+  if (version == 1) {
+    in.array(b.mask);
+    in.array(b.next_mask);
+  } else {
+    in.masks(b.mask, b.mask_words);
+    in.masks(b.next_mask, b.mask_words);
+  }
   in.array(b.log_prob);
   in.array(b.value);
   in.array(b.conditions);
@@ -154,51 +199,59 @@ struct ParsedLog {
   std::uint64_t good = 0;  ///< bytes up to the end of the last whole record (0: empty file)
   std::uint64_t size = 0;
   long records = 0;
+  std::uint32_t version = kFormatVersion;
 };
 
-// Parses the whole file; every whole record goes to `replay`.
+// Reads the file record by record (never all of it at once: a prior dataset can
+// be gigabytes); every whole record goes to `replay`.
 ParsedLog parseLog(const std::filesystem::path& path, const std::function<void(LoggedBatch&&)>& replay) {
-  std::vector<std::uint8_t> contents;
-  if (std::filesystem::exists(path)) {
-    std::ifstream in(path, std::ios::binary);
-    contents.assign(std::istreambuf_iterator<char>(in), {});
-  }
   ParsedLog parsed;
-  parsed.size = contents.size();
-  if (contents.empty()) return parsed;
-  if (contents.size() < sizeof(kMagic) + 4 || std::memcmp(contents.data(), kMagic, sizeof(kMagic)) != 0) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) return parsed;
+  if (!std::filesystem::is_regular_file(path, ec)) throw TransitionLogError(path.string() + ": not a regular file");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw TransitionLogError(path.string() + ": cannot open for reading");
+  parsed.size = std::filesystem::file_size(path, ec);
+  if (parsed.size == 0) return parsed;
+  char header[sizeof(kMagic) + 4];
+  if (parsed.size < sizeof(header) || !in.read(header, sizeof(header)) || std::memcmp(header, kMagic, sizeof(kMagic)) != 0) {
     throw TransitionLogError(path.string() + ": not a cbtrl transition log (bad magic)");
   }
   std::uint32_t version;
-  std::memcpy(&version, contents.data() + sizeof(kMagic), 4);
-  if (version != kFormatVersion) {
+  std::memcpy(&version, header + sizeof(kMagic), 4);
+  if (version != 1 && version != kFormatVersion) {
     throw TransitionLogError(path.string() + ": transition log format version " + std::to_string(version) +
-                             ", this build reads " + std::to_string(kFormatVersion));
+                             ", this build reads 1 and " + std::to_string(kFormatVersion));
   }
-  std::uint64_t good = sizeof(kMagic) + 4;
-  while (good < contents.size()) {
-    const std::uint64_t left = contents.size() - good;
+  std::uint64_t good = sizeof(header);
+  std::vector<std::uint8_t> payload;
+  while (good < parsed.size) {
+    const std::uint64_t left = parsed.size - good;
+    std::uint8_t record_header[kRecordHeader];
+    if (left < kRecordHeader || !in.read(reinterpret_cast<char*>(record_header), kRecordHeader)) break;  // torn header
     std::uint64_t length = 0;
     std::uint32_t crc = 0;
-    if (left < kRecordHeader) break;  // torn header
-    std::memcpy(&length, contents.data() + good, 8);
-    std::memcpy(&crc, contents.data() + good + 8, 4);
+    std::memcpy(&length, record_header, 8);
+    std::memcpy(&crc, record_header + 8, 4);
     if (length > kMaxRecordBytes) {
       throw TransitionLogError(path.string() + ": record at offset " + std::to_string(good) + " claims " +
                                std::to_string(length) + " bytes");
     }
     if (left - kRecordHeader < length) break;  // torn payload: the crash happened while appending it
-    const std::uint8_t* payload = contents.data() + good + kRecordHeader;
-    if (nn::crc32({payload, static_cast<std::size_t>(length)}) != crc) {
+    payload.resize(length);
+    if (!in.read(reinterpret_cast<char*>(payload.data()), static_cast<std::streamsize>(length))) break;
+    if (nn::crc32(payload) != crc) {
       throw TransitionLogError(path.string() + ": record " + std::to_string(parsed.records) + " at offset " +
                                std::to_string(good) + " fails its CRC check (the file is corrupt; left unchanged)");
     }
-    LoggedBatch record = decode(payload, length, path.string() + ": record " + std::to_string(parsed.records));
+    LoggedBatch record = decode(payload.data(), payload.size(), version,
+                                path.string() + ": record " + std::to_string(parsed.records));
     if (replay) replay(std::move(record));
     ++parsed.records;
     good += kRecordHeader + length;
   }
   parsed.good = good;
+  parsed.version = version;
   return parsed;
 }
 
@@ -218,6 +271,10 @@ TransitionLog::TransitionLog(const std::filesystem::path& path, const ReplayFn& 
   std::uint64_t good = parsed.good;
   records_ = parsed.records;
   dropped_tail_ = parsed.size - parsed.good;
+  if (!empty && parsed.version != kFormatVersion) {
+    throw TransitionLogError(path.string() + ": a version " + std::to_string(parsed.version) +
+                             " log; it can be read (as a prior dataset) but not appended to");
+  }
   fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_CLOEXEC, 0644);
   if (fd_ < 0) throw TransitionLogError(path.string() + ": cannot open for writing: " + std::strerror(errno));
   if (empty) {

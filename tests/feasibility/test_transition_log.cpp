@@ -187,3 +187,26 @@ TEST_F(TransitionLogTest, AnotherFileOrAnotherFormatVersionIsRefused) {
     EXPECT_NE(std::string(e.what()).find("format version 9"), std::string::npos) << e.what();
   }
 }
+
+TEST_F(TransitionLogTest, RepeatedMasksAreStoredOnceABatchAndReadBackRowByRow) {
+  // 512 transitions over 6250 actions (98 words a mask): all allowed but two rows.
+  feasibility::LoggedBatch r = makeRecord(7, 512);
+  rl::TransitionBatch& b = r.batch;
+  const int words = 98;
+  b.mask_words = words;
+  b.mask.assign(512 * words, ~std::uint64_t{0});
+  b.next_mask = b.mask;
+  b.mask[3 * words + 5] = 0x1234;
+  b.next_mask[200 * words] = 0;
+  const fs::path path = dir_ / "t.log";
+  {
+    feasibility::TransitionLog log(path, {});
+    log.append(r);
+  }
+  const auto got = readBack(path);
+  ASSERT_EQ(got.size(), 1u);
+  EXPECT_EQ(got[0].batch.mask, b.mask);
+  EXPECT_EQ(got[0].batch.next_mask, b.next_mask);
+  // Two masks of 512 rows are 2 x 401 KB raw; stored as 2 distinct rows each plus an index a row.
+  EXPECT_LT(fs::file_size(path), 512u * (2 * 4 * 4 + 200));
+}
