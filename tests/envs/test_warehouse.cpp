@@ -378,3 +378,20 @@ TEST(Warehouse, MovesSetUpsEndAtTheirGoalWithTheArrivalBonusOrAtTheEmergencyStop
   EXPECT_TRUE(stop.terminated);
   EXPECT_FALSE(stop.success);
 }
+
+TEST(Warehouse, GraspAndPlaceStartsAreClearOfTheTableSoTheBaseStaysWhereItStarts) {
+  // A start that touched the table was pushed and turned by the solver with the
+  // wheels still (a Place release then moved the item and was no placement).
+  for (const char* setup : {"Grasp", "Place"}) {
+    for (std::uint64_t seed = 0; seed < 100; ++seed) {
+      Episode r(setup, seed);
+      r.farForklift();
+      const auto before = r.env.base();
+      r.step(act(0, 0, 0, 0, 0, std::string(setup) == "Place"));
+      const auto after = r.env.base();
+      ASSERT_NEAR(after.x, before.x, 1e-4) << setup << " seed " << seed;
+      ASSERT_NEAR(after.y, before.y, 1e-4) << setup << " seed " << seed;
+      ASSERT_NEAR(after.yaw, before.yaw, 1e-4) << setup << " seed " << seed;
+    }
+  }
+}

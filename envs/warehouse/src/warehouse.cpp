@@ -287,12 +287,18 @@ void Warehouse::startEpisode() {
         const Vec2 normals[4] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
         normal = normals[std::max_element(offsets, offsets + 4) - offsets];
       }
-      // Place needs the cup 0.42 above the pivot over the table's centre: a horizontal reach of at most 0.907.
-      const double gap = T / 2 + C::kBaseLength / 2 + 0.02 + (at_pick ? 0.1 : 0.05) * unit(rng_);
+      // Turned by `turn` from facing the table, the base reaches out along the
+      // normal by its half-length cos + half-width sin: the gap keeps that clear of
+      // the table (a start touching it was pushed and turned by the solver). Place
+      // needs the cup 0.42 above the pivot over the table's centre: a horizontal
+      // reach of at most 0.907.
+      const double turn = (unit(rng_) * 2 - 1) * (at_pick ? 0.3 : 0.2);
+      const double extent = C::kBaseLength / 2 * std::cos(turn) + C::kBaseWidth / 2 * std::abs(std::sin(turn));
+      const double gap = T / 2 + extent + 0.01 + (at_pick ? 0.07 : 0.02) * unit(rng_);
       const double along = (unit(rng_) * 2 - 1) * (at_pick ? 0.15 : 0.1);
       start.x = (normal.x != 0 ? table.x + normal.x * gap : aim.x + along);
       start.y = (normal.y != 0 ? table.y + normal.y * gap : aim.y + along);
-      start.yaw = wrap(std::atan2(-normal.y, -normal.x) + (unit(rng_) * 2 - 1) * 0.3);
+      start.yaw = wrap(std::atan2(-normal.y, -normal.x) + turn);
     } else {
       start.x = unit(rng_) * X;
       start.y = unit(rng_) * Y;
@@ -520,6 +526,7 @@ StepResult Warehouse::step(int action, std::span<float> observation, std::span<f
   if (task && !safe) standard -= 0.5;
   rewards[kStandardReward] = clamp1(standard);
 
+  const bool near_after = near_item, at_goal_after = after >> kAtGoal & 1;
   StepResult r;
   switch (setup_) {
     case Setup::Task:
@@ -527,20 +534,25 @@ StepResult Warehouse::step(int action, std::span<float> observation, std::span<f
       r.terminated = placed || !safe;  // not Safe: the root fails, an emergency stop
       r.success = placed;
       break;
-    // Move's set-ups end where the tree would leave the node: at its goal, or at the
-    // emergency stop when the forklift comes near (the root's Safe fails).
+    // A controller's set-up ends where the tree would leave its node: at the node's
+    // goal (success), or when another condition of its operating region is lost
+    // (the item dropped, out of reach or away from the goal), or at the emergency
+    // stop when the forklift comes near (the root's Safe fails).
     case Setup::MoveToItem:
-      r.success = after >> kNearItem & 1;
-      r.terminated = r.success || !safe;
+      r.success = near_after;
+      r.terminated = near_after || !safe;
       break;
     case Setup::MoveToGoal:
-      r.success = after >> kAtGoal & 1;
-      r.terminated = r.success || !safe;
+      r.success = attached_ && at_goal_after;
+      r.terminated = r.success || !attached_ || !safe;
       break;
-    case Setup::Grasp: r.terminated = r.success = attached_; break;
+    case Setup::Grasp:
+      r.success = attached_;
+      r.terminated = attached_ || !near_after || !safe;
+      break;
     case Setup::Place:
       r.success = placed;
-      r.terminated = placed || dropped;
+      r.terminated = placed || !attached_ || !at_goal_after || !safe;
       break;
   }
   r.truncated = !r.terminated && steps_ >= maxSteps();
