@@ -28,7 +28,7 @@ bool readyFor(const transport::RunControl& control, const training::RunContext& 
     if (!inbox.hasPolicy(controller, version)) return false;
   }
   if (run.config.method == training::Method::Cbtrl && run.learners.count(control.learning_controller)) {
-    for (const int node : training::constrainedNodes(run, control.learning_controller)) {
+    for (const int node : training::constrainedNodes(run, control.stage)) {
       if (inbox.estimatorStage(node) < static_cast<long>(control.stage)) return false;
     }
   }
@@ -131,7 +131,7 @@ int runActor(const ProcessOptions& o) {
       own_steps_in_stage = 0;
       batches_in_stage = 0;
       stage_start_version = run.learners.at(config.stages[acting_stage].controller)->version();
-      constrained = training::constrainedNodes(run, config.stages[acting_stage].controller);
+      constrained = training::constrainedNodes(run, acting_stage);
       stats.episodes = stats.successes = stats.violations = stats.mask_fallbacks = 0;  // per stage
       stats.episode_return_sum = 0;
       const std::uint64_t seed = training::stageSeed(config.seed, acting_stage) ^ (0xA24BAED4963EE407ULL * (o.index + 1));

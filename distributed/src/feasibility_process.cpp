@@ -131,7 +131,7 @@ int runFeasibility(const ProcessOptions& o) {
     }
     if (restart.checkpoint_stage == restart.stage) {
       trained_stage = restart.stage;
-      constrained = training::constrainedNodes(run, config.stages[static_cast<std::size_t>(trained_stage)].controller);
+      constrained = training::constrainedNodes(run, static_cast<std::size_t>(trained_stage));
       held = restart.held;
       for (const int node : constrained) {
         const auto saved = training::loadNetworks(checkpointPath(dir, node));
@@ -195,7 +195,7 @@ int runFeasibility(const ProcessOptions& o) {
       republish = false;
       // Q_i is trained on all data so far before its controller starts; actors wait for it.
       trained_stage = control->stage;
-      constrained = training::constrainedNodes(run, control->learning_controller);
+      constrained = training::constrainedNodes(run, control->stage);
       for (const int node : constrained) {
         const auto fs = trainer.train(node, config.feasibility.pretrain_updates);
         publish(node, control->stage);

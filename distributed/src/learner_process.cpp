@@ -84,7 +84,7 @@ int runLearner(const ProcessOptions& o) {
     const training::StageConfig& stage = config.stages[si];
     const auto stage_start = Clock::now();
     learner::ControllerLearner& learner = *run.learners.at(stage.controller);
-    const std::vector<int> constrained = training::constrainedNodes(run, stage.controller);
+    const std::vector<int> constrained = training::constrainedNodes(run, si);
     control_out.publish(controlFor(run, o.run_id, static_cast<std::uint32_t>(si)));
     std::cout << "learner: stage " << si << " (" << stage.controller << ", " << stage.steps << " steps)" << std::endl;
 

@@ -369,6 +369,15 @@ TEST(Warehouse, MovesSetUpsEndAtTheirGoalWithTheArrivalBonusOrAtTheEmergencyStop
   EXPECT_TRUE(s.terminated && s.success);
   EXPECT_TRUE(r.condition(Warehouse::kNearItem));
   EXPECT_GT(arrival, 0.45f);
+  // Dropping the item in Move to goal ends the set-up, and is no arrival at the
+  // item (the item is then within reach) nor progress (the target changes).
+  Episode d("MoveToGoal", 3);
+  d.farForklift();
+  const StepResult drop = d.step(act(0, 0));  // suction off
+  EXPECT_FALSE(d.condition(Warehouse::kHaveItem));
+  EXPECT_TRUE(d.condition(Warehouse::kNearItem));
+  EXPECT_TRUE(drop.terminated && !drop.success);
+  EXPECT_LT(std::abs(d.rewards[Warehouse::kMoveReward]), 0.01f);
   // The forklift coming within 3.7 m is the emergency stop: the set-up ends, not a success.
   Episode f("MoveToGoal", 4);
   f.env.placeBase(15, 9, 0);

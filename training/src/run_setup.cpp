@@ -123,11 +123,16 @@ actors::ActorConfig actorConfigFor(const TrainConfig& config, std::size_t stage_
 
 std::uint64_t stageSeed(std::uint64_t seed, std::size_t stage) { return seed * 0x9E3779B97F4A7C15ULL + 131 * (stage + 1); }
 
-std::vector<int> constrainedNodes(const RunContext& run, const std::string& controller) {
+std::vector<int> constrainedNodes(const RunContext& run, std::size_t stage_index) {
   std::vector<int> nodes;
   if (!run.feasibility) return nodes;
-  for (const int node : run.learners.at(controller)->nodes()) {
-    if (run.feasibility->hasEstimator(node)) nodes.push_back(node);
+  const StageConfig& stage = run.config.stages.at(stage_index);
+  // A flat set-up that names its node masks with that node's estimator only.
+  const bool one_node = !stage.under_tree && !stage.node.empty();
+  for (const int node : run.learners.at(stage.controller)->nodes()) {
+    if (!run.feasibility->hasEstimator(node)) continue;
+    if (one_node && run.analysis->progression()[static_cast<std::size_t>(node) - 1].name != stage.node) continue;
+    nodes.push_back(node);
   }
   return nodes;
 }

@@ -203,6 +203,7 @@ TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& so
   f.get("boundary_fraction", c.feasibility.estimator.boundary_fraction);
   f.get("double_q", c.feasibility.estimator.double_q);
   f.get("action_factors", c.feasibility.estimator.action_factors);
+  f.get("concurrent", c.feasibility.concurrent);
   f.get("expectile", c.feasibility.estimator.expectile);
   f.get("hard_fraction", c.feasibility.estimator.hard_fraction);
   f.get("ensemble", c.feasibility.estimator.ensemble);
@@ -324,7 +325,7 @@ std::string toYaml(const TrainConfig& c) {
       << YAML::Value << f.pretrain_updates << YAML::Key << "updates_per_collect" << YAML::Value
       << f.updates_per_collect << YAML::Key << "threshold" << YAML::Value << f.threshold << YAML::Key
       << "save_dataset" << YAML::Value << f.save_dataset << YAML::Key << "prior_dataset" << YAML::Value
-      << f.prior_dataset << YAML::EndMap;
+      << f.prior_dataset << YAML::Key << "concurrent" << YAML::Value << f.concurrent << YAML::EndMap;
   out << YAML::Key << "evaluation" << YAML::Value << YAML::BeginMap << YAML::Key << "episodes" << YAML::Value
       << c.eval_episodes << YAML::Key << "setup" << YAML::Value << c.eval_setup << YAML::Key << "every" << YAML::Value << c.eval_every << YAML::Key << "final_episodes"
       << YAML::Value << c.final_eval_episodes << YAML::Key << "envs" << YAML::Value << c.eval_envs << YAML::Key << "setup_episodes" << YAML::Value << c.setup_eval_episodes << YAML::Key << "success_target" << YAML::Value << c.success_target

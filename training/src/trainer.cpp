@@ -2,7 +2,9 @@
 
 #include <chrono>
 #include <cmath>
+#include <exception>
 #include <optional>
+#include <thread>
 
 #include "cbtrl/feasibility/transition_log.h"
 #include "cbtrl/training/best_policy.h"
@@ -102,7 +104,7 @@ TrainSummary Trainer::run() {
     const StageConfig& stage = config_.stages[si];
     const auto stage_start = Clock::now();
     learner::ControllerLearner& learner = *run.learners.at(stage.controller);
-    const std::vector<int> constrained = constrainedNodes(run, stage.controller);
+    const std::vector<int> constrained = constrainedNodes(run, si);
     // Q_i is trained on all data so far before its controller starts.
     for (const int node : constrained) run.feasibility->train(node, config_.feasibility.pretrain_updates);
 
@@ -122,18 +124,42 @@ TrainSummary Trainer::run() {
       const rl::TransitionBatch batch = actor.collect(config_.rollout_steps);
       ss.env_steps += batch.size();
       ss.controller_steps += learner.ownSteps(batch);
-      if (dataset_log) {
-        dataset_log->append({"trainer", static_cast<std::uint64_t>(dataset_log->records()), static_cast<std::uint32_t>(si), batch});
-      }
-      if (run.feasibility) {
-        run.feasibility->add(batch);
-        for (const int node : constrained) {
-          est = run.feasibility->train(node, config_.feasibility.updates_per_collect);
-          actor.setEstimator(node, &run.feasibility->estimator(node), run.feasibility->version(node));
+      // The dataset and estimators take the batch on a thread of their own while the
+      // learner learns from it: the two share nothing but the (read-only) batch, and
+      // both are done before the next collect, so a seeded run is the same as one
+      // that did them one after the other.
+      auto feasibilityWork = [&] {
+        if (dataset_log) {
+          dataset_log->append({"trainer", static_cast<std::uint64_t>(dataset_log->records()), static_cast<std::uint32_t>(si), batch});
         }
-      }
+        if (!run.feasibility) return;
+        run.feasibility->add(batch);
+        for (const int node : constrained) est = run.feasibility->train(node, config_.feasibility.updates_per_collect);
+      };
       const float progress = std::min(1.0f, static_cast<float>(ss.controller_steps) / static_cast<float>(stage.steps));
-      const learner::LearnerStats ls = learner.learn(batch, progress);
+      learner::LearnerStats ls;
+      if (config_.feasibility.concurrent) {
+        std::exception_ptr failed;
+        std::thread worker([&] {
+          try {
+            feasibilityWork();
+          } catch (...) {
+            failed = std::current_exception();
+          }
+        });
+        try {
+          ls = learner.learn(batch, progress);
+        } catch (...) {
+          worker.join();
+          throw;
+        }
+        worker.join();
+        if (failed) std::rethrow_exception(failed);
+      } else {
+        feasibilityWork();
+        ls = learner.learn(batch, progress);
+      }
+      for (const int node : constrained) actor.setEstimator(node, &run.feasibility->estimator(node), run.feasibility->version(node));
       actor.setPolicyVersion(learner.version());
 
       const std::vector<actors::EpisodeRecord> finished = actor.takeFinishedEpisodes();

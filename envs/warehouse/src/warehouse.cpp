@@ -360,12 +360,12 @@ void Warehouse::placeForklift(double x, double y, double yaw, bool frozen) {
   world_->forklift->getMotionState()->setWorldTransform(t);
 }
 
-double Warehouse::moveDistance() const {
+double Warehouse::moveDistance(bool holding) const {
   // Move's target: the item's table (no item held), else the AtGoal region, by the
   // free path around the static layout (distance_field.h).
   const Pose b = base();
   const MoveFields& f = setup_ == Setup::TaskEvaluation ? MoveFields::evaluation() : MoveFields::training();
-  const auto& field = attached_ ? f.to_goal[static_cast<std::size_t>(target_table_)] : f.to_pick[static_cast<std::size_t>(pick_table_)];
+  const auto& field = holding ? f.to_goal[static_cast<std::size_t>(target_table_)] : f.to_pick[static_cast<std::size_t>(pick_table_)];
   return field({b.x, b.y});
 }
 
@@ -398,7 +398,7 @@ StepResult Warehouse::step(int action, std::span<float> observation, std::span<f
   const C::Command c = C::decode(action);
   World& w = *world_;
   const bt::Valuation before = conditions();
-  const double move_before = moveDistance();
+  const double move_before = moveDistance(attached_);
   const double grasp_before = norm(sub(item(), endEffector()));
   const Vec2 t = target();
   const double place_target_z = WarehouseLayout::kTableHeight + C::kItemSize / 2;
@@ -493,14 +493,18 @@ StepResult Warehouse::step(int action, std::span<float> observation, std::span<f
   const bool safe = after >> kSafe & 1, placed = after >> kItemPlaced & 1;
   // Rewards: potentials of the paper's distances, clamped to [-1, 1] a step.
   auto clamp1 = [](double r) { return static_cast<float>(std::clamp(r, -1.0, 1.0)); };
-  const double move_after = moveDistance();
+  // Move's target is the one it had when the step began (a grasp or a drop in the
+  // step changes it, and the jump is no progress).
+  const double move_after = moveDistance(was_attached);
   double move = 0.5 * (move_before - move_after) / 40.0 - 0.01 / C::kMoveSteps;
   // Arriving: within 0.3 of the target; for Move to item also the step where the
   // item comes within reach (NearItem), since the tree hands over to Grasp there,
-  // before the base is ever within 0.3 of the table. Once per target.
+  // before the base is ever within 0.3 of the table. Once per target; never in a
+  // step that grasps or drops the item.
   if (was_attached != attached_) arrived_ = false;
   const bool near_item = after >> kNearItem & 1;
-  if (!arrived_ && (move_after <= 0.3 || (!attached_ && near_item))) {
+  const bool reached = move_after <= 0.3 || (!was_attached && near_item && !(before >> kNearItem & 1));
+  if (!arrived_ && was_attached == attached_ && reached) {
     arrived_ = true;
     move += 0.5;
   }
@@ -536,8 +540,8 @@ StepResult Warehouse::step(int action, std::span<float> observation, std::span<f
       break;
     // A controller's set-up ends where the tree would leave its node: at the node's
     // goal (success), or when another condition of its operating region is lost
-    // (the item dropped, out of reach or away from the goal), or at the emergency
-    // stop when the forklift comes near (the root's Safe fails).
+    // (the item dropped, out of reach, or the base away from the goal), or at the
+    // emergency stop when the forklift comes near (the root's Safe fails).
     case Setup::MoveToItem:
       r.success = near_after;
       r.terminated = near_after || !safe;
@@ -551,8 +555,9 @@ StepResult Warehouse::step(int action, std::span<float> observation, std::span<f
       r.terminated = attached_ || !near_after || !safe;
       break;
     case Setup::Place:
+      // A release over the placing point may take a few steps to come to rest there.
       r.success = placed;
-      r.terminated = placed || !attached_ || !at_goal_after || !safe;
+      r.terminated = placed || dropped || !at_goal_after || !safe;
       break;
   }
   r.truncated = !r.terminated && steps_ >= maxSteps();

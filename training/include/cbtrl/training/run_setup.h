@@ -31,8 +31,10 @@ struct RunContext {
 actors::ActorConfig actorConfigFor(const TrainConfig& config, std::size_t stage, std::uint64_t seed);
 /// The seed of a stage's actor in a single-process run.
 std::uint64_t stageSeed(std::uint64_t seed, std::size_t stage);
-/// The controller's nodes that have a feasibility estimator (none for standard RL).
-std::vector<int> constrainedNodes(const RunContext& run, const std::string& controller);
+/// The nodes of stage `stage` that have a feasibility estimator (none for standard
+/// RL): the stage's node of a flat set-up that names one, else every node of its
+/// controller. Their estimators are trained, and mask, in that stage.
+std::vector<int> constrainedNodes(const RunContext& run, std::size_t stage);
 
 /// Gives an actor the run's policies and estimators.
 void connectActor(actors::ActorLoop& actor, const RunContext& run);

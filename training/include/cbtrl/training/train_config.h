@@ -42,6 +42,9 @@ struct FeasibilitySettings {
   /// dataset before the first stage: the paper trains CBTRL's first estimator on
   /// data collected by BTRL. Relative: to the working directory, then the config's.
   std::string prior_dataset;
+  /// cbtrl train: the dataset and estimators take each batch on a second thread
+  /// while the learner learns from it (the same numbers as one after the other).
+  bool concurrent = true;
 };
 
 struct TrainConfig {

@@ -84,7 +84,8 @@ class Warehouse final : public Environment {
   struct World;
   void startEpisode();
   std::array<double, 3> endEffectorAt(const Pose& base, double yaw, double pitch, double ext) const;
-  double moveDistance() const;
+  /// Move's distance to its target: the item's table, or AtGoal's region when `holding`.
+  double moveDistance(bool holding) const;
   bool itemPlaced() const;
 
   EnvSpec spec_;
