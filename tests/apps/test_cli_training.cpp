@@ -139,6 +139,13 @@ TEST_F(CliTraining, ASeededRunReproducesItsNumbers) {
   ASSERT_EQ(runCommand(kCli + " train " + config.string() + " --quiet --out " + (dir / "b").string()).exit_code, 0);
   EXPECT_EQ(metricsWithoutWallTime(dir / "a"), metricsWithoutWallTime(dir / "b"));
   EXPECT_EQ(slurp(dir / "a" / "eval.json"), slurp(dir / "b" / "eval.json"));
+  // The estimators train on a thread of their own, running ahead (BT-Penalty never
+  // masks while training): the same numbers as one thing at a time.
+  const fs::path serial = tinyConfig(dir / "serial", "bt_penalty", ", concurrent: false");
+  ASSERT_EQ(runCommand(kCli + " train " + serial.string() + " --quiet --out " + (dir / "s").string()).exit_code, 0);
+  EXPECT_EQ(metricsWithoutWallTime(dir / "a"), metricsWithoutWallTime(dir / "s"));
+  EXPECT_EQ(slurp(dir / "a" / "checkpoints" / "estimator_node2.ckpt"), slurp(dir / "s" / "checkpoints" / "estimator_node2.ckpt"));
+  EXPECT_EQ(slurp(dir / "a" / "eval.json"), slurp(dir / "s" / "eval.json"));
   // violations.csv: one row per training violation that train_summary.json counts.
   const json summary = json::parse(slurp(dir / "a" / "train_summary.json"));
   long counted = 0;

@@ -137,9 +137,13 @@ std::vector<int> constrainedNodes(const RunContext& run, std::size_t stage_index
   return nodes;
 }
 
-void connectActor(actors::ActorLoop& actor, const RunContext& run) {
+void connectPolicies(actors::ActorLoop& actor, const RunContext& run) {
   for (const auto& [id, l] : run.learners) actor.setPolicy(id, &l->policy());
   for (const auto& [id, p] : run.scripted) actor.setPolicy(id, p.get());
+}
+
+void connectActor(actors::ActorLoop& actor, const RunContext& run) {
+  connectPolicies(actor, run);
   if (run.feasibility) {
     for (const int node : run.feasibility->constraints()) {
       actor.setEstimator(node, &run.feasibility->estimator(node), run.feasibility->version(node));

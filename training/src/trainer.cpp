@@ -2,11 +2,13 @@
 
 #include <chrono>
 #include <cmath>
-#include <exception>
+#include <functional>
+#include <memory>
+#include <mutex>
 #include <optional>
-#include <thread>
 
 #include "cbtrl/feasibility/transition_log.h"
+#include "cbtrl/training/background_worker.h"
 #include "cbtrl/training/best_policy.h"
 #include "cbtrl/training/run_files.h"
 #include "cbtrl/training/run_recorder.h"
@@ -99,18 +101,44 @@ TrainSummary Trainer::run() {
     dataset_log.emplace(run_dir_ / "feasibility" / "transitions.log", feasibility::TransitionLog::ReplayFn{});
   }
 
+  // The dataset and the estimators take each batch on a second thread (the
+  // background worker), in order. Under CBTRL the actors mask with the estimators,
+  // so each collect waits for them: their updates overlap the learner's on the same
+  // batch. The other methods never read them while training, so the worker runs
+  // ahead on its own. Either way a seeded run computes what it would one thing at a
+  // time (feasibility.concurrent: false).
+  std::optional<BackgroundWorker> worker;
+  if (config_.feasibility.concurrent) worker.emplace();
+  const bool masks_in_training = config_.method == Method::Cbtrl;
+  auto dispatch = [&](std::function<void()> job) {
+    if (worker) worker->submit(std::move(job));
+    else job();
+  };
+  auto settle = [&] {
+    if (worker) worker->wait();
+  };
+  struct Latest {  // the newest estimator update, written by the worker
+    std::mutex mutex;
+    std::optional<rl::FeasibilityStats> stats;
+    std::uint64_t version = 0;
+  } latest;
+
   long total_env_steps = 0;
   for (std::size_t si = 0; si < config_.stages.size(); ++si) {
     const StageConfig& stage = config_.stages[si];
     const auto stage_start = Clock::now();
     learner::ControllerLearner& learner = *run.learners.at(stage.controller);
     const std::vector<int> constrained = constrainedNodes(run, si);
-    // Q_i is trained on all data so far before its controller starts.
-    for (const int node : constrained) run.feasibility->train(node, config_.feasibility.pretrain_updates);
+    // Q_i is trained on all data so far before its controller starts (and masks).
+    dispatch([&run, constrained, updates = config_.feasibility.pretrain_updates] {
+      for (const int node : constrained) run.feasibility->train(node, updates);
+    });
+    if (masks_in_training) settle();
 
     const actors::ActorConfig ac = actorConfigFor(config_, si, stageSeed(config_.seed, si));
     actors::ActorLoop actor(run.make_env, *run.analysis, ac);
-    connectActor(actor, run);
+    if (masks_in_training) connectActor(actor, run);
+    else connectPolicies(actor, run);
 
     StageSummary ss;
     ss.controller = stage.controller;
@@ -119,47 +147,33 @@ TrainSummary Trainer::run() {
     long next_eval = config_.eval_every;
     double last_eval = -1;
     BestPolicy best;
-    std::optional<rl::FeasibilityStats> est;
+    {
+      std::lock_guard lock(latest.mutex);
+      latest.stats.reset();
+    }
     while (ss.controller_steps < stage.steps) {
-      const rl::TransitionBatch batch = actor.collect(config_.rollout_steps);
-      ss.env_steps += batch.size();
-      ss.controller_steps += learner.ownSteps(batch);
-      // The dataset and estimators take the batch on a thread of their own while the
-      // learner learns from it: the two share nothing but the (read-only) batch, and
-      // both are done before the next collect, so a seeded run is the same as one
-      // that did them one after the other.
-      auto feasibilityWork = [&] {
+      auto batch = std::make_shared<const rl::TransitionBatch>(actor.collect(config_.rollout_steps));
+      ss.env_steps += batch->size();
+      ss.controller_steps += learner.ownSteps(*batch);
+      dispatch([&, batch, constrained, si] {
         if (dataset_log) {
-          dataset_log->append({"trainer", static_cast<std::uint64_t>(dataset_log->records()), static_cast<std::uint32_t>(si), batch});
+          dataset_log->append({"trainer", static_cast<std::uint64_t>(dataset_log->records()), static_cast<std::uint32_t>(si), *batch});
         }
         if (!run.feasibility) return;
-        run.feasibility->add(batch);
-        for (const int node : constrained) est = run.feasibility->train(node, config_.feasibility.updates_per_collect);
-      };
-      const float progress = std::min(1.0f, static_cast<float>(ss.controller_steps) / static_cast<float>(stage.steps));
-      learner::LearnerStats ls;
-      if (config_.feasibility.concurrent) {
-        std::exception_ptr failed;
-        std::thread worker([&] {
-          try {
-            feasibilityWork();
-          } catch (...) {
-            failed = std::current_exception();
-          }
-        });
-        try {
-          ls = learner.learn(batch, progress);
-        } catch (...) {
-          worker.join();
-          throw;
+        run.feasibility->add(*batch);
+        for (const int node : constrained) {
+          const rl::FeasibilityStats fs = run.feasibility->train(node, config_.feasibility.updates_per_collect);
+          std::lock_guard lock(latest.mutex);
+          latest.stats = fs;
+          latest.version = run.feasibility->version(constrained.front());
         }
-        worker.join();
-        if (failed) std::rethrow_exception(failed);
-      } else {
-        feasibilityWork();
-        ls = learner.learn(batch, progress);
+      });
+      const float progress = std::min(1.0f, static_cast<float>(ss.controller_steps) / static_cast<float>(stage.steps));
+      const learner::LearnerStats ls = learner.learn(*batch, progress);
+      if (masks_in_training) {
+        settle();
+        for (const int node : constrained) actor.setEstimator(node, &run.feasibility->estimator(node), run.feasibility->version(node));
       }
-      for (const int node : constrained) actor.setEstimator(node, &run.feasibility->estimator(node), run.feasibility->version(node));
       actor.setPolicyVersion(learner.version());
 
       const std::vector<actors::EpisodeRecord> finished = actor.takeFinishedEpisodes();
@@ -174,13 +188,19 @@ TrainSummary Trainer::run() {
       step.episodes = episodes;
       if (evaluates && ss.controller_steps >= next_eval) {
         next_eval += config_.eval_every;
+        settle();  // an evaluation (and keep_best) reads the estimators
         last_eval = step.eval_success = evaluate(run, periodicEvalOptions(config_)).success_rate;
         if (last_eval >= config_.success_target && ss.steps_to_target < 0) ss.steps_to_target = ss.controller_steps;
         if (config_.keep_best) best.offer(learner, run.feasibility.get(), constrained, last_eval, ss.controller_steps);
       }
       step.policy_version = learner.version();
-      step.estimator_version = constrained.empty() ? 0 : run.feasibility->version(constrained.front());
-      step.estimator = est;
+      // Without masks the estimators only serve "w. pc" evaluations, and the worker
+      // runs ahead: how far it has got is a matter of timing, so it is not recorded.
+      if (masks_in_training) {
+        std::lock_guard lock(latest.mutex);
+        step.estimator_version = constrained.empty() ? 0 : latest.version;
+        step.estimator = latest.stats;
+      }
       step.learner = &ls;
       recorder.record(step);
       if (progress_) {
@@ -197,6 +217,7 @@ TrainSummary Trainer::run() {
       }
       if (config_.stop_at_target && ss.steps_to_target >= 0) break;
     }
+    settle();
     // The episodes still running when the budget ran out: their violations happened in this stage too.
     const std::vector<actors::EpisodeRecord> cut = actor.takeUnfinishedEpisodes();
     recorder.recordViolations(si, total_env_steps + ss.env_steps, cut);

@@ -38,6 +38,8 @@ std::vector<int> constrainedNodes(const RunContext& run, std::size_t stage);
 
 /// Gives an actor the run's policies and estimators.
 void connectActor(actors::ActorLoop& actor, const RunContext& run);
+/// The policies only (an actor that never masks need not read the estimators).
+void connectPolicies(actors::ActorLoop& actor, const RunContext& run);
 
 /// Resolves a relative path against the working directory, then against the
 /// config file's directory and its parents (so configs/x/y.yaml can name trees/z.xml).
