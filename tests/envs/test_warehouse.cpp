@@ -323,7 +323,7 @@ TEST(Warehouse, MovesDistanceIsTheFreePathAroundShelvesNotTheStraightLine) {
   const auto& fields = MoveFields::training();
   const WarehouseLayout layout = WarehouseLayout::training();
   const Vec2 table = layout.pick_tables[1];  // (2, 9)
-  const DistanceField& to_table = fields.to_pick[1];
+  const DistanceField& to_table = fields.towards(table, false);
   const double half = WarehouseLayout::kTableSize / 2;
   auto straight = [&](Vec2 p) { return distanceToRectangle(p, table, 0, half, half); };
   // Near the table, with nothing in between, it is the straight line.
@@ -347,8 +347,8 @@ TEST(Warehouse, MovesDistanceIsTheFreePathAroundShelvesNotTheStraightLine) {
   EXPECT_GE(to_table(against) + 1e-9, to_table({9.0, 9.9}) - 0.36);
   // The Move to goal fields measure to AtGoal's region: 0 within 1.5 of the table.
   const Vec2 delivery = layout.delivery_tables[0];
-  EXPECT_NEAR(fields.to_goal[0]({delivery.x - half - 1.0, delivery.y}), 0.0, 1e-9);
-  EXPECT_NEAR(fields.to_goal[0]({delivery.x - half - 2.5, delivery.y}), 1.0, 0.02);
+  EXPECT_NEAR(fields.towards(delivery, true)({delivery.x - half - 1.0, delivery.y}), 0.0, 1e-9);
+  EXPECT_NEAR(fields.towards(delivery, true)({delivery.x - half - 2.5, delivery.y}), 1.0, 0.02);
 }
 
 TEST(Warehouse, MovesSetUpsEndAtTheirGoalWithTheArrivalBonusOrAtTheEmergencyStop) {
@@ -402,5 +402,26 @@ TEST(Warehouse, GraspAndPlaceStartsAreClearOfTheTableSoTheBaseStaysWhereItStarts
       ASSERT_NEAR(after.y, before.y, 1e-4) << setup << " seed " << seed;
       ASSERT_NEAR(after.yaw, before.yaw, 1e-4) << setup << " seed " << seed;
     }
+  }
+}
+
+TEST(Warehouse, TrainingDrawsWhichSideThePickTablesAreOnTheEvaluationLayoutDoesNot) {
+  int east = 0;
+  for (std::uint64_t seed = 0; seed < 200; ++seed) {
+    Episode r("MoveToItem", seed);
+    const auto item = r.env.item();
+    const bool item_east = item[0] > 15;
+    east += item_east;
+    // The item is on a pick table of this episode's layout, and the target across the floor.
+    EXPECT_EQ(r.env.target().x < 15, item_east) << "seed " << seed;
+    double nearest = 1e9;
+    for (const Vec2 t : r.env.layout().pick_tables) nearest = std::min(nearest, std::hypot(item[0] - t.x, item[1] - t.y));
+    EXPECT_LT(nearest, 0.5) << "seed " << seed;
+  }
+  EXPECT_GT(east, 70);
+  EXPECT_LT(east, 130);
+  for (std::uint64_t seed = 0; seed < 50; ++seed) {
+    Episode e("task_eval", seed);
+    EXPECT_GT(e.env.item()[0], 15) << "the evaluation layout's pick tables are on the east side, always";
   }
 }

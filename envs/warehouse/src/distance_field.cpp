@@ -7,6 +7,8 @@
 #include <functional>
 #include <limits>
 #include <queue>
+#include <stdexcept>
+#include <string>
 
 namespace cbtrl::envs {
 
@@ -107,11 +109,25 @@ double DistanceField::operator()(Vec2 p) const {
 namespace {
 MoveFields makeFields(const WarehouseLayout& layout) {
   MoveFields f;
-  for (const Vec2 t : layout.pick_tables) f.to_pick.emplace_back(layout, t, 0.0);
-  for (const Vec2 t : layout.delivery_tables) f.to_goal.emplace_back(layout, t, WarehouseConstants::kAtGoal);
+  for (const auto* tables : {&layout.pick_tables, &layout.delivery_tables}) {
+    for (const Vec2 t : *tables) {
+      f.tables.push_back(t);
+      f.to_table.emplace_back(layout, t, 0.0);
+      f.to_goal_region.emplace_back(layout, t, WarehouseConstants::kAtGoal);
+    }
+  }
   return f;
 }
 }  // namespace
+
+const DistanceField& MoveFields::towards(Vec2 table, bool goal_region) const {
+  for (std::size_t i = 0; i < tables.size(); ++i) {
+    if (std::abs(tables[i].x - table.x) < 1e-9 && std::abs(tables[i].y - table.y) < 1e-9) {
+      return goal_region ? to_goal_region[i] : to_table[i];
+    }
+  }
+  throw std::invalid_argument("MoveFields: no table at (" + std::to_string(table.x) + ", " + std::to_string(table.y) + ")");
+}
 
 const MoveFields& MoveFields::training() {
   static const MoveFields fields = makeFields(WarehouseLayout::training());

@@ -207,7 +207,8 @@ std::array<double, 3> Warehouse::endEffector() const { return endEffectorAt(base
 
 void Warehouse::reset(std::uint64_t seed, std::span<float> observation) {
   rng_.seed(seed);
-  layout_ = setup_ == Setup::TaskEvaluation ? WarehouseLayout::evaluation() : WarehouseLayout::training();
+  // Training draws which side the pick tables are on; the evaluation layout is fixed.
+  layout_ = setup_ == Setup::TaskEvaluation ? WarehouseLayout::evaluation() : WarehouseLayout::training((rng_() & 1U) != 0);
   startEpisode();
   writeObservation(observation);
 }
@@ -365,7 +366,7 @@ double Warehouse::moveDistance(bool holding) const {
   // free path around the static layout (distance_field.h).
   const Pose b = base();
   const MoveFields& f = setup_ == Setup::TaskEvaluation ? MoveFields::evaluation() : MoveFields::training();
-  const auto& field = holding ? f.to_goal[static_cast<std::size_t>(target_table_)] : f.to_pick[static_cast<std::size_t>(pick_table_)];
+  const auto& field = holding ? f.towards(target(), true) : f.towards(layout_.pick_tables[static_cast<std::size_t>(pick_table_)], false);
   return field({b.x, b.y});
 }
 

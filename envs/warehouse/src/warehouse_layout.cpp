@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 namespace cbtrl::envs {
 
@@ -24,11 +25,12 @@ std::vector<Vec2> route() {
 }
 }  // namespace
 
-WarehouseLayout WarehouseLayout::training() {
+WarehouseLayout WarehouseLayout::training(bool sides_swapped) {
   WarehouseLayout l;
   l.shelves = shelfRows(0.0);
   l.pick_tables = {Vec2{2, 3}, Vec2{2, 9}, Vec2{2, 15}};
   l.delivery_tables = {Vec2{28, 3}, Vec2{28, 9}, Vec2{28, 15}};
+  if (sides_swapped) std::swap(l.pick_tables, l.delivery_tables);
   l.forklift_route = route();
   return l;
 }

@@ -36,11 +36,16 @@ class DistanceField {
   std::vector<unsigned char> free_;
 };
 
-/// The fields of one layout for Move: to each pick table (Move to item: reach 0)
-/// and to each delivery table's AtGoal region (Move to goal: reach kAtGoal). Built
-/// once per layout and shared (read-only) by every environment of the process.
+/// The fields of one layout's geometry for Move, for each of its six tables (the
+/// pick tables, then the delivery tables): to the table itself (Move to item, reach
+/// 0) and to its AtGoal region (Move to goal, reach kAtGoal). Built once per layout
+/// and shared (read-only) by every environment of the process; the training
+/// layout's two table assignments share its geometry.
 struct MoveFields {
-  std::vector<DistanceField> to_pick, to_goal;
+  std::vector<Vec2> tables;
+  std::vector<DistanceField> to_table, to_goal_region;
+  /// The field to the table at `table` (one of the six).
+  const DistanceField& towards(Vec2 table, bool goal_region) const;
   static const MoveFields& training();
   static const MoveFields& evaluation();
 };

@@ -24,8 +24,11 @@ struct WarehouseLayout {
   std::array<Vec2, 3> pick_tables, delivery_tables;  ///< centres
   std::vector<Vec2> forklift_route;                   ///< a closed loop of waypoints
 
-  /// The layout training uses.
-  static WarehouseLayout training();
+  /// The layout training uses. `sides_swapped`: the pick tables stand where the
+  /// delivery tables do and the other way round; training draws it per episode, so
+  /// that Move learns to follow where its target is, not which side it was on
+  /// (docs/warehouse.md).
+  static WarehouseLayout training(bool sides_swapped = false);
   /// Never used in training: the second shelf column shifted +2 in y, the
   /// forklift route mirrored in y, pick and delivery sides swapped.
   static WarehouseLayout evaluation();
