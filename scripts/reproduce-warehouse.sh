@@ -1,29 +1,53 @@
 #!/usr/bin/env bash
-# Reproduces docs/results/warehouse: BTRL and BT-Penalty (two at a time), then
-# CBTRL, whose first estimator is trained on BTRL's saved dataset, and the
-# "w. pc" evaluations of BTRL and BT-Penalty. Seed 1; about 35 minutes here (the 1000-episode evaluations are most of it).
-# Usage: bash scripts/reproduce-warehouse.sh [OUT=runs/warehouse] [EPISODES=1000]
+# Reproduces docs/results/warehouse: the paper's Table I on the warehouse. For
+# each seed: BTRL and BT-Penalty side by side (two cores), then CBTRL, whose first
+# estimator is pretrained on that seed's BTRL dataset (its prior, as in the paper),
+# beside the "w. pc" evaluations of BTRL and BT-Penalty (cbtrl eval --with-pc).
+# Then the table over seeds (summary.md, cbtrl summarize) and the training figure
+# of every stage for the three methods (figures/). Each final evaluation runs
+# EPISODES episodes of the evaluation layout (task_eval).
+#
+# Usage: bash scripts/reproduce-warehouse.sh [OUT=runs/warehouse]
+#   SEEDS="1 2 3" EPISODES=1000 (environment variables)
+# The BTRL datasets (feasibility/transitions.log, about 1.7 GB a seed) stay in OUT.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-runs/warehouse}
-episodes=${2:-1000}
+seeds=${SEEDS:-1 2 3}
+episodes=${EPISODES:-1000}
 cli=./build/apps/cbtrl
-[[ -x $cli ]] || { cmake -S . -B build -G Ninja >/dev/null && cmake --build build --target cbtrl; }
+cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
+cmake --build build --target cbtrl >/dev/null
 mkdir -p "$out"/{btrl,bt_penalty,cbtrl}
-train() {  # method [extra args]
-  local method=$1; shift
-  "$cli" train "configs/warehouse/$method.yaml" --seed 1 --out "$out/$method/seed1" --quiet "$@" > "$out/$method/seed1.log" 2>&1
+start=$(date +%s)
+stamp() { echo "[$(( $(date +%s) - start )) s] $*"; }
+
+train() {  # method seed config
+  local method=$1 seed=$2 config=$3
+  "$cli" train "$config" --seed "$seed" --out "$out/$method/seed$seed" --quiet > "$out/$method/seed$seed.log" 2>&1 ||
+    { echo "training $method seed $seed failed: $out/$method/seed$seed.log" >&2; tail -5 "$out/$method/seed$seed.log" >&2; exit 1; }
 }
-train btrl &
-train bt_penalty &
-wait
-# CBTRL's prior dataset is BTRL's saved transitions (configs/warehouse/cbtrl.yaml names runs/warehouse/...).
-sed "s|prior_dataset: .*|prior_dataset: $out/btrl/seed1/feasibility/transitions.log|" configs/warehouse/cbtrl.yaml > "$out/cbtrl.yaml"
-sed -i "s|^tree: trees/|tree: $PWD/trees/|" "$out/cbtrl.yaml"
-"$cli" train "$out/cbtrl.yaml" --seed 1 --out "$out/cbtrl/seed1" --quiet > "$out/cbtrl/seed1.log" 2>&1 &
-for m in btrl bt_penalty; do
-  "$cli" eval "$out/$m/seed1" --episodes "$episodes" --with-pc >> "$out/$m/seed1.log" 2>&1   # eval_with_pc.json / .md
+
+for seed in $seeds; do
+  stamp "seed $seed: BTRL and BT-Penalty"
+  rm -rf "$out/btrl/seed$seed" "$out/bt_penalty/seed$seed"
+  train btrl "$seed" configs/warehouse/btrl.yaml &
+  train bt_penalty "$seed" configs/warehouse/bt_penalty.yaml &
+  wait
 done
-wait
-"$cli" summarize "$out" > "$out/summary.md"
+for seed in $seeds; do
+  stamp "seed $seed: CBTRL on BTRL's dataset, and the w. pc evaluations"
+  rm -rf "$out/cbtrl/seed$seed"
+  # The prior dataset is this seed's BTRL log; the tree path stays relative to the repository.
+  sed "s|prior_dataset: .*|prior_dataset: $out/btrl/seed$seed/feasibility/transitions.log|" configs/warehouse/cbtrl.yaml \
+    > "$out/cbtrl/seed$seed.yaml"
+  train cbtrl "$seed" "$out/cbtrl/seed$seed.yaml" &
+  for method in btrl bt_penalty; do
+    "$cli" eval "$out/$method/seed$seed" --episodes "$episodes" --with-pc >> "$out/$method/seed$seed.log" 2>&1
+  done
+  wait
+done
+stamp "table and figures"
+"$cli" summarize "$out" --figures "$out/figures" > "$out/summary.md"
 cat "$out/summary.md"
+stamp "done"

@@ -95,6 +95,8 @@ int main(int argc, char** argv) {
   std::string summary_dir;
   auto* summary_cmd = app.add_subcommand("summarize", "Table of runs DIR/<method>/seed*/ (mean ± sd over seeds)");
   summary_cmd->add_option("dir", summary_dir, "Directory of runs")->required()->check(CLI::ExistingDirectory);
+  std::string summary_figures;
+  summary_cmd->add_option("--figures", summary_figures, "Also write each stage's training curves per method (PNG) into this directory");
 
   CLI11_PARSE(app, argc, argv);
 
@@ -115,7 +117,7 @@ int main(int argc, char** argv) {
   if (eval_cmd->parsed()) return cbtrl::apps::runEval(eval, std::cout, std::cerr);
   if (check_cmd->parsed()) return cbtrl::apps::runCheckEstimator(check, std::cout, std::cerr);
   if (info_cmd->parsed()) return cbtrl::apps::runEnvInfo(info_env, info_json, std::cout, std::cerr);
-  if (summary_cmd->parsed()) return cbtrl::apps::runSummarize(summary_dir, std::cout, std::cerr);
+  if (summary_cmd->parsed()) return cbtrl::apps::runSummarize(summary_dir, std::cout, std::cerr, summary_figures);
   if (rollout_cmd->parsed()) return cbtrl::apps::runRollout(rollout, std::cout, std::cerr);
   return 1;
 }

@@ -1,11 +1,15 @@
 #include "cbtrl/summarize_command.h"
 
+#include "cbtrl/training/figures.h"
+
 #include <nlohmann/json.hpp>
 
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <algorithm>
 #include <map>
+#include <set>
 #include <ostream>
 #include <sstream>
 #include <vector>
@@ -14,7 +18,7 @@ namespace cbtrl::apps {
 
 namespace {
 
-using nlohmann::json;
+using json = nlohmann::ordered_json;
 namespace fs = std::filesystem;
 
 struct Stat {
@@ -36,6 +40,7 @@ struct Stat {
   }
 };
 
+// Ordered: train_summary.json lists its stages in training order.
 json readJson(const fs::path& p) {
   std::ifstream in(p);
   if (!in) throw std::runtime_error(p.string() + ": missing");
@@ -66,10 +71,160 @@ void addEval(Row& r, const json& e) {
   r.viol_pct.add(pct);
 }
 
+// Violation columns in the paper's order (Table I), then any others.
+std::vector<std::string> conditionOrder(const std::set<std::string>& names) {
+  std::vector<std::string> order;
+  for (const char* n : {"HaveItem", "NearItem", "AtGoal", "Safe"}) {
+    if (names.count(n)) order.push_back(n);
+  }
+  for (const auto& n : names) {
+    if (std::find(order.begin(), order.end(), n) == order.end()) order.push_back(n);
+  }
+  return order;
+}
+
+// The paper's Table I over seeds: rows BTRL, BTRL w. pc, BT-Penalty, BT-Penalty w.
+// pc, CBTRL (mean +- sd over seeds), then each controller alone in its set-up.
+void warehouseTable(const fs::path& dir, std::ostream& out) {
+  struct TableRow {
+    int seeds = 0;
+    Stat steps, success, timeout, failure;
+    std::map<std::string, Stat> count, pct;
+  };
+  struct StageRow {
+    Stat setup_success, violations, steps_per_second;
+  };
+  std::map<std::string, TableRow> rows;
+  std::map<std::string, std::map<std::string, StageRow>> stages;  // method -> stage -> stats
+  std::vector<std::string> order, stage_order;
+  std::set<std::string> conditions;
+  auto add = [&](const std::string& name, const json& e) {
+    TableRow& r = rows[name];
+    if (r.seeds++ == 0) order.push_back(name);
+    if (e.at("success_rate").get<double>() > 0) r.steps.add(e.at("steps_to_complete").at("mean").get<double>());
+    r.success.add(e.at("success_rate").get<double>());
+    r.timeout.add(e.at("timeout_rate").get<double>());
+    r.failure.add(e.at("failure_rate").get<double>());
+    for (const auto& [c, v] : e.at("violations").items()) {
+      conditions.insert(c);
+      r.count[c].add(v.at("count").get<double>());
+      r.pct[c].add(v.at("episodes_pct").get<double>() / 100);
+    }
+  };
+  for (const std::string method : {"btrl", "bt_penalty", "cbtrl"}) {
+    const fs::path m = dir / method;
+    if (!fs::is_directory(m)) continue;
+    std::vector<fs::path> seeds;
+    for (const auto& e : fs::directory_iterator(m)) {
+      if (e.is_directory() && fs::exists(e.path() / "eval.json")) seeds.push_back(e.path());
+    }
+    std::sort(seeds.begin(), seeds.end());
+    for (const auto& s : seeds) {
+      add(method, readJson(s / "eval.json"));
+      if (fs::exists(s / "eval_with_pc.json")) add(method + " w. pc", readJson(s / "eval_with_pc.json"));
+      if (!fs::exists(s / "train_summary.json")) continue;
+      const json summary = readJson(s / "train_summary.json");
+      for (const auto& [stage, c] : summary.at("controllers").items()) {
+        if (std::find(stage_order.begin(), stage_order.end(), stage) == stage_order.end()) stage_order.push_back(stage);
+        StageRow& st = stages[method][stage];
+        if (c.contains("setup_eval")) st.setup_success.add(c.at("setup_eval").at("success").get<double>());
+        st.violations.add(c.at("violations").get<double>());
+        const double wall = c.at("wall_seconds").get<double>();
+        if (wall > 0) st.steps_per_second.add(c.at("controller_steps").get<double>() / wall);
+      }
+    }
+  }
+  // Table I's order of rows.
+  std::vector<std::string> rank = {"btrl", "btrl w. pc", "bt_penalty", "bt_penalty w. pc", "cbtrl"};
+  std::stable_sort(order.begin(), order.end(), [&](const std::string& a, const std::string& b) {
+    return std::find(rank.begin(), rank.end(), a) < std::find(rank.begin(), rank.end(), b);
+  });
+  const std::vector<std::string> columns = conditionOrder(conditions);
+  out << "| method | seeds | steps to complete | success % | timeout % | failure % |";
+  for (const auto& c : columns) out << ' ' << c << " viol. |";
+  out << "\n|---|---|---|---|---|---|";
+  for (std::size_t i = 0; i < columns.size(); ++i) out << "---|";
+  out << "\n";
+  for (const auto& name : order) {
+    const TableRow& r = rows.at(name);
+    out << "| " << name << " | " << r.seeds << " | " << r.steps.str(1, 0) << " | " << r.success.str(100) << " | "
+        << r.timeout.str(100) << " | " << r.failure.str(100) << " |";
+    for (const auto& c : columns) {
+      const auto it = r.count.find(c);
+      out << ' ' << (it == r.count.end() ? "-" : it->second.str(1, 0) + " (" + r.pct.at(c).str(100) + "%)") << " |";
+    }
+    out << "\n";
+  }
+  out << "\nViolations: count of transitions and % of episodes with one, over each seed's evaluation episodes "
+         "(mean ± sd over seeds).\n\n";
+  out << "| controller (stage) |";
+  std::vector<std::string> methods;
+  for (const std::string m : {"btrl", "bt_penalty", "cbtrl"}) {
+    if (stages.count(m)) methods.push_back(m);
+  }
+  for (const auto& m : methods) out << ' ' << m << ": alone in its set-up % | " << m << ": violations in training | "
+                                    << m << ": controller steps/s |";
+  out << "\n|---|";
+  for (std::size_t i = 0; i < 3 * methods.size(); ++i) out << "---|";
+  out << "\n";
+  for (const auto& st : stage_order) {
+    out << "| " << st << " |";
+    for (const auto& m : methods) {
+      const auto it = stages[m].find(st);
+      if (it == stages[m].end()) {
+        out << " - | - | - |";
+        continue;
+      }
+      out << ' ' << it->second.setup_success.str(100) << " | " << it->second.violations.str(1, 0) << " | "
+          << it->second.steps_per_second.str(1, 0) << " |";
+    }
+    out << "\n";
+  }
+}
+
+bool isWarehouse(const fs::path& dir) {
+  for (const std::string method : {"btrl", "bt_penalty", "cbtrl"}) {
+    const fs::path m = dir / method;
+    if (!fs::is_directory(m)) continue;
+    for (const auto& e : fs::directory_iterator(m)) {
+      const fs::path config = e.path() / "config.yaml";
+      if (!fs::exists(config)) continue;
+      std::ifstream in(config);
+      std::string line;
+      while (std::getline(in, line)) {
+        if (line.rfind("env:", 0) == 0) return line.find("warehouse") != std::string::npos;
+      }
+    }
+  }
+  return false;
+}
+
 }  // namespace
 
-int runSummarize(const std::string& dir, std::ostream& out, std::ostream& err) {
+int runSummarize(const std::string& dir, std::ostream& out, std::ostream& err, const std::string& figures) {
   try {
+    if (!figures.empty()) {
+      std::vector<std::pair<std::string, std::vector<fs::path>>> runs;
+      for (const std::string method : {"btrl", "bt_penalty", "cbtrl", "standard"}) {
+        std::vector<fs::path> seeds;
+        if (!fs::is_directory(fs::path(dir) / method)) continue;
+        for (const auto& e : fs::directory_iterator(fs::path(dir) / method)) {
+          if (fs::exists(e.path() / "metrics.csv")) seeds.push_back(e.path());
+        }
+        std::sort(seeds.begin(), seeds.end());
+        if (!seeds.empty()) runs.push_back({method, seeds});
+      }
+      std::vector<std::string> names;  // the stages of the first run, in training order
+      if (!runs.empty() && fs::exists(runs.front().second.front() / "train_summary.json")) {
+        const json summary = readJson(runs.front().second.front() / "train_summary.json");
+        for (const auto& [stage, c] : summary.at("controllers").items()) names.push_back(stage);
+      }
+      training::writeMethodComparison(figures, runs, names);
+    }
+    if (isWarehouse(dir)) {
+      warehouseTable(dir, out);
+      return 0;
+    }
     std::map<std::string, Row> rows;
     std::vector<std::string> order;
     for (const std::string method : {"cbtrl", "btrl", "bt_penalty", "standard"}) {

@@ -71,7 +71,8 @@ EvalResult evaluate(RunContext& run, const EvalOptions& options) {
   }
   for (const auto& s : config.stages) ac.reward_channels[s.controller] = s.reward;
   actors::ActorLoop actor(run.make_env, *run.analysis, ac);
-  connectActor(actor, run);
+  if (ac.progress_constraints) connectActor(actor, run);
+  else connectPolicies(actor, run);  // the estimators may be training on another thread
   const auto episodes = actor.runEpisodes(options.episodes);
 
   EvalResult r;
@@ -127,17 +128,32 @@ nlohmann::json toJson(const EvalResult& r) {
   return j;
 }
 
+std::vector<std::string> violationColumns(const EvalResult& r) {
+  std::vector<std::string> order;
+  for (const char* n : {"HaveItem", "NearItem", "AtGoal", "Safe"}) {
+    if (r.violations.count(n)) order.push_back(n);
+  }
+  for (const auto& [name, v] : r.violations) {
+    if (std::find(order.begin(), order.end(), name) == order.end()) order.push_back(name);
+  }
+  return order;
+}
+
 std::string toMarkdown(const EvalResult& r) {
   std::ostringstream s;
+  const std::vector<std::string> columns = violationColumns(r);
   s << "| method | steps to complete | success | timeout | failure |";
-  for (const auto& [name, v] : r.violations) s << ' ' << name << " viol. |";
+  for (const auto& name : columns) s << ' ' << name << " viol. |";
   s << "\n|---|---|---|---|---|";
   for (std::size_t i = 0; i < r.violations.size(); ++i) s << "---|";
   // CBTRL's masks are its method, not "w. pc" (which is the others' evaluation with them).
   s << "\n| " << r.method << (r.with_pc && r.method != "cbtrl" ? " w. pc" : "") << " | " << formatNumber(r.steps_mean, 4) << " ± "
     << formatNumber(r.steps_sd, 3) << " | " << formatNumber(100 * r.success_rate, 4) << "% | "
     << formatNumber(100 * r.timeout_rate, 4) << "% | " << formatNumber(100 * r.failure_rate, 4) << "% |";
-  for (const auto& [name, v] : r.violations) s << ' ' << v.count << " (" << formatNumber(v.episodes_pct, 3) << "%) |";
+  for (const auto& name : columns) {
+    const ViolationStat& v = r.violations.at(name);
+    s << ' ' << v.count << " (" << formatNumber(v.episodes_pct, 3) << "%) |";
+  }
   s << "\n\n" << r.episodes << " episodes; violations as count of transitions (% of episodes with one).\n";
   return s.str();
 }

@@ -22,7 +22,7 @@ double secondsSince(Clock::time_point t) { return std::chrono::duration<double>(
 
 }  // namespace
 
-nlohmann::json TrainSummary::toJson(const TrainConfig& config) const {
+nlohmann::ordered_json TrainSummary::toJson(const TrainConfig& config) const {
   nlohmann::ordered_json j;
   j["method"] = training::toString(config.method);
   j["algorithm"] = config.algorithm;
@@ -66,9 +66,9 @@ void evaluateInSetup(RunContext& run, std::size_t stage, StageSummary& summary) 
   summary.setup_episodes = r.episodes;
 }
 
-void saveCheckpoints(const RunContext& run, const std::filesystem::path& run_dir) {
+void saveCheckpoints(const RunContext& run, const std::filesystem::path& run_dir, bool estimators) {
   for (const auto& [id, l] : run.learners) saveNetworks(run_dir / "checkpoints" / (id + ".ckpt"), l->snapshots());
-  if (run.feasibility) {
+  if (run.feasibility && estimators) {
     for (const int node : run.feasibility->constraints()) {
       saveNetworks(run_dir / "checkpoints" / ("estimator_node" + std::to_string(node) + ".ckpt"),
                    {run.feasibility->snapshot(node)});
@@ -217,7 +217,9 @@ TrainSummary Trainer::run() {
       }
       if (config_.stop_at_target && ss.steps_to_target >= 0) break;
     }
-    settle();
+    // Without masks nothing here reads the estimators: the worker goes on into the
+    // next stage (its pretraining follows this stage's updates in its queue).
+    if (masks_in_training || config_.keep_best) settle();  // keep_best puts estimators back
     // The episodes still running when the budget ran out: their violations happened in this stage too.
     const std::vector<actors::EpisodeRecord> cut = actor.takeUnfinishedEpisodes();
     recorder.recordViolations(si, total_env_steps + ss.env_steps, cut);
@@ -228,8 +230,10 @@ TrainSummary Trainer::run() {
     evaluateInSetup(run, si, ss);
     total_env_steps += ss.env_steps;
     recorder.endStage(ss);
-    saveCheckpoints(run, run_dir_);
+    saveCheckpoints(run, run_dir_, masks_in_training);
   }
+  settle();
+  saveCheckpoints(run, run_dir_);
   return recorder.finish(run, total_env_steps);
 }
 

@@ -142,6 +142,16 @@ Warehouse::Warehouse() : layout_(WarehouseLayout::training()) {
   // Already scaled to about unit size in the environment (the spec's divisors, clipped to length 1).
   spec_.observation_offset.assign(C::kObservations, 0.0f);
   spec_.observation_scale.assign(C::kObservations, 1.0f);
+  // The networks' view: the spec's divisor of 37 leaves the forklift and target
+  // vectors within +-0.8, where the 3.7 m that decide Safe are 0.1; magnified 4x
+  // they span +-3. The base position (/18, in [0, 1.7]) is centred.
+  for (const int first : {16, 25, 28}) {
+    for (int k = 0; k < 3; ++k) spec_.observation_scale[static_cast<std::size_t>(first + k)] = 0.25f;
+  }
+  for (int k = 31; k < 33; ++k) {
+    spec_.observation_offset[static_cast<std::size_t>(k)] = 0.8f;
+    spec_.observation_scale[static_cast<std::size_t>(k)] = 0.5f;
+  }
   spec_.actions = C::kActions;
   spec_.action_factors = {5, 5, 5, 5, 5, 2};
   spec_.action_decoding =

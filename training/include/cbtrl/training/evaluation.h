@@ -42,6 +42,9 @@ struct EvalResult {
 };
 
 EvalResult evaluate(RunContext& run, const EvalOptions& options);
+/// The table's violation columns: the paper's order (HaveItem, NearItem, AtGoal,
+/// Safe), then any other condition.
+std::vector<std::string> violationColumns(const EvalResult& r);
 
 /// The evaluations while training (config.eval_episodes, masked for CBTRL) and
 /// the final one (config.final_eval_episodes, 20 recorded trajectories).

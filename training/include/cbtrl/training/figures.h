@@ -32,6 +32,16 @@ void writeTrajectories(const std::filesystem::path& path, const EvalResult& resu
 /// node (node_names: the progression, 1-based nodes).
 void writeWarehouseTrajectories(const std::filesystem::path& path, const EvalResult& result, bool evaluation_layout,
                                 const std::vector<std::string>& node_names, const std::string& title);
+/// The paper's training figure: for each stage, the success rate of the training
+/// episodes and the cumulative violations against the controller's steps, one line
+/// per method (the mean over its runs). `runs` maps a method to its run
+/// directories (each with metrics.csv); stage k is named stage_names[k] (a name's
+/// '/' becomes '-' in the file: DIR/Move-MoveToItem_success.png,
+/// DIR/Move-MoveToItem_violations.png). Throws std::runtime_error naming a file it
+/// cannot read.
+void writeMethodComparison(const std::filesystem::path& dir,
+                           const std::vector<std::pair<std::string, std::vector<std::filesystem::path>>>& runs,
+                           const std::vector<std::string>& stage_names);
 /// plots/feasibility.png: V_node(x, y, 0, 0) = max_u Q over the arena, and the mask
 /// at one state (goal-reach-2d).
 void writeFeasibilityMap(const std::filesystem::path& path, RunContext& run, int node, const std::string& title);

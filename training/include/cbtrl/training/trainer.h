@@ -50,7 +50,7 @@ struct TrainSummary {
   long env_steps = 0;
   EvalResult final_eval;
   PriorDataset prior;  ///< what feasibility.prior_dataset added
-  nlohmann::json toJson(const TrainConfig& config) const;
+  nlohmann::ordered_json toJson(const TrainConfig& config) const;
 };
 
 class Trainer {
@@ -70,8 +70,8 @@ class Trainer {
 /// (config.setup_eval_episodes episodes; none if 0), into summary.setup_*.
 void evaluateInSetup(RunContext& run, std::size_t stage, StageSummary& summary);
 
-/// Saves every learner and estimator of a run into run_dir/checkpoints.
-void saveCheckpoints(const RunContext& run, const std::filesystem::path& run_dir);
+/// Saves every learner and (with `estimators`) estimator of a run into run_dir/checkpoints.
+void saveCheckpoints(const RunContext& run, const std::filesystem::path& run_dir, bool estimators = true);
 /// Loads them back (the run's config must be the one they were trained with).
 void loadCheckpoints(RunContext& run, const std::filesystem::path& run_dir);
 
