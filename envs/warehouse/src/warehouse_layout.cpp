@@ -17,11 +17,15 @@ std::vector<FloorBox> shelfRows(double second_column_shift) {
   return s;
 }
 
-// Up and down the middle cross-aisle (x = 15), with legs into the aisles of the
-// first column, so that it crosses every path from the pick to the delivery area.
+// Up and down the middle of the cross-aisle (x = 15, y 6.75 to 11.25), with legs
+// into the two middle aisles of the first column: it crosses every straight path
+// between the pick and the delivery area, and its 3.7 m reach covers the cross-aisle
+// from y 1.8 to 16.2, leaving the outer edges of the bottom and top aisles as the
+// ways round. (An earlier route also swept the bottom and top aisles: no way across
+// was ever safe but by timing, and BTRL stopped in 88% of evaluation episodes
+// against the paper's 19%; docs/warehouse.md.)
 std::vector<Vec2> route() {
-  return {{15, 2.25}, {15, 6.75}, {9.5, 6.75}, {15, 6.75}, {15, 11.25}, {9.5, 11.25},
-          {15, 11.25}, {15, 15.75}, {15, 11.25}, {15, 6.75}};
+  return {{15, 6.75}, {9.5, 6.75}, {15, 6.75}, {15, 11.25}, {9.5, 11.25}, {15, 11.25}};
 }
 }  // namespace
 
