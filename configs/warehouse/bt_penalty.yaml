@@ -10,9 +10,9 @@ num_envs: 16
 rollout_steps: 128
 stages:
   - {controller: Move, setup: MoveToItem, node: MoveToItem, under_tree: false, steps: 2000000}
-  - {controller: Grasp, setup: Grasp, under_tree: false, steps: 200000}
+  - {controller: Grasp, setup: Grasp, under_tree: false, steps: 500000}
   - {controller: Move, setup: MoveToGoal, node: MoveToGoal, under_tree: false, steps: 2000000}
-  - {controller: Place, setup: Place, under_tree: false, steps: 500000}
+  - {controller: Place, setup: Place, under_tree: false, steps: 1000000}
 scripted: {SelectNewItem: 1562}   # all levels 0, suction off
 ppo:
   learning_rate: 3.0e-4
@@ -33,7 +33,7 @@ feasibility:
   anneal_updates: 20000
   target_update_interval: 100
   boundary_fraction: 0.25        # oversample the transitions that leave or enter C (docs/learning.md)
-  threshold: 0.5                 # a margin: with gamma 0.995, Q < 0.5 up to about 280 steps (28 s) before C is left
+  threshold: 0.85                # a margin: at 0.5 the Move mask closed about 1 s before the forklift came within 3.7 m (docs/results/warehouse)
 evaluation:
   setup: task_eval
   episodes: 50

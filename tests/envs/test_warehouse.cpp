@@ -138,8 +138,17 @@ TEST(Warehouse, TheBaseDrivesAndTurnsAsCommandedAndWallsStopIt) {
   EXPECT_GT(r.env.base().x, 30.0 - C::kBaseLength / 2 - 0.05);
 }
 
+// A Grasp start next to the table, with the item's top within the arm's reach.
+std::uint64_t graspSeedWithinReach() {
+  for (std::uint64_t seed = 3;; ++seed) {
+    Episode g("Grasp", seed);
+    const auto item = g.env.item();
+    if (armFor(g.env, {item[0], item[1], item[2] + C::kItemSize / 2 + 0.1})[2] <= C::kExtMax) return seed;
+  }
+}
+
 TEST(Warehouse, SuctionGraspsAnItemWithinReachCarriesItAndReleasesIt) {
-  Episode r("Grasp", 3);
+  Episode r("Grasp", graspSeedWithinReach());
   r.farForklift();
   EXPECT_TRUE(r.condition(Warehouse::kNearItem)) << "the Grasp set-up starts next to the item";
   EXPECT_FALSE(r.condition(Warehouse::kHaveItem));
@@ -301,22 +310,27 @@ TEST(Warehouse, TheEvaluationLayoutIsNotTheTrainingLayout) {
   EXPECT_NE(makeEnvironment("warehouse"), nullptr);
 }
 
-TEST(Warehouse, EveryGraspAndPlaceStartCanReachItsItemOrPlacingPoint) {
-  for (std::uint64_t seed = 0; seed < 200; ++seed) {
+TEST(Warehouse, GraspAndPlaceStartInTheirRegionsHalfAtTheTableHalfWhereMoveHandsOver) {
+  int grasp_reach = 0, place_reach = 0;
+  const int n = 200;
+  for (std::uint64_t seed = 0; seed < n; ++seed) {
     Episode g("Grasp", seed);
+    EXPECT_TRUE(g.condition(Warehouse::kNearItem) && !g.condition(Warehouse::kHaveItem)) << "Grasp seed " << seed;
+    EXPECT_TRUE(g.condition(Warehouse::kSafe)) << "Grasp seed " << seed;
     const auto item = g.env.item();
     const auto j = armFor(g.env, {item[0], item[1], item[2] + C::kItemSize / 2 + 0.02});
-    EXPECT_LE(j[2], C::kExtMax) << "Grasp seed " << seed << ": the item's top is out of reach";
-    EXPECT_LE(std::abs(j[1]), C::kPitchMax) << "Grasp seed " << seed;
-    EXPECT_TRUE(g.condition(Warehouse::kNearItem)) << "Grasp seed " << seed;
-    EXPECT_TRUE(g.condition(Warehouse::kSafe)) << "Grasp seed " << seed;
+    grasp_reach += j[2] <= C::kExtMax && std::abs(j[1]) <= C::kPitchMax;
     Episode p("Place", seed);
+    EXPECT_TRUE(p.condition(Warehouse::kAtGoal) && p.condition(Warehouse::kHaveItem)) << "Place seed " << seed;
     const Vec2 t = p.env.target();
     // The cup above the placing point with the item (held 0.17 below it) just over the table.
-    const auto k = armFor(p.env, {t.x, t.y, WarehouseLayout::kTableHeight + C::kItemSize + 0.03});
-    EXPECT_LE(k[2], C::kExtMax) << "Place seed " << seed << ": the placing point is out of reach";
-    EXPECT_TRUE(p.condition(Warehouse::kAtGoal) && p.condition(Warehouse::kHaveItem)) << "Place seed " << seed;
+    place_reach += armFor(p.env, {t.x, t.y, WarehouseLayout::kTableHeight + C::kItemSize + 0.03})[2] <= C::kExtMax;
   }
+  // The starts at the table are within reach (about half); the handed-over ones mostly not.
+  EXPECT_GT(grasp_reach, n * 4 / 10);
+  EXPECT_LT(grasp_reach, n * 9 / 10);
+  EXPECT_GT(place_reach, n * 4 / 10);
+  EXPECT_LT(place_reach, n * 8 / 10);
 }
 
 TEST(Warehouse, MovesDistanceIsTheFreePathAroundShelvesNotTheStraightLine) {

@@ -284,9 +284,29 @@ void Warehouse::startEpisode() {
   };
   Pose start;
   const bool at_pick = setup_ == Setup::Grasp, at_delivery = setup_ == Setup::Place;
+  // Half the Grasp and Place starts are where Move hands over under the tree:
+  // anywhere the item is within reach (NearItem) or the base within AtGoal's
+  // region, so the controller learns to close in as well as to finish.
+  const bool handed_over = (at_pick || at_delivery) && unit(rng_) < 0.5;
   for (int attempt = 0;; ++attempt) {
     if (attempt == 10000) throw std::logic_error("warehouse: no free start position");
-    if (at_pick || at_delivery) {
+    if (handed_over) {
+      const Vec2 table = at_pick ? pick : target();
+      const Vec2 aim = at_pick ? Vec2{pick.x + ox, pick.y + oy} : table;
+      const double angle = (unit(rng_) * 2 - 1) * kPi;
+      const double r = at_pick ? 0.8 + 1.4 * unit(rng_) : T / 2 + 0.35 + C::kAtGoal * unit(rng_);
+      start.x = aim.x + r * std::cos(angle);
+      start.y = aim.y + r * std::sin(angle);
+      start.yaw = wrap(std::atan2(aim.y - start.y, aim.x - start.x) + (unit(rng_) * 2 - 1) * 0.8);
+      const bool in_region = at_pick ? true : distanceToRectangle({start.x, start.y}, table, 0, T / 2, T / 2) <= C::kAtGoal - 0.05;
+      if (!in_region || !clear(start.x, start.y, 0.45)) continue;
+      if (!at_pick) break;
+      // NearItem depends on where the (random) arm puts the cup: draw it here.
+      placeBase(start.x, start.y, start.yaw);
+      setArm((unit(rng_) * 2 - 1) * 0.5, unit(rng_) * 0.5, 0.3 + 0.5 * unit(rng_));
+      if (norm(sub(item(), endEffector())) <= C::kNearItem - 0.05) break;
+      continue;
+    } else if (at_pick || at_delivery) {
       // Against the side of the table nearest to the item (Grasp) or the aisle side
       // (Place), facing it, close enough for the arm (at most 1.0 long, 0.5 up) to
       // reach the item or the placing point.
@@ -319,10 +339,12 @@ void Warehouse::startEpisode() {
     if (clear(start.x, start.y, at_pick || at_delivery ? 0.3 : 0.45)) break;
   }
   placeBase(start.x, start.y, start.yaw);
-  arm_yaw_ = 0;
-  arm_pitch_ = 0;
-  arm_ext_ = C::kExtMin;
-  if (at_pick) setArm((unit(rng_) * 2 - 1) * 0.5, unit(rng_) * 0.5, 0.3 + 0.5 * unit(rng_));
+  if (!(at_pick && handed_over)) {  // a handed-over Grasp start drew its arm above
+    arm_yaw_ = 0;
+    arm_pitch_ = 0;
+    arm_ext_ = C::kExtMin;
+    if (at_pick) setArm((unit(rng_) * 2 - 1) * 0.5, unit(rng_) * 0.5, 0.3 + 0.5 * unit(rng_));
+  }
   attached_ = suction_ = false;
   if (setup_ == Setup::MoveToGoal || setup_ == Setup::Place) {
     // The item is held below the cup.
