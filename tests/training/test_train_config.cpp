@@ -53,13 +53,13 @@ TEST(TrainConfig, MistakesNameTheFileAndTheKey) {
   EXPECT_NE(errorOf(std::string(kMinimal) + "ppo: {learnign_rate: 1}\n").find("cfg.yaml:7: ppo.learnign_rate is not a known setting"),
             std::string::npos);
   EXPECT_NE(errorOf(std::string(kMinimal) + "num_envs: many\n").find("num_envs has the wrong type"), std::string::npos);
-  EXPECT_NE(errorOf(std::string(kMinimal) + "num_envs: 0\n").find("num_envs must be positive"), std::string::npos);
+  EXPECT_NE(errorOf(std::string(kMinimal) + "num_envs: 0\n").find("num_envs must be in [1, 4096], not 0"), std::string::npos);
   EXPECT_NE(errorOf("method: magic\n").find("method 'magic' is not one of"), std::string::npos);
   EXPECT_NE(errorOf("method: cbtrl\ntree: t.xml\n").find("stages must be a non-empty list"), std::string::npos);
   EXPECT_NE(errorOf("method: cbtrl\ntree: t.xml\nstages: [{steps: 5}]\n").find("stages[0].controller is missing"),
             std::string::npos);
   EXPECT_NE(errorOf("stages: [\n").find("malformed YAML"), std::string::npos);
-  EXPECT_NE(errorOf(std::string(kMinimal) + "feasibility: {gamma_end: 1.5}\n").find("gamma_start and gamma_end"),
+  EXPECT_NE(errorOf(std::string(kMinimal) + "feasibility: {gamma_end: 1.5}\n").find("feasibility.gamma_end must be in (0, 1), not 1.5"),
             std::string::npos);
   EXPECT_NE(errorOf(std::string(kMinimal) + "algorithm: sac\n").find("algorithm 'sac'"), std::string::npos);
   EXPECT_NE(errorOf(std::string(kMinimal) + "feasibility: {expectile: 1}\n").find("feasibility.expectile must be in (0, 1)"),
@@ -67,4 +67,39 @@ TEST(TrainConfig, MistakesNameTheFileAndTheKey) {
   EXPECT_NE(errorOf(std::string(kMinimal) + "feasibility: {boundary_fraction: 0.5, hard_fraction: 0.75}\n")
                 .find("boundary_fraction and hard_fraction must be >= 0 with a sum <= 1"),
             std::string::npos);
+}
+
+TEST(TrainConfig, ValuesOutOfTheirRangeAreRefusedWithTheKeyAndLine) {
+  // Each once crashed (division by zero), hung or was taken silently.
+  const struct {
+    const char* yaml;
+    const char* expected;
+  } cases[] = {
+      {"dqn: {train_frequency: 0}", "cfg.yaml:7: dqn.train_frequency must be in [1, 1e+09], not 0"},
+      {"dqn: {target_update_interval: 0}", "dqn.target_update_interval must be in [1"},
+      {"feasibility: {target_update_interval: 0}", "feasibility.target_update_interval must be in [1"},
+      {"feasibility: {ensemble: 3000}", "feasibility.ensemble must be in [1, 64], not 3000"},
+      {"ppo: {gamma: 1.5}", "ppo.gamma must be in (0, 1], not 1.5"},
+      {"ppo: {learning_rate: -0.001}", "ppo.learning_rate must be in (0, 1]"},
+      {"feasibility: {threshold: .nan}", "feasibility.threshold must be in [-1e+06, 1e+06], not .nan"},
+      {"dqn: {exploration_final: 2}", "dqn.exploration_final must be in [0, 1]"},
+      {"ppo: {hidden: [64, 0]}", "ppo.hidden must be in [1, 16384], not [64, 0]"},
+      {"num_envs: 100000", "num_envs must be in [1, 4096]"},
+      {"evaluation: {success_target: 1.2}", "evaluation.success_target must be in [0, 1]"},
+      {"ppo: {epochs: 2}\nppo: {epochs: 3}", "cfg.yaml:8: ppo is given twice"},
+      {"ppo: {epochs: 2, epochs: 3}", "ppo.epochs is given twice"},
+  };
+  for (const auto& c : cases) {
+    const std::string error = errorOf(std::string(kMinimal) + c.yaml + "\n");
+    EXPECT_NE(error.find(c.expected), std::string::npos) << c.yaml << " gave: " << error;
+  }
+}
+
+TEST(TrainConfig, AFileThatIsNotARegularFileIsRefused) {
+  try {
+    loadTrainConfig("/dev/zero");
+    FAIL() << "/dev/zero was read";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("/dev/zero: not a regular file"), std::string::npos) << e.what();
+  }
 }

@@ -2,7 +2,9 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <cmath>
 #include <fstream>
+#include <type_traits>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -21,6 +23,14 @@ std::string toString(Method m) {
 
 namespace {
 
+// A value as the user wrote it: a scalar verbatim, a list or map in flow style.
+std::string shown(const YAML::Node& node) {
+  if (node.IsScalar()) return node.Scalar();
+  YAML::Emitter out;
+  out << YAML::Flow << node;
+  return out.c_str();
+}
+
 Method methodFrom(const std::string& s, const std::string& where) {
   if (s == "standard") return Method::Standard;
   if (s == "btrl") return Method::Btrl;
@@ -29,12 +39,61 @@ Method methodFrom(const std::string& s, const std::string& where) {
   throw std::runtime_error(where + ": method '" + s + "' is not one of standard, btrl, bt_penalty, cbtrl");
 }
 
-// Reads one YAML map strictly: every key must be consumed, every value convert.
+// The values a setting may take: [lo, hi] (or open at either end), never NaN.
+struct Range {
+  double lo, hi;
+  bool lo_open = false, hi_open = false;
+  bool contains(double v) const {
+    return std::isfinite(v) && (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi);
+  }
+  std::string describe() const {
+    auto num = [](double v) {
+      std::ostringstream o;
+      o << v;
+      return o.str();
+    };
+    return std::string(lo_open ? "(" : "[") + num(lo) + ", " + num(hi) + (hi_open ? ")" : "]");
+  }
+};
+constexpr double kHuge = 1e15;
+const Range kCount{1, kHuge};                // a number of steps, updates, episodes
+const Range kNonNegative{0, kHuge};
+const Range kProbability{0, 1};
+const Range kDiscount{0, 1, true, false};    // (0, 1]
+const Range kLearningRate{0, 1, true, false};
+const Range kLayerWidth{1, 16384};           // allocates: bounded
+const Range kEnvironments{1, 4096};
+
+// Reads one YAML map strictly: every key must be consumed, every value convert
+// and lie in its range, no key twice.
 class MapReader {
  public:
   MapReader(const YAML::Node& node, std::string path, const std::string& source)
       : node_(node), path_(std::move(path)), source_(source) {
     if (node_ && !node_.IsNull() && !node_.IsMap()) fail(path_.empty() ? "the document" : path_, node_, "must be a map");
+    if (node_ && node_.IsMap()) {
+      std::set<std::string> keys;
+      for (const auto& kv : node_) {
+        const auto key = kv.first.as<std::string>();
+        if (!keys.insert(key).second) fail(name(key.c_str()), kv.first, "is given twice");
+      }
+    }
+  }
+
+  /// As get(), and the value (each element of a list) must lie in `range`.
+  template <class T>
+  void get(const char* key, T& out, const Range& range) {
+    get(key, out);
+    if (!node_ || !node_[key] || node_[key].IsNull()) return;
+    auto check = [&](double v) {
+      if (!range.contains(v)) fail(name(key), node_[key], "must be in " + range.describe() + ", not " + shown(node_[key]));
+    };
+    if constexpr (std::is_arithmetic_v<T>) {
+      check(static_cast<double>(out));
+    } else {
+      for (const auto& v : out) check(static_cast<double>(v));
+      if (out.size() > 64) fail(name(key), node_[key], "has more than 64 elements");
+    }
   }
 
   template <class T>
@@ -108,11 +167,11 @@ TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& so
     throw std::runtime_error(source + ": algorithm '" + c.algorithm + "' is not one of ppo, dqn");
   }
   r.get("seed", c.seed);
-  r.get("num_envs", c.num_envs);
+  r.get("num_envs", c.num_envs, kEnvironments);
   requirePositive(r, "num_envs", c.num_envs);
-  r.get("rollout_steps", c.rollout_steps);
+  r.get("rollout_steps", c.rollout_steps, Range{1, 1e6});
   requirePositive(r, "rollout_steps", c.rollout_steps);
-  r.get("penalty", c.penalty);
+  r.get("penalty", c.penalty, Range{0, 1e9});
 
   const YAML::Node stages = r.raw("stages");
   if (!stages || !stages.IsSequence() || stages.size() == 0) {
@@ -124,7 +183,7 @@ TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& so
     s.get("controller", stage.controller);
     s.get("setup", stage.setup);
     s.get("under_tree", stage.under_tree);
-    s.get("steps", stage.steps);
+    s.get("steps", stage.steps, kCount);
     s.get("reward", stage.reward);
     s.get("node", stage.node);
     s.finish();
@@ -148,68 +207,68 @@ TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& so
   }
 
   MapReader ppo = r.child("ppo");
-  ppo.get("learning_rate", c.ppo.ppo.learning_rate);
-  ppo.get("gamma", c.ppo.ppo.gamma);
-  ppo.get("gae_lambda", c.ppo.ppo.gae_lambda);
-  ppo.get("clip_coef", c.ppo.ppo.clip_coef);
+  ppo.get("learning_rate", c.ppo.ppo.learning_rate, kLearningRate);
+  ppo.get("gamma", c.ppo.ppo.gamma, kDiscount);
+  ppo.get("gae_lambda", c.ppo.ppo.gae_lambda, kProbability);
+  ppo.get("clip_coef", c.ppo.ppo.clip_coef, Range{0, 10, true, false});
   ppo.get("clip_value_loss", c.ppo.ppo.clip_value_loss);
-  ppo.get("entropy_coef", c.ppo.ppo.entropy_coef);
-  ppo.get("value_coef", c.ppo.ppo.value_coef);
-  ppo.get("max_grad_norm", c.ppo.ppo.max_grad_norm);
-  ppo.get("epochs", c.ppo.ppo.epochs);
-  ppo.get("minibatch_size", c.ppo.ppo.minibatch_size);
+  ppo.get("entropy_coef", c.ppo.ppo.entropy_coef, Range{0, 100});
+  ppo.get("value_coef", c.ppo.ppo.value_coef, Range{0, 100});
+  ppo.get("max_grad_norm", c.ppo.ppo.max_grad_norm, kNonNegative);
+  ppo.get("epochs", c.ppo.ppo.epochs, Range{1, 10000});
+  ppo.get("minibatch_size", c.ppo.ppo.minibatch_size, Range{1, 1e7});
   ppo.get("normalise_advantages", c.ppo.ppo.normalise_advantages);
-  ppo.get("target_kl", c.ppo.ppo.target_kl);
-  ppo.get("hidden", c.ppo.hidden);
+  ppo.get("target_kl", c.ppo.ppo.target_kl, Range{0, 100});
+  ppo.get("hidden", c.ppo.hidden, kLayerWidth);
   ppo.get("head", c.ppo.head);
   if (c.ppo.head != "flat" && c.ppo.head != "factored") {
     throw std::runtime_error(source + ": ppo.head '" + c.ppo.head + "' is not one of flat, factored");
   }
-  ppo.get("batch_transitions", c.ppo.batch_transitions);
+  ppo.get("batch_transitions", c.ppo.batch_transitions, Range{1, 1e7});
   ppo.get("anneal_learning_rate", c.ppo.anneal_learning_rate);
-  ppo.get("max_policy_lag", c.ppo.max_policy_lag);
+  ppo.get("max_policy_lag", c.ppo.max_policy_lag, Range{0, 1e6});
   ppo.get("normalise_rewards", c.ppo.normalise_rewards);
   ppo.finish();
   requirePositive(ppo, "batch_transitions", c.ppo.batch_transitions);
   requirePositive(ppo, "minibatch_size", c.ppo.ppo.minibatch_size);
 
   MapReader dqn = r.child("dqn");
-  dqn.get("hidden", c.dqn.dqn.hidden);
-  dqn.get("learning_rate", c.dqn.dqn.learning_rate);
-  dqn.get("gamma", c.dqn.dqn.gamma);
-  dqn.get("batch_size", c.dqn.dqn.batch_size);
-  dqn.get("buffer_size", c.dqn.dqn.buffer_size);
-  dqn.get("learning_starts", c.dqn.dqn.learning_starts);
-  dqn.get("train_frequency", c.dqn.dqn.train_frequency);
-  dqn.get("target_update_interval", c.dqn.dqn.target_update_interval);
-  dqn.get("tau", c.dqn.dqn.tau);
-  dqn.get("exploration_fraction", c.dqn.dqn.exploration_fraction);
-  dqn.get("exploration_initial", c.dqn.dqn.exploration_initial);
-  dqn.get("exploration_final", c.dqn.dqn.exploration_final);
-  dqn.get("max_grad_norm", c.dqn.dqn.max_grad_norm);
+  dqn.get("hidden", c.dqn.dqn.hidden, kLayerWidth);
+  dqn.get("learning_rate", c.dqn.dqn.learning_rate, kLearningRate);
+  dqn.get("gamma", c.dqn.dqn.gamma, kDiscount);
+  dqn.get("batch_size", c.dqn.dqn.batch_size, Range{1, 1e6});
+  dqn.get("buffer_size", c.dqn.dqn.buffer_size, Range{1, 1e8});
+  dqn.get("learning_starts", c.dqn.dqn.learning_starts, kNonNegative);
+  dqn.get("train_frequency", c.dqn.dqn.train_frequency, Range{1, 1e9});
+  dqn.get("target_update_interval", c.dqn.dqn.target_update_interval, Range{1, 1e9});
+  dqn.get("tau", c.dqn.dqn.tau, Range{0, 1, true, false});
+  dqn.get("exploration_fraction", c.dqn.dqn.exploration_fraction, kProbability);
+  dqn.get("exploration_initial", c.dqn.dqn.exploration_initial, kProbability);
+  dqn.get("exploration_final", c.dqn.dqn.exploration_final, kProbability);
+  dqn.get("max_grad_norm", c.dqn.dqn.max_grad_norm, kNonNegative);
   dqn.get("double_q", c.dqn.dqn.double_q);
   dqn.get("huber_loss", c.dqn.dqn.huber_loss);
   dqn.finish();
 
   MapReader f = r.child("feasibility");
-  f.get("hidden", c.feasibility.estimator.hidden);
-  f.get("learning_rate", c.feasibility.estimator.learning_rate);
-  f.get("batch_size", c.feasibility.estimator.batch_size);
-  f.get("gamma_start", c.feasibility.estimator.gamma_start);
-  f.get("gamma_end", c.feasibility.estimator.gamma_end);
-  f.get("anneal_updates", c.feasibility.estimator.anneal_updates);
-  f.get("target_update_interval", c.feasibility.estimator.target_update_interval);
-  f.get("max_grad_norm", c.feasibility.estimator.max_grad_norm);
-  f.get("boundary_fraction", c.feasibility.estimator.boundary_fraction);
+  f.get("hidden", c.feasibility.estimator.hidden, kLayerWidth);
+  f.get("learning_rate", c.feasibility.estimator.learning_rate, kLearningRate);
+  f.get("batch_size", c.feasibility.estimator.batch_size, Range{1, 1e6});
+  f.get("gamma_start", c.feasibility.estimator.gamma_start, Range{0, 1, true, true});
+  f.get("gamma_end", c.feasibility.estimator.gamma_end, Range{0, 1, true, true});
+  f.get("anneal_updates", c.feasibility.estimator.anneal_updates, Range{0, 1e9});
+  f.get("target_update_interval", c.feasibility.estimator.target_update_interval, Range{1, 1e9});
+  f.get("max_grad_norm", c.feasibility.estimator.max_grad_norm, kNonNegative);
+  f.get("boundary_fraction", c.feasibility.estimator.boundary_fraction, kProbability);
   f.get("double_q", c.feasibility.estimator.double_q);
-  f.get("action_factors", c.feasibility.estimator.action_factors);
+  f.get("action_factors", c.feasibility.estimator.action_factors, Range{2, 1e6});
   f.get("concurrent", c.feasibility.concurrent);
-  f.get("expectile", c.feasibility.estimator.expectile);
-  f.get("hard_fraction", c.feasibility.estimator.hard_fraction);
-  f.get("ensemble", c.feasibility.estimator.ensemble);
-  f.get("pretrain_updates", c.feasibility.pretrain_updates);
-  f.get("updates_per_collect", c.feasibility.updates_per_collect);
-  f.get("threshold", c.feasibility.threshold);
+  f.get("expectile", c.feasibility.estimator.expectile, Range{0, 1, true, true});
+  f.get("hard_fraction", c.feasibility.estimator.hard_fraction, kProbability);
+  f.get("ensemble", c.feasibility.estimator.ensemble, Range{1, 64});
+  f.get("pretrain_updates", c.feasibility.pretrain_updates, Range{0, 1e9});
+  f.get("updates_per_collect", c.feasibility.updates_per_collect, Range{0, 1e7});
+  f.get("threshold", c.feasibility.threshold, Range{-1e6, 1e6});
   f.get("save_dataset", c.feasibility.save_dataset);
   f.get("prior_dataset", c.feasibility.prior_dataset);
   f.finish();
@@ -222,13 +281,13 @@ TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& so
   }
 
   MapReader e = r.child("evaluation");
-  e.get("episodes", c.eval_episodes);
+  e.get("episodes", c.eval_episodes, Range{1, 1e8});
   e.get("setup", c.eval_setup);
-  e.get("every", c.eval_every);
-  e.get("final_episodes", c.final_eval_episodes);
-  e.get("envs", c.eval_envs);
-  e.get("setup_episodes", c.setup_eval_episodes);
-  e.get("success_target", c.success_target);
+  e.get("every", c.eval_every, kCount);
+  e.get("final_episodes", c.final_eval_episodes, Range{1, 1e8});
+  e.get("envs", c.eval_envs, kEnvironments);
+  e.get("setup_episodes", c.setup_eval_episodes, Range{0, 1e8});
+  e.get("success_target", c.success_target, kProbability);
   e.get("stop_at_target", c.stop_at_target);
   e.get("keep_best", c.keep_best);
   e.finish();
@@ -250,6 +309,12 @@ std::string stageName(const TrainConfig& config, std::size_t stage) {
 }
 
 TrainConfig loadTrainConfig(const std::filesystem::path& path) {
+  constexpr std::uintmax_t kMaxBytes = 1 << 20;  // a config is a few KB: a huge or endless file is refused
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    throw std::runtime_error(path.string() + ": " + (std::filesystem::exists(path, ec) ? "not a regular file" : "no such config"));
+  }
+  if (std::filesystem::file_size(path, ec) > kMaxBytes) throw std::runtime_error(path.string() + ": larger than 1 MiB, not a config");
   std::ifstream in(path);
   if (!in) throw std::runtime_error(path.string() + ": cannot read the config");
   std::stringstream text;
