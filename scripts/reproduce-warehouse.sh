@@ -50,4 +50,25 @@ done
 stamp "table and figures"
 "$cli" summarize "$out" --figures "$out/figures" > "$out/summary.md"
 cat "$out/summary.md"
-stamp "done"
+# What docs/results/warehouse holds: the table and figures; eval*.json and
+# train_summary.json of every run; each CBTRL run's config and checkpoints (no
+# datasets), so that `cbtrl eval DIR` re-evaluates it; paths relative to the
+# repository, never this machine's.
+results="$out/results"
+rm -rf "$results"
+mkdir -p "$results"
+cp -r "$out/summary.md" "$out/figures" "$results/"
+repo="$PWD/"
+for run in "$out"/*/seed*/; do
+  rel=${run#"$out/"}
+  mkdir -p "$results/$rel"
+  for f in eval.json eval_with_pc.json train_summary.json eval.md eval_with_pc.md; do
+    [[ -f "$run/$f" ]] && sed "s|$repo||g" "$run/$f" > "$results/$rel/$f"
+  done
+  if [[ $rel == cbtrl/* ]]; then
+    sed "s|$repo||g" "$run/config.yaml" > "$results/$rel/config.yaml"
+    cp -r "$run/checkpoints" "$results/$rel/"
+    mkdir -p "$results/$rel/plots" && cp "$run/plots/trajectories.png" "$results/$rel/plots/"
+  fi
+done
+stamp "done: $results is what docs/results/warehouse holds"

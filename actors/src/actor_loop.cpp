@@ -278,9 +278,9 @@ void ActorLoop::advance(Slot& s, rl::TransitionBatch* out) {
     allowAll(s.next_mask);
     const rl::FeasibilityEstimator* estimator = estimators_[static_cast<std::size_t>(s.acting_node)].first;
     if (config_.record_next_masks && config_.progress_constraints && estimator && !terminated && !cut) {
-      std::vector<float> q(static_cast<std::size_t>(spec_.actions));  // DQN on small action sets only
-      estimator->qValues(s.next_obs, q);
-      rl::feasibilityMask(q, config_.mask_threshold, s.next_mask);
+      next_q_.resize(static_cast<std::size_t>(spec_.actions));
+      estimator->qValues(s.next_obs, next_q_);
+      rl::feasibilityMask(next_q_, config_.mask_threshold, s.next_mask);
     }
     out->next_mask.insert(out->next_mask.end(), s.next_mask.begin(), s.next_mask.end());
     out->log_prob.push_back(s.choice.log_prob);

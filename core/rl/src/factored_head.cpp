@@ -82,8 +82,8 @@ class FactoredHead final : public PolicyHead {
       for (int d_i = 0; d_i < f_.factors(); ++d_i) {
         const int off = f_.offset(d_i), n = f_.size(d_i);
         const auto lp = factor_log_probs_.segment(off, n).array();
-        const Eigen::ArrayXf p = lp.max(kExpFloor).exp();
-        d.segment(off, n).array() -= c_log_prob * p + c_entropy * p * (lp + factor_entropies_[d_i]);
+        const auto p = lp.max(kExpFloor).exp();  // an expression: no allocation in the hot path
+        d.segment(off, n).array() -= p * (c_log_prob + c_entropy * (lp + factor_entropies_[d_i]));
         d[off + f_.level(action_, d_i)] += c_log_prob;
       }
       return;

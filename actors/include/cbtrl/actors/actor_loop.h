@@ -155,6 +155,7 @@ class ActorLoop {
   std::vector<std::span<const std::uint64_t>> batch_masks_;
   std::vector<std::mt19937_64*> batch_rngs_;
   std::vector<rl::ActionChoice> batch_choices_;
+  std::vector<float> next_q_;  // the estimator at x' (DQN's next-state masks)
 };
 
 }  // namespace cbtrl::actors
