@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <filesystem>
+
 #include "cbtrl/training/train_config.h"
 
 using namespace cbtrl::training;
@@ -102,4 +104,15 @@ TEST(TrainConfig, AFileThatIsNotARegularFileIsRefused) {
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("/dev/zero: not a regular file"), std::string::npos) << e.what();
   }
+}
+
+TEST(TrainConfig, EveryShippedConfigLoads) {
+  // The range checks must not refuse what configs/ ships.
+  int loaded = 0;
+  for (const auto& entry : std::filesystem::recursive_directory_iterator(std::string(CBTRL_SOURCE_DIR) + "/configs")) {
+    if (entry.path().extension() != ".yaml") continue;
+    EXPECT_NO_THROW(loadTrainConfig(entry.path().string())) << entry.path();
+    ++loaded;
+  }
+  EXPECT_GE(loaded, 6);
 }
