@@ -4,6 +4,7 @@
 #include <signal.h>
 #include <sys/file.h>
 #include <sys/prctl.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -12,6 +13,7 @@
 #include <cstring>
 #include <deque>
 #include <fstream>
+#include <iomanip>
 #include <iostream>
 #include <map>
 #include <sstream>
@@ -43,6 +45,7 @@ struct Child {
   std::filesystem::path log;
   std::vector<std::string> args;
   int restarts_left = 0;
+  double cpu_seconds = 0;  // user + system time of every process that ran under this name
 };
 
 // fork + exec with the output in the child's log; the child dies with the launcher.
@@ -202,7 +205,10 @@ int launch(const LaunchOptions& o) {
     j["config"] = o.config_path;
     j["domain"] = o.domain;
     j["run_id"] = run_id;
-    for (const auto& c : children) j["processes"][c.name] = {{"pid", c.pid}, {"binary", c.binary}, {"log", c.log.string()}};
+    for (const auto& c : children) {
+      j["processes"][c.name] = {{"pid", c.pid}, {"binary", c.binary}, {"log", c.log.string()}};
+      if (c.cpu_seconds > 0) j["processes"][c.name]["cpu_seconds"] = c.cpu_seconds;
+    }
     training::writeFileAtomically(o.run_dir / "launch.json", j.dump(2) + "\n");
   };
   writeLaunchFile();
@@ -236,10 +242,13 @@ int launch(const LaunchOptions& o) {
     for (auto& c : children) {
       if (!c.running) continue;
       int status = 0;
-      const pid_t r = ::waitpid(c.pid, &status, block ? 0 : WNOHANG);
+      rusage usage{};
+      const pid_t r = ::wait4(c.pid, &status, block ? 0 : WNOHANG, &usage);
       if (r == c.pid) {
         c.running = false;
         c.status = status;
+        c.cpu_seconds += static_cast<double>(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) +
+                         1e-6 * static_cast<double>(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
       }
     }
   };
@@ -343,6 +352,11 @@ int launch(const LaunchOptions& o) {
   }
   // One violations.csv as the single-process trainer writes, from every actor's own file.
   training::mergeViolationLogs(o.run_dir / "actors", o.run_dir / "violations.csv");
+  // Which process the run waited on: each one's CPU seconds beside the wall time (also in launch.json).
+  writeLaunchFile();
+  std::cerr << "cbtrl launch: CPU seconds over " << std::chrono::duration<double>(Clock::now() - started).count() << " s wall:";
+  for (const auto& c : children) std::cerr << " " << c.name << " " << std::fixed << std::setprecision(1) << c.cpu_seconds;
+  std::cerr << std::defaultfloat << std::endl;
   std::cerr << "cbtrl launch: done; " << (o.run_dir / "train_summary.json").string() << std::endl;
   return 0;
 }

@@ -88,6 +88,11 @@ TEST(Launch, TrainsAndEveryPublishedBatchReachesTheLearnerAndTheTrainerExactlyOn
   EXPECT_GE(summary["controllers"]["Safety"]["controller_steps"].get<long>(), 16000);
   EXPECT_GE(summary["controllers"]["Goal"]["controller_steps"].get<long>(), 16000);
   EXPECT_EQ(readJson(dir / "eval.json")["episodes"].get<int>(), 40);
+  // Each process's CPU time, for telling which one a run waited on.
+  const auto launch = readJson(dir / "launch.json");
+  for (const char* p : {"learner", "feasibility", "actor-0", "actor-1"}) {
+    EXPECT_GT(launch["processes"][p].value("cpu_seconds", 0.0), 0.0) << p << ": " << launch.dump();
+  }
 
   const auto learner = readJson(dir / "delivery/learner.json");
   const auto trainer = readJson(dir / "delivery/feasibility.json");
