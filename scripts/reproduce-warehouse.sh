@@ -8,16 +8,19 @@
 # EPISODES episodes of the evaluation layout (task_eval).
 #
 # Usage: bash scripts/reproduce-warehouse.sh [OUT=runs/warehouse]
-#   SEEDS="1 2 3" EPISODES=1000 (environment variables)
+#   SEEDS="1 2 3" EPISODES=1000 (environment variables); CBTRL_CLI=path runs that
+#   cbtrl binary instead of building ./build/apps/cbtrl (a copy leaves build/ free)
 # The BTRL datasets (feasibility/transitions.log, about 1.7 GB a seed) stay in OUT.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-runs/warehouse}
 seeds=${SEEDS:-1 2 3}
 episodes=${EPISODES:-1000}
-cli=./build/apps/cbtrl
-cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
-cmake --build build --target cbtrl >/dev/null
+cli=${CBTRL_CLI:-./build/apps/cbtrl}
+if [[ -z ${CBTRL_CLI:-} ]]; then
+  cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
+  cmake --build build --target cbtrl >/dev/null
+fi
 mkdir -p "$out"/{btrl,bt_penalty,cbtrl}
 start=$(date +%s)
 stamp() { echo "[$(( $(date +%s) - start )) s] $*"; }

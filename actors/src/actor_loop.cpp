@@ -26,6 +26,7 @@ struct ActorLoop::Slot {
   std::vector<double> state;
   bt::Valuation valuation = 0;
   int node = 0;  // active node at the current state
+  int flat_node = 0;  // flat set-up: the node the acting controller stands in for (0: not in the tree)
   EpisodeRecord episode;
   bool record = false;
   bool idle = false;  // runEpisodes: no episode left for this environment
@@ -50,17 +51,11 @@ ActorLoop::ActorLoop(const EnvFactory& make_env, const analysis::ConvergenceAnal
   mask_words_ = (spec_.actions + 63) / 64;
 
   conditions_ = std::make_unique<ConditionMap>(spec_, analysis_.tree());
-  flat_node_ = config_.under_tree ? 0 : nodeOfController(config_.acting_controller);
-  if (!config_.under_tree && !config_.acting_node.empty()) {
-    flat_node_ = 0;
-    for (const auto& n : analysis_.progression()) {
-      if (n.name == config_.acting_node) flat_node_ = n.index;
-    }
-    if (flat_node_ == 0 || analysis_.progression()[flat_node_ - 1].controller != config_.acting_controller) {
-      throw std::invalid_argument("ActorLoop: '" + config_.acting_node + "' is not a node of controller '" +
-                                  config_.acting_controller + "'");
-    }
-  }
+  if (config_.under_tree && !config_.rehearsals.empty()) throw std::invalid_argument("ActorLoop: rehearsals need a flat set-up");
+  std::vector<ActorConfig::FlatSetup> options{{config_.setup, config_.acting_node}};
+  options.insert(options.end(), config_.rehearsals.begin(), config_.rehearsals.end());
+  std::vector<int> option_nodes;
+  for (const auto& o : options) option_nodes.push_back(config_.under_tree ? 0 : flatNode(o.node));
   node_of_action_.assign(analysis_.tree().actions().size(), 0);
   for (const auto& n : analysis_.progression()) node_of_action_[n.action] = n.index;
 
@@ -84,7 +79,9 @@ ActorLoop::ActorLoop(const EnvFactory& make_env, const analysis::ConvergenceAnal
   }
   estimators_.assign(analysis_.progression().size() + 1, {nullptr, 0});
   for (auto& s : slots_) {
-    s->env->setSetup(config_.setup);
+    const auto option = static_cast<std::size_t>(s->index) % options.size();
+    s->env->setSetup(options[option].setup);
+    s->flat_node = option_nodes[option];
     const auto n = static_cast<std::size_t>(observationSize());
     s->raw.resize(n), s->obs.resize(n), s->next_raw.resize(n), s->next_obs.resize(n);
     s->rewards.resize(spec_.reward_channels.size());
@@ -111,6 +108,17 @@ void ActorLoop::setEstimator(int node_index, const rl::FeasibilityEstimator* est
     throw std::invalid_argument("ActorLoop::setEstimator: node " + std::to_string(node_index) + " is not in the tree");
   }
   estimators_[static_cast<std::size_t>(node_index)] = {estimator, version};
+}
+
+int ActorLoop::flatNode(const std::string& node) const {
+  if (node.empty()) return nodeOfController(config_.acting_controller);
+  for (const auto& n : analysis_.progression()) {
+    if (n.name == node) {
+      if (n.controller == config_.acting_controller) return n.index;
+      break;
+    }
+  }
+  throw std::invalid_argument("ActorLoop: '" + node + "' is not a node of controller '" + config_.acting_controller + "'");
 }
 
 int ActorLoop::nodeOfController(const std::string& controller) const {
@@ -154,9 +162,9 @@ void ActorLoop::allowAll(std::span<std::uint64_t> mask) const {
 // by it); one the tree does not know (standard RL) for that of the node the tree
 // would run.
 void ActorLoop::decide(Slot& s) const {
-  s.accounting_node = flat_node_ > 0 ? flat_node_ : s.node;
+  s.accounting_node = s.flat_node > 0 ? s.flat_node : s.node;
   if (config_.under_tree && s.accounting_node == 0) throw std::logic_error("ActorLoop: no action runs at the current state");
-  s.acting_node = config_.under_tree ? s.accounting_node : flat_node_;
+  s.acting_node = config_.under_tree ? s.accounting_node : s.flat_node;
   s.controller = config_.under_tree ? controller_of_node_[static_cast<std::size_t>(s.acting_node)] : acting_controller_;
   if (!policies_[static_cast<std::size_t>(s.controller)]) {
     throw std::logic_error("ActorLoop: no policy for controller '" + controllers_[static_cast<std::size_t>(s.controller)] + "'");

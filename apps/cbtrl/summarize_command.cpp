@@ -92,7 +92,7 @@ void warehouseTable(const fs::path& dir, std::ostream& out) {
     std::map<std::string, Stat> count, pct;
   };
   struct StageRow {
-    Stat setup_success, violations, steps_per_second;
+    Stat setup_success, setup_at_end, violations, steps_per_second;
   };
   std::map<std::string, TableRow> rows;
   std::map<std::string, std::map<std::string, StageRow>> stages;  // method -> stage -> stats
@@ -127,7 +127,10 @@ void warehouseTable(const fs::path& dir, std::ostream& out) {
       for (const auto& [stage, c] : summary.at("controllers").items()) {
         if (std::find(stage_order.begin(), stage_order.end(), stage) == stage_order.end()) stage_order.push_back(stage);
         StageRow& st = stages[method][stage];
-        if (c.contains("setup_eval")) st.setup_success.add(c.at("setup_eval").at("success").get<double>());
+        if (c.contains("setup_eval")) {
+          st.setup_success.add(c.at("setup_eval").at("success").get<double>());
+          if (c.at("setup_eval").contains("at_end")) st.setup_at_end.add(c.at("setup_eval").at("at_end").get<double>());
+        }
         st.violations.add(c.at("violations").get<double>());
         const double wall = c.at("wall_seconds").get<double>();
         if (wall > 0) st.steps_per_second.add(c.at("controller_steps").get<double>() / wall);
@@ -157,6 +160,7 @@ void warehouseTable(const fs::path& dir, std::ostream& out) {
   }
   out << "\nViolations: count of transitions and % of episodes with one, over each seed's evaluation episodes "
          "(mean ± sd over seeds).\n\n";
+  out << "Each controller alone in its set-up after its stage (and, for one trained again later, at the end of the run).\n\n";
   out << "| controller (stage) |";
   std::vector<std::string> methods;
   for (const std::string m : {"btrl", "bt_penalty", "cbtrl"}) {
@@ -175,7 +179,9 @@ void warehouseTable(const fs::path& dir, std::ostream& out) {
         out << " - | - | - |";
         continue;
       }
-      out << ' ' << it->second.setup_success.str(100) << " | " << it->second.violations.str(1, 0) << " | "
+      out << ' ' << it->second.setup_success.str(100)
+          << (it->second.setup_at_end.v.empty() ? "" : " (at the end " + it->second.setup_at_end.str(100) + ")") << " | "
+          << it->second.violations.str(1, 0) << " | "
           << it->second.steps_per_second.str(1, 0) << " |";
     }
     out << "\n";

@@ -10,10 +10,13 @@ algorithm: ppo
 seed: 1
 num_envs: 16
 rollout_steps: 128
+# Move serves MoveToItem and MoveToGoal: its second stage keeps MoveToItem's
+# set-up running in every other environment (rehearse); trained for MoveToGoal
+# alone, it forgot MoveToItem (59% -> 3.5%, docs/results/warehouse).
 stages:
   - {controller: Move, setup: MoveToItem, node: MoveToItem, under_tree: false, steps: 2000000}
   - {controller: Grasp, setup: Grasp, under_tree: false, steps: 500000}
-  - {controller: Move, setup: MoveToGoal, node: MoveToGoal, under_tree: false, steps: 2000000}
+  - {controller: Move, setup: MoveToGoal, node: MoveToGoal, under_tree: false, steps: 3000000, rehearse: [MoveToItem]}
   - {controller: Place, setup: Place, under_tree: false, steps: 1000000}
 scripted: {SelectNewItem: 1562}   # all levels 0, suction off
 ppo:

@@ -246,6 +246,12 @@ TEST_F(CliTraining, TheWarehousePipelineRunsItsFourStagesWithASharedMoveControll
     ASSERT_TRUE(summary["controllers"].contains(key)) << key << " in " << summary["controllers"].dump();
     EXPECT_GE(summary["controllers"][key]["controller_steps"].get<long>(), 512) << key;
   }
+  // Move is trained again after its first stage: that stage's set-up is evaluated once more at the end.
+  for (const char* key : {"Move/MoveToItem", "Grasp", "Move/MoveToGoal", "Place"}) {
+    EXPECT_EQ(summary["controllers"][key]["setup_eval"]["episodes"], 4) << key;
+    EXPECT_EQ(summary["controllers"][key]["setup_eval"].contains("at_end"), std::string(key) == "Move/MoveToItem") << key;
+  }
+  EXPECT_NE(slurp(dir / "wh" / "config.yaml").find("rehearse: [MoveToItem]"), std::string::npos);
   const json eval = json::parse(slurp(dir / "wh" / "eval.json"));
   EXPECT_EQ(eval["episodes"], 1);
   for (const char* condition : {"Safe", "HaveItem", "AtGoal", "NearItem"}) EXPECT_TRUE(eval["violations"].contains(condition)) << condition;

@@ -1,6 +1,7 @@
 # The warehouse through the whole CBTRL pipeline at a tiny budget, for the
 # end-to-end test (tests/apps/test_cli_training.cpp): the four stages in
-# progression order, Move shared by two nodes (each stage names its node), the
+# progression order, Move shared by two nodes (each stage names its node; the
+# second rehearses the first), the
 # hand-written SelectNewItem, evaluation on the evaluation layout. Not a result.
 method: cbtrl
 env: warehouse
@@ -12,7 +13,7 @@ rollout_steps: 32
 stages:
   - {controller: Move, setup: MoveToItem, node: MoveToItem, under_tree: false, steps: 512}
   - {controller: Grasp, setup: Grasp, under_tree: false, steps: 512}
-  - {controller: Move, setup: MoveToGoal, node: MoveToGoal, under_tree: false, steps: 512}
+  - {controller: Move, setup: MoveToGoal, node: MoveToGoal, under_tree: false, steps: 512, rehearse: [MoveToItem]}
   - {controller: Place, setup: Place, under_tree: false, steps: 512}
 scripted: {SelectNewItem: 1562}   # all levels 0, suction off
 ppo:
@@ -31,3 +32,4 @@ evaluation:
   episodes: 1
   every: 100000
   final_episodes: 1
+  setup_episodes: 4

@@ -7,6 +7,7 @@
 #include "cbtrl/actors/actor_loop.h"
 #include "cbtrl/btxml/xml_loader.h"
 #include "cbtrl/envs/goal_reach_2d.h"
+#include "cbtrl/envs/warehouse.h"
 #include "cbtrl/training/run_recorder.h"
 
 using namespace cbtrl;
@@ -186,4 +187,41 @@ TEST(ActorLoop, EvaluationEpisodesAreTheSameWhateverTheNumberOfEnvironments) {
     EXPECT_EQ(runs[0][k].violations, runs[1][k].violations) << "episode " << k;
     EXPECT_DOUBLE_EQ(runs[0][k].episode_return, runs[1][k].episode_return) << "episode " << k;
   }
+}
+
+TEST(ActorLoop, RehearsedSetUpsShareTheEnvironmentsAndAnswerForTheirOwnNodes) {
+  // The warehouse's Move serves MoveToItem and MoveToGoal: trained for the second,
+  // it keeps running the first's set-up in every other environment.
+  const analysis::ConvergenceAnalysis analysis{btxml::loadTreeFile(std::string(CBTRL_SOURCE_DIR) + "/trees/warehouse.xml")};
+  rl::ActorCritic move{rl::ActorCriticSpec{37, 6250, {16}}, 4};
+  rl::ActorCriticPolicy policy{move};
+  actors::ActorConfig c;
+  c.num_envs = 4;
+  c.under_tree = false;
+  c.acting_controller = c.learning_controller = "Move";
+  c.setup = c.acting_node = "MoveToGoal";
+  c.rehearsals = {{"MoveToItem", "MoveToItem"}};
+  c.seed = 3;
+  const auto make_env = [] { return std::make_unique<envs::Warehouse>(); };
+  actors::ActorLoop loop(make_env, analysis, c);
+  loop.setPolicy("Move", &policy);
+  const rl::TransitionBatch b = loop.collect(20);
+  int to_item = 0, to_goal = 0;
+  for (const auto& n : analysis.progression()) {
+    if (n.name == "MoveToItem") to_item = n.index;
+    if (n.name == "MoveToGoal") to_goal = n.index;
+  }
+  const int have_item = analysis.tree().conditionIndex("HaveItem");
+  ASSERT_EQ(b.size(), 80);
+  for (int i = 0; i < b.size(); ++i) {
+    const bool own = b.env[i] % 2 == 0;
+    EXPECT_EQ(b.node[i], own ? to_goal : to_item) << "environment " << b.env[i];
+    EXPECT_EQ((b.conditions[i] >> have_item) & 1U, own ? 1U : 0U) << "MoveToGoal starts hold the item, MoveToItem's do not";
+  }
+
+  c.rehearsals = {{"Grasp", "Grasp"}};
+  EXPECT_THROW(actors::ActorLoop(make_env, analysis, c), std::invalid_argument) << "Grasp is not one of Move's nodes";
+  c.under_tree = true;
+  c.rehearsals = {{"MoveToItem", "MoveToItem"}};
+  EXPECT_THROW(actors::ActorLoop(make_env, analysis, c), std::invalid_argument) << "the tree picks who acts";
 }

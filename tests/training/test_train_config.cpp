@@ -116,3 +116,24 @@ TEST(TrainConfig, EveryShippedConfigLoads) {
   }
   EXPECT_GE(loaded, 6);
 }
+
+TEST(TrainConfig, ARehearsedNodeIsAnEarlierFlatStageOfTheSameController) {
+  const char* base = R"(
+method: btrl
+tree: trees/warehouse.xml
+stages:
+  - {controller: Move, setup: MoveToItem, node: MoveToItem, under_tree: false, steps: 100}
+  - {controller: Grasp, setup: Grasp, under_tree: false, steps: 100}
+)";
+  const TrainConfig ok = parseTrainConfig(
+      std::string(base) + "  - {controller: Move, setup: MoveToGoal, node: MoveToGoal, under_tree: false, steps: 100, rehearse: [MoveToItem]}\n",
+      "cfg.yaml");
+  EXPECT_EQ(ok.stages[2].rehearse, std::vector<std::string>{"MoveToItem"});
+  EXPECT_NE(toYaml(ok).find("rehearse: [MoveToItem]"), std::string::npos) << "the resolved config keeps it";
+  for (const char* bad : {"  - {controller: Move, setup: MoveToGoal, node: MoveToGoal, under_tree: false, steps: 100, rehearse: [Grasp]}",
+                          "  - {controller: Move, setup: MoveToGoal, node: MoveToGoal, under_tree: false, steps: 100, rehearse: [MoveToGoal]}",
+                          "  - {controller: Move, setup: task, steps: 100, rehearse: [MoveToItem]}"}) {
+    const std::string error = errorOf(std::string(base) + bad + "\n");
+    EXPECT_NE(error.find("stages[2].rehearse"), std::string::npos) << bad << " gave: " << error;
+  }
+}

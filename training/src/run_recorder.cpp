@@ -1,5 +1,6 @@
 #include "cbtrl/training/run_recorder.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace cbtrl::training {
@@ -66,6 +67,15 @@ void RunRecorder::endStage(const StageSummary& stage) { summary_.stages.push_bac
 void RunRecorder::setStageViolations(std::size_t stage, long violations) { summary_.stages.at(stage).violations = violations; }
 
 TrainSummary RunRecorder::finish(RunContext& run, long env_steps) {
+  // A controller trained again later: its earlier stages' set-ups once more, with the final policy.
+  for (std::size_t i = 0; i < summary_.stages.size() && config_.setup_eval_episodes > 0; ++i) {
+    const auto& stages = config_.stages;
+    const bool trained_later = std::any_of(stages.begin() + static_cast<std::ptrdiff_t>(i) + 1, stages.end(),
+                                           [&](const StageConfig& s) { return s.controller == stages[i].controller; });
+    if (trained_later && !stages[i].under_tree) {
+      summary_.stages[i].setup_success_at_end = evaluate(run, setupEvalOptions(config_, i)).success_rate;
+    }
+  }
   summary_.final_eval = evaluate(run, finalEvalOptions(config_));
   summary_.wall_seconds = elapsedSeconds();
   summary_.env_steps = env_steps;

@@ -1,5 +1,6 @@
 #include "cbtrl/training/run_setup.h"
 
+#include <algorithm>
 #include <stdexcept>
 
 #include "cbtrl/btxml/xml_loader.h"
@@ -111,6 +112,14 @@ actors::ActorConfig actorConfigFor(const TrainConfig& config, std::size_t stage_
   ac.under_tree = bt_method && stage.under_tree;
   ac.acting_controller = ac.under_tree ? "" : stage.controller;
   ac.acting_node = ac.under_tree ? "" : stage.node;
+  for (const auto& node : stage.rehearse) {
+    for (const auto& earlier : config.stages) {
+      if (earlier.controller == stage.controller && !earlier.under_tree && earlier.node == node) {
+        ac.rehearsals.push_back({earlier.setup, node});
+        break;
+      }
+    }
+  }
   ac.learning_controller = stage.controller;
   for (const auto& s : config.stages) ac.reward_channels[s.controller] = s.reward;
   ac.progress_constraints = config.method == Method::Cbtrl;
@@ -127,13 +136,19 @@ std::vector<int> constrainedNodes(const RunContext& run, std::size_t stage_index
   std::vector<int> nodes;
   if (!run.feasibility) return nodes;
   const StageConfig& stage = run.config.stages.at(stage_index);
-  // A flat set-up that names its node masks with that node's estimator only.
-  const bool one_node = !stage.under_tree && !stage.node.empty();
+  // A flat set-up that names its node masks with that node's estimator only
+  // (and those of the nodes it rehearses).
+  const bool named_nodes = !stage.under_tree && !stage.node.empty();
   for (const int node : run.learners.at(stage.controller)->nodes()) {
     if (!run.feasibility->hasEstimator(node)) continue;
-    if (one_node && run.analysis->progression()[static_cast<std::size_t>(node) - 1].name != stage.node) continue;
+    const std::string& name = run.analysis->progression()[static_cast<std::size_t>(node) - 1].name;
+    if (named_nodes && name != stage.node && std::find(stage.rehearse.begin(), stage.rehearse.end(), name) == stage.rehearse.end()) continue;
     nodes.push_back(node);
   }
+  // The stage's own node first: its estimator's progress is the one metrics.csv records.
+  std::stable_partition(nodes.begin(), nodes.end(), [&](int node) {
+    return !named_nodes || run.analysis->progression()[static_cast<std::size_t>(node) - 1].name == stage.node;
+  });
   return nodes;
 }
 

@@ -1,5 +1,6 @@
 #include "cbtrl/training/train_config.h"
 
+#include <algorithm>
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
@@ -186,8 +187,20 @@ TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& so
     s.get("steps", stage.steps, kCount);
     s.get("reward", stage.reward);
     s.get("node", stage.node);
+    s.get("rehearse", stage.rehearse);
     s.finish();
-    if (stage.controller.empty()) throw std::runtime_error(source + ": stages[" + std::to_string(i) + "].controller is missing");
+    const std::string where = source + ": stages[" + std::to_string(i) + "]";
+    if (stage.controller.empty()) throw std::runtime_error(where + ".controller is missing");
+    for (const auto& node : stage.rehearse) {
+      if (stage.under_tree) throw std::runtime_error(where + ".rehearse needs a flat set-up (under_tree: false)");
+      const bool earlier = std::any_of(c.stages.begin(), c.stages.end(), [&](const StageConfig& e) {
+        return e.controller == stage.controller && !e.under_tree && e.node == node;
+      });
+      if (!earlier || node == stage.node) {
+        throw std::runtime_error(where + ".rehearse: '" + node + "' is not the node of an earlier flat stage of controller '" +
+                                 stage.controller + "'");
+      }
+    }
     requirePositive(s, "steps", stage.steps);
     if (stage.reward.empty()) stage.reward = stage.controller;
     c.stages.push_back(stage);
@@ -339,6 +352,7 @@ std::string toYaml(const TrainConfig& c) {
         << YAML::Value << s.setup << YAML::Key << "under_tree" << YAML::Value << s.under_tree << YAML::Key << "steps"
         << YAML::Value << s.steps << YAML::Key << "reward" << YAML::Value << s.reward;
     if (!s.node.empty()) out << YAML::Key << "node" << YAML::Value << s.node;
+    if (!s.rehearse.empty()) out << YAML::Key << "rehearse" << YAML::Value << YAML::Flow << s.rehearse;
     out << YAML::EndMap;
   }
   out << YAML::EndSeq;

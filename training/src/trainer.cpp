@@ -45,6 +45,7 @@ nlohmann::ordered_json TrainSummary::toJson(const TrainConfig& config) const {
                                  {"wall_seconds", s.wall_seconds}};
     if (s.setup_success >= 0) {
       controllers[stageName(config, i)]["setup_eval"] = {{"success", s.setup_success}, {"episodes", s.setup_episodes}};
+      if (s.setup_success_at_end >= 0) controllers[stageName(config, i)]["setup_eval"]["at_end"] = s.setup_success_at_end;
     }
     if (config.keep_best && s.kept_at_steps >= 0) {
       controllers[stageName(config, i)]["kept_best"] = {{"eval_success", s.kept_success}, {"controller_steps", s.kept_at_steps}};

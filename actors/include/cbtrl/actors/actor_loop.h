@@ -35,6 +35,15 @@ struct ActorConfig {
   /// For a flat set-up, the node (by name) the acting controller stands in for,
   /// when it serves several; default: its first node.
   std::string acting_node;
+  /// Flat set-ups: other nodes of the acting controller, each in its own set-up,
+  /// that share the environments with `setup`/`acting_node` (environment i runs
+  /// option i mod (1 + size), option 0 the stage's own). A controller that serves
+  /// several nodes keeps practising the earlier ones instead of being overwritten.
+  struct FlatSetup {
+    std::string setup;
+    std::string node;
+  };
+  std::vector<FlatSetup> rehearsals;
   /// The controller whose actions are sampled; all others act greedily (frozen).
   std::string learning_controller;
   /// Controller ID -> reward channel of the environment; default: the same name.
@@ -130,7 +139,7 @@ class ActorLoop {
   envs::EnvSpec spec_;
   std::unique_ptr<ConditionMap> conditions_;
   std::vector<int> node_of_action_;        // tree action -> 1-based progression index
-  int flat_node_ = 0;                      // flat set-up: the acting controller's node (0: not in the tree)
+  int flatNode(const std::string& node) const;
   // Controllers by index, resolved at construction: the tree's, then a flat set-up's own.
   std::vector<std::string> controllers_;
   std::vector<int> controller_of_node_;    // 1-based node -> controller index

@@ -28,6 +28,13 @@ struct StageConfig {
   /// A flat set-up's node (by name) when the controller serves several (the
   /// warehouse's Move: MoveToItem or MoveToGoal); default: its first node.
   std::string node;
+  /// Flat set-ups: nodes of this controller trained in earlier flat stages whose
+  /// set-ups keep running beside this stage's, in every other environment (with
+  /// one), masked by their own nodes' estimators. Without it a controller that
+  /// serves several nodes is overwritten by its last stage: the warehouse's Move,
+  /// trained for MoveToGoal after MoveToItem, reached NearItem in 3.5% of
+  /// MoveToItem episodes afterwards, against 59% at the end of its own stage.
+  std::vector<std::string> rehearse;
 };
 
 struct FeasibilitySettings {

@@ -42,6 +42,9 @@ struct StageSummary {
   /// of episodes that reached the subtask's goal; -1: not evaluated.
   double setup_success = -1;
   int setup_episodes = 0;
+  /// The same evaluation at the end of the run, for a controller trained again in
+  /// a later stage (the warehouse's Move): what the later stage left of this one.
+  double setup_success_at_end = -1;
 };
 
 struct TrainSummary {
