@@ -28,6 +28,7 @@ find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
 
 add_subdirectory(core)
+add_subdirectory(io)
 add_subdirectory(btxml)
 add_subdirectory(envs)
 add_subdirectory(actors)

@@ -4,7 +4,7 @@ add_library(cbtrl_commands STATIC cbtrl/analyze_command.cpp cbtrl/valuation_pars
             cbtrl/env_commands.cpp cbtrl/summarize_command.cpp cbtrl/check_estimator_command.cpp)
 target_include_directories(cbtrl_commands PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(cbtrl_commands PUBLIC cbtrl::analysis cbtrl::btxml cbtrl::training nlohmann_json::nlohmann_json
-                      PRIVATE cbtrl::options)
+                      PRIVATE cbtrl::io cbtrl::options)
 
 if(CBTRL_BUILD_TRANSPORT)  # `cbtrl launch` needs the distributed processes
   target_sources(cbtrl_commands PRIVATE cbtrl/launch_command.cpp)

@@ -28,7 +28,7 @@ cbtrl_add_test(test_rl
 cbtrl_add_test(test_envs SOURCES envs/test_goal_reach_2d.cpp envs/test_goal_reach_2d_feasibility.cpp envs/test_warehouse.cpp
   DEPS cbtrl::env_goal_reach_2d cbtrl::env_warehouse cbtrl::env_registry)
 cbtrl_add_test(test_training
-  SOURCES training/test_train_config.cpp training/test_actor_loop.cpp training/test_violation_log.cpp training/test_best_policy.cpp training/test_estimator_check.cpp training/test_background_worker.cpp
+  SOURCES training/test_train_config.cpp training/test_actor_loop.cpp training/test_violation_log.cpp training/test_best_policy.cpp training/test_estimator_check.cpp training/test_background_worker.cpp training/test_run_files.cpp
   DEPS cbtrl::training cbtrl::env_goal_reach_2d cbtrl::env_warehouse)
 cbtrl_add_test(test_cli_training SOURCES apps/test_cli_training.cpp DEPS nlohmann_json::nlohmann_json)
 add_dependencies(test_cli_training cbtrl)
@@ -40,8 +40,9 @@ endif()
 cbtrl_add_test(test_feasibility SOURCES feasibility/test_transition_log.cpp feasibility/test_feasibility_trainer.cpp
   DEPS cbtrl::feasibility cbtrl::btxml)
 if(CBTRL_BUILD_TRANSPORT)
-  cbtrl_add_test(test_distributed SOURCES distributed/test_launch.cpp distributed/test_delivery_ledger.cpp
+  cbtrl_add_test(test_distributed SOURCES distributed/test_launch.cpp distributed/test_delivery_ledger.cpp distributed/test_batch_gate.cpp
     DEPS cbtrl::distributed)
   add_dependencies(test_distributed cbtrl)
   target_compile_definitions(test_distributed PRIVATE CBTRL_CLI="$<TARGET_FILE:cbtrl>")
 endif()
+cbtrl_add_test(test_io SOURCES io/test_bounded_file.cpp DEPS cbtrl::io)

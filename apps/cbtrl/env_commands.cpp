@@ -11,6 +11,7 @@
 #include "cbtrl/analysis/convergence.h"
 #include "cbtrl/btxml/xml_loader.h"
 #include "cbtrl/envs/registry.h"
+#include "cbtrl/io/bounded_file.h"
 #include "cbtrl/training/run_setup.h"
 
 namespace cbtrl::apps {
@@ -64,8 +65,7 @@ int runRollout(const RolloutOptions& o, std::ostream& out, std::ostream& err) {
     if (ch == spec.reward_channels.end()) throw std::runtime_error("environment " + o.env + " has no reward '" + channel + "'");
     const auto reward_index = static_cast<std::size_t>(ch - spec.reward_channels.begin());
 
-    std::ifstream in(o.actions_path);
-    if (!in) throw std::runtime_error(o.actions_path + ": cannot read the actions file");
+    std::istringstream in(io::readRegularFile(o.actions_path, io::kMaxTextInputBytes, "an actions file"));
     std::vector<float> obs(spec.observation_names.size()), rewards(spec.reward_channels.size());
     std::vector<double> state(spec.state_columns.size());
     env->setSetup("task");

@@ -10,6 +10,8 @@
 #include <sstream>
 #include <vector>
 
+#include "cbtrl/io/bounded_file.h"
+
 namespace cbtrl::btxml {
 
 namespace {
@@ -158,11 +160,13 @@ class Loader {
     }
     std::filesystem::path file = path;
     if (file.is_relative()) file = base / file;
-    std::ifstream in(file, std::ios::binary);
-    if (!in) throw TreeError({source, e->GetLineNum()}, "include", "cannot read '" + file.string() + "'");
-    std::stringstream text;
-    text << in.rdbuf();
-    parseDocument(text.str(), file.string(), file.parent_path(), include_depth + 1);
+    std::string text;
+    try {
+      text = io::readRegularFile(file, io::kMaxTreeBytes, "a tree");
+    } catch (const io::FileError& error) {
+      throw TreeError({source, e->GetLineNum()}, "include", "cannot read the include: " + std::string(error.what()));
+    }
+    parseDocument(text, file.string(), file.parent_path(), include_depth + 1);
   }
 
   int instantiateTreeBody(const TreeSource& tree, int depth) {
@@ -295,11 +299,13 @@ class Loader {
 }  // namespace
 
 bt::Tree loadTreeFile(const std::filesystem::path& path, const LoadOptions& options) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw TreeError({path.string(), 0}, "<file>", "cannot read the file");
-  std::stringstream text;
-  text << in.rdbuf();
-  return Loader(options).load(text.str(), path.string(), path.parent_path());
+  std::string text;
+  try {
+    text = io::readRegularFile(path, io::kMaxTreeBytes, "a tree");
+  } catch (const io::FileError& error) {
+    throw TreeError({path.string(), 0}, "<file>", error.what());
+  }
+  return Loader(options).load(text, path.string(), path.parent_path());
 }
 
 bt::Tree loadTreeString(std::string_view xml, const std::string& source_name, const LoadOptions& options,

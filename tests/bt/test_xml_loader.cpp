@@ -215,6 +215,20 @@ TEST(XmlLoaderErrors, UnreadableFile) {
   } catch (const TreeError& e) {
     expectContains(e.what(), "/nonexistent/tree.xml");
   }
+  // A device is never read (it would never end); an include of one is named with its line.
+  try {
+    btxml::loadTreeFile("/dev/zero");
+    FAIL();
+  } catch (const TreeError& e) {
+    expectContains(e.what(), "/dev/zero: not a regular file (a tree)");
+  }
+  try {
+    btxml::loadTreeString("<root BTCPP_format=\"4\">\n<include path=\"/dev/zero\"/>\n</root>", "main.xml");
+    FAIL();
+  } catch (const TreeError& e) {
+    expectContains(e.what(), "main.xml:2");
+    expectContains(e.what(), "/dev/zero: not a regular file (a tree)");
+  }
 }
 
 TEST(XmlLoaderErrors, DeepNestingIsAnErrorNotACrash) {

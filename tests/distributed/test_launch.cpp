@@ -16,6 +16,9 @@
 #include <nlohmann/json.hpp>
 
 #include "../support/run_metrics.h"
+#include "cbtrl/distributed/process.h"
+#include "cbtrl/feasibility/transition_log.h"
+#include "cbtrl/transport/transport.h"
 
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
@@ -323,4 +326,92 @@ TEST(Launch, AFeasibilityTrainerKilledInAStageIsRestartedAndGoesOnWithoutLosingA
   EXPECT_TRUE(shmPortSegments(domain).empty());
   fs::remove_all(dir);
   fs::remove(log);
+}
+
+TEST(Launch, BadBatchesFromTheNetworkAreDroppedAndCountedAndTheRunGoesOn) {
+  // A participant that knows the run's partition sends batches that do not fit it:
+  // one with a NaN observation under a name of its own, one with an action out of
+  // range under a real actor's name. Each consumer drops both before its ledger and
+  // its log; the run finishes and the real actors' batches arrive exactly once.
+  const fs::path dir = freshDir("rogue");
+  const int domain = testDomain(5);
+  // The short config with its Goal stage three times as long, so that the rogue is
+  // surely matched while the consumers run (a send after they ended fails the test).
+  std::string text = slurp(std::string(CBTRL_SOURCE_DIR) + "/tests/data/cbtrl_short.yaml");
+  text.replace(text.find("../../trees/"), 12, std::string(CBTRL_SOURCE_DIR) + "/trees/");
+  text.replace(text.find("under_tree: true, steps: 16000"), 30, "under_tree: true, steps: 48000");
+  const fs::path config = dir.string() + ".yaml";
+  std::ofstream(config) << text;
+  const std::string cmd = std::string(CBTRL_CLI) + " launch " + config.string() + " --actors 2 --domain " +
+                          std::to_string(domain) + " --out " + dir.string();
+  const fs::path log = dir.string() + ".log";
+  int code = -1;
+  std::thread launcher([&] { code = run(cmd, log); });
+  std::string run_id;
+  const auto deadline = std::chrono::steady_clock::now() + 60s;
+  while (run_id.empty() && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(100ms);
+    try {
+      run_id = readJson(dir / "launch.json")["run_id"].get<std::string>();
+    } catch (const std::exception&) {
+    }
+  }
+  bool sent = false;
+  if (!run_id.empty()) {
+    cbtrl::transport::TransportOptions t;
+    t.domain_id = domain;
+    t.name = "rogue";
+    t.partition = cbtrl::distributed::runPartition(run_id);
+    cbtrl::transport::Participant participant(t);
+    cbtrl::transport::TransitionPublisher rogue(participant, "rogue"), impostor(participant, "actor-0");
+    while (std::chrono::steady_clock::now() < deadline && (rogue.matchedReaders() < 2 || impostor.matchedReaders() < 2)) {
+      std::this_thread::sleep_for(20ms);
+    }
+    cbtrl::rl::TransitionBatch b;
+    b.observations = 4;
+    b.mask_words = 1;
+    b.env = {0};
+    b.episode = {0};
+    b.node = {2};
+    b.obs = {0, 0, std::nanf(""), 0};
+    b.next_obs = {0, 0, 0, 0};
+    b.action = {3};
+    b.reward = {0};
+    b.flags = {0};
+    b.mask = b.next_mask = {(1u << 25) - 1};
+    b.log_prob = {-1};
+    b.value = {0};
+    b.conditions = b.next_conditions = {1};
+    b.policy_version = b.estimator_version = {1};
+    rogue.publish(b, 1);
+    b.obs[2] = 0;
+    b.action = {4000};
+    impostor.publish(b, 1);
+    sent = rogue.waitForAcknowledgments(10s) && impostor.waitForAcknowledgments(10s);
+  }
+  launcher.join();
+  ASSERT_TRUE(sent) << "the rogue never matched the run's readers: " << slurp(log);
+  ASSERT_EQ(code, 0) << slurp(log);
+  for (const char* consumer : {"learner", "feasibility"}) {
+    const auto report = readJson(dir / "delivery" / (std::string(consumer) + ".json"));
+    EXPECT_TRUE(report["complete"].get<bool>()) << report.dump();
+    EXPECT_EQ(report["rejected_batches"].get<long>(), 2) << report.dump();
+    EXPECT_EQ(report["rejected"]["rogue"]["rejected"].get<long>(), 1) << report.dump();
+    EXPECT_NE(report["rejected"]["actor-0"]["first_reason"].get<std::string>().find("action 4000 out of range"), std::string::npos);
+    EXPECT_FALSE(report["actors"].contains("rogue")) << "a dropped batch never reaches the ledger";
+    const auto a0 = readJson(dir / "actors" / "actor-0.json");
+    EXPECT_EQ(report["actors"]["actor-0"]["contiguous"].get<long>(), a0["batches_published"].get<long>());
+    EXPECT_EQ(report["actors"]["actor-0"]["duplicates"].get<long>(), 0) << "the impostor took no real batch's place";
+    EXPECT_NE(slurp(dir / "logs" / (std::string(consumer) + ".log")).find("dropped batch 0 from 'rogue'"), std::string::npos);
+  }
+  long records = 0;
+  cbtrl::feasibility::readTransitionLog(dir / "feasibility" / "transitions.log", [&](cbtrl::feasibility::LoggedBatch&& r) {
+    EXPECT_NE(r.actor, "rogue");
+    EXPECT_TRUE(r.batch.problem(4, 25, 2).empty()) << "only batches that fit the run are stored";
+    ++records;
+  });
+  EXPECT_GT(records, 10);
+  fs::remove_all(dir);
+  fs::remove(log);
+  fs::remove(config);
 }

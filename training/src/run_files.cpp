@@ -4,6 +4,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "cbtrl/io/bounded_file.h"
+
 namespace cbtrl::training {
 
 void writeFileAtomically(const std::filesystem::path& path, const std::string& contents) {
@@ -36,11 +38,12 @@ void saveNetworks(const std::filesystem::path& path, const std::vector<nn::Param
 }
 
 std::vector<nn::ParameterSnapshot> loadNetworks(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw nn::SnapshotError(path.string() + ": cannot read the checkpoint");
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  const std::string data = buffer.str();
+  std::string data;
+  try {
+    data = io::readRegularFile(path, io::kMaxCheckpointBytes, "a checkpoint");
+  } catch (const io::FileError& error) {
+    throw nn::SnapshotError(error.what());
+  }
   std::size_t pos = 0;
   const auto need = [&](std::size_t n) {
     if (data.size() - pos < n) throw nn::SnapshotError(path.string() + ": checkpoint truncated at byte " + std::to_string(pos));

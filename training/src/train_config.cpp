@@ -1,5 +1,7 @@
 #include "cbtrl/training/train_config.h"
 
+#include "cbtrl/io/bounded_file.h"
+
 #include <algorithm>
 #include <yaml-cpp/yaml.h>
 
@@ -323,16 +325,7 @@ std::string stageName(const TrainConfig& config, std::size_t stage) {
 
 TrainConfig loadTrainConfig(const std::filesystem::path& path) {
   constexpr std::uintmax_t kMaxBytes = 1 << 20;  // a config is a few KB: a huge or endless file is refused
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) {
-    throw std::runtime_error(path.string() + ": " + (std::filesystem::exists(path, ec) ? "not a regular file" : "no such config"));
-  }
-  if (std::filesystem::file_size(path, ec) > kMaxBytes) throw std::runtime_error(path.string() + ": larger than 1 MiB, not a config");
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path.string() + ": cannot read the config");
-  std::stringstream text;
-  text << in.rdbuf();
-  return parseTrainConfig(text.str(), path.string());
+  return parseTrainConfig(io::readRegularFile(path, kMaxBytes, "a config"), path.string());
 }
 
 std::string toYaml(const TrainConfig& c) {
