@@ -110,8 +110,9 @@ int runActor(const ProcessOptions& o) {
     if (Clock::now() - last_stats > 500ms) publishStats(false);
     if (!control) continue;
     if (control->stop) break;
-    // The transitions topic is volatile: a batch sent before a consumer's reader is
-    // matched would never reach it. Start only when the learner and the trainer are there.
+    // The transitions topic keeps only each writer's newest 64 batches for late
+    // readers (transient-local): a consumer matched after more than that would miss
+    // the first ones. Start only when the learner and the trainer are there.
     if (transitions.matchedReaders() < consumers) {
       std::this_thread::sleep_for(5ms);
       continue;

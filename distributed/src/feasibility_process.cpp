@@ -77,8 +77,12 @@ int runFeasibility(const ProcessOptions& o) {
   std::filesystem::create_directories(dir);
 
   DeliveryLedger ledger;
-  // A restarted trainer reads back its dataset first; batches it already has are duplicates.
+  BatchGate gate(shapeOf(run), "feasibility", std::cerr);
+  // A restarted trainer reads back its dataset first; batches it already has are
+  // duplicates. A record that does not fit the run (written by a build that did not
+  // check) is skipped and reported, not the end of the restart.
   feasibility::TransitionLog log(dir / "transitions.log", [&](feasibility::LoggedBatch&& r) {
+    if (!gate.admit(r.actor, r.sequence, r.stage, r.batch)) return;
     ledger.record(r.actor, r.sequence);
     trainer.add(r.batch);
   });
@@ -177,7 +181,8 @@ int runFeasibility(const ProcessOptions& o) {
     if (auto c = control_in.take(0ms); c && c->run == o.run_id) control = std::move(c);
     int fresh = 0;
     for (auto& r : transitions.take(constrained.empty() ? 50ms : 0ms)) {
-      if (!ledger.record(r.actor, r.sequence)) continue;
+      // Checked before it is logged: a bad batch must never reach the append-only dataset.
+      if (!gate.admit(r) || !ledger.record(r.actor, r.sequence)) continue;
       consume(std::move(r));
       ++fresh;
     }
@@ -243,11 +248,12 @@ int runFeasibility(const ProcessOptions& o) {
       last_sync = Clock::now();
     }
   }
-  const std::string missing = drainActors(transitions, stats_in, ledger, roster, o.actors, consume, drainLimit());
+  const std::string missing = drainActors(transitions, stats_in, gate, ledger, roster, o.actors, consume, drainLimit());
   log.sync();
   for (const int node : trainer.constraints()) training::saveNetworks(checkpointPath(dir, node), {trainer.snapshot(node)});
   writeDeliveryReport(o.run_dir, "feasibility", missing, ledger,
-                      {{"dataset_transitions", trainer.datasetSize()}, {"log_records", log.records()}});
+                      {{"dataset_transitions", trainer.datasetSize()}, {"log_records", log.records()},
+                       {"rejected_batches", gate.rejected()}, {"rejected", gate.toJson()}});
   stats.finished = true;
   stats_out.publish(stats);
   if (stopRequested()) return 130;

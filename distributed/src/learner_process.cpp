@@ -44,6 +44,7 @@ int runLearner(const ProcessOptions& o) {
   transport::StatsSubscriber stats_in(participant);
   NetworkInbox estimators(run, {.controllers = false, .estimators = true});
   DeliveryLedger ledger;
+  BatchGate gate(shapeOf(run), "learner", std::cerr);
   ActorRoster roster;
 
   for (const auto& [id, l] : run.learners) publishController(weights_out, *l, 0);
@@ -75,7 +76,7 @@ int runLearner(const ProcessOptions& o) {
       for (const auto& w : weights_in.take(20ms)) estimators.apply(w);
       roster.update(stats_in, 0ms);
       for (auto& r : transitions.take(0ms)) {  // keep the actors' writers flowing meanwhile
-        if (ledger.record(r.actor, r.sequence)) received.push_back(std::move(r));
+        if (gate.admit(r) && ledger.record(r.actor, r.sequence)) received.push_back(std::move(r));
       }
     }
   };
@@ -102,6 +103,7 @@ int runLearner(const ProcessOptions& o) {
       roster.update(stats_in, 0ms);
       if (received.empty()) {
         for (auto& r : transitions.take(50ms)) {
+          if (!gate.admit(r)) continue;  // dropped and counted: it neither counts as an arrival nor is learned from
           last_arrival = Clock::now();
           if (ledger.record(r.actor, r.sequence)) received.push_back(std::move(r));  // a duplicate is never learned from twice
         }
@@ -189,11 +191,12 @@ int runLearner(const ProcessOptions& o) {
   transport::RunControl stop = controlFor(run, o.run_id, static_cast<std::uint32_t>(std::min(si, config.stages.size() - 1)));
   stop.stop = true;
   control_out.publish(stop);
-  const std::string missing = drainActors(transitions, stats_in, ledger, roster, o.actors,
+  const std::string missing = drainActors(transitions, stats_in, gate, ledger, roster, o.actors,
                                           [&](transport::ReceivedTransitions&& r) { total_env_steps += r.batch.size(); }, drainLimit());
   for (const auto& r : received) total_env_steps += r.batch.size();
   for (const auto& w : weights_in.take(0ms)) estimators.apply(w);
-  writeDeliveryReport(o.run_dir, "learner", missing, ledger, {{"batches_from_an_earlier_stage", stale_stage_batches}});
+  writeDeliveryReport(o.run_dir, "learner", missing, ledger,
+                      {{"batches_from_an_earlier_stage", stale_stage_batches}, {"rejected_batches", gate.rejected()}, {"rejected", gate.toJson()}});
   if (stopRequested()) {
     std::cerr << "learner: stopped by a signal after stage " << si << "; checkpoints kept, no final evaluation" << std::endl;
     return 130;

@@ -32,13 +32,13 @@ std::string ActorRoster::describe() const {
 }
 
 std::string drainActors(transport::TransitionSubscriber& transitions, transport::StatsSubscriber& stats,
-                        DeliveryLedger& ledger, ActorRoster& roster, int expected_actors,
+                        BatchGate& gate, DeliveryLedger& ledger, ActorRoster& roster, int expected_actors,
                         const std::function<void(transport::ReceivedTransitions&&)>& consume, std::chrono::seconds limit) {
   const auto deadline = std::chrono::steady_clock::now() + limit;
   std::string missing;
   for (;;) {
     for (auto& r : transitions.take(std::chrono::milliseconds(20))) {
-      if (ledger.record(r.actor, r.sequence)) consume(std::move(r));
+      if (gate.admit(r) && ledger.record(r.actor, r.sequence)) consume(std::move(r));
     }
     roster.update(stats, std::chrono::milliseconds(0));
     missing.clear();

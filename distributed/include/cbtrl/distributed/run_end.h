@@ -9,6 +9,7 @@
 #include <map>
 #include <string>
 
+#include "cbtrl/distributed/batch_gate.h"
 #include "cbtrl/distributed/delivery_ledger.h"
 #include "cbtrl/transport/transport.h"
 
@@ -29,12 +30,12 @@ class ActorRoster {
 
 bool isActorName(const std::string& process);
 
-/// Takes transitions (new ones go to `consume`, duplicates are counted by the
-/// ledger) until at least `expected_actors` actors have finished, every actor
+/// Takes transitions (those the gate admits and the ledger has not seen go to
+/// `consume`; duplicates are counted by the ledger) until at least `expected_actors` actors have finished, every actor
 /// that sent anything has finished, and all their batches arrived. Returns an
 /// empty string when done, else what is missing after `limit`.
 std::string drainActors(transport::TransitionSubscriber& transitions, transport::StatsSubscriber& stats,
-                        DeliveryLedger& ledger, ActorRoster& roster, int expected_actors,
+                        BatchGate& gate, DeliveryLedger& ledger, ActorRoster& roster, int expected_actors,
                         const std::function<void(transport::ReceivedTransitions&&)>& consume, std::chrono::seconds limit);
 
 /// How long a consumer waits for the actors at the end: shorter when this process
