@@ -11,7 +11,9 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cstdint>
 #include <cstdio>
+#include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
@@ -80,35 +82,44 @@ void transitionThroughput(int domain, int batch_transitions, int batches) {
               batches * bytesOf(batch) / s / 1e6, 100 * publish_s / s);
 }
 
-// The publisher in a child process, the subscriber here: rate from the first to the last batch received.
+// The publisher in a child process, the subscriber here: the rate from the child's
+// first write to the last batch received here. The child sends its start time down
+// a pipe (steady_clock is CLOCK_MONOTONIC, one clock for every process here).
+// Timing from the first take() that returned data instead once gave 2.9e10
+// batches/s: a single take can return every batch at once.
 void transitionThroughputAcrossProcesses(int domain, int batch_transitions, int batches) {
+  int start_pipe[2];
+  if (::pipe(start_pipe) != 0) throw std::runtime_error("pipe failed");
   const pid_t child = ::fork();
   if (child == 0) {
+    ::close(start_pipe[0]);
     transport::TransportOptions o;
     o.domain_id = domain;
     transport::Participant actor_side(o);
     transport::TransitionPublisher out(actor_side, "bench");
     while (out.matchedReaders() == 0) std::this_thread::sleep_for(5ms);
     const rl::TransitionBatch batch = goalReachBatch(batch_transitions);
+    const std::int64_t started = Clock::now().time_since_epoch().count();
+    if (::write(start_pipe[1], &started, sizeof(started)) != sizeof(started)) ::_exit(1);
     for (int k = 0; k < batches; ++k) out.publish(batch);
     out.waitForAcknowledgments(60s);
     ::_exit(0);
   }
+  ::close(start_pipe[1]);
   transport::TransportOptions o;
   o.domain_id = domain;
   transport::Participant learner_side(o);
   transport::TransitionSubscriber in(learner_side);
   int received = 0;
-  Clock::time_point first{};
-  while (received < batches) {
-    const int got = static_cast<int>(in.take(100ms).size());
-    if (got > 0 && received == 0) first = Clock::now();
-    received += got;
-  }
-  const double s = std::chrono::duration<double>(Clock::now() - first).count();
+  while (received < batches) received += static_cast<int>(in.take(100ms).size());
+  const auto end = Clock::now();
+  std::int64_t started = 0;
+  if (::read(start_pipe[0], &started, sizeof(started)) != sizeof(started)) throw std::runtime_error("the publisher sent no start time");
+  ::close(start_pipe[0]);
+  const double s = std::chrono::duration<double>(end - Clock::time_point(Clock::duration(started))).count();
   ::waitpid(child, nullptr, 0);
   std::printf("transitions, separate processes: %d batches of %d: %.0f batches/s, %.2fM transitions/s\n", batches,
-              batch_transitions, (batches - 1) / s, (batches - 1) * static_cast<double>(batch_transitions) / s / 1e6);
+              batch_transitions, batches / s, batches * static_cast<double>(batch_transitions) / s / 1e6);
 }
 
 void weightsLatency(int domain, int repeats) {
