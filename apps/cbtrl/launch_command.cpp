@@ -25,10 +25,11 @@ std::filesystem::path ownDirectory(const char* argv0) {
 
 int runLaunch(const LaunchCommandOptions& options, const char* argv0, std::ostream& out, std::ostream& err) {
   try {
-    const training::TrainConfig config = training::loadTrainConfig(options.config_path);
+    const training::TrainConfig config = training::loadTrainConfig(options.config_path, options.overrides);
     const std::uint64_t seed = options.seed.value_or(config.seed);
     distributed::LaunchOptions o;
     o.config_path = options.config_path;
+    o.overrides = options.overrides;
     o.actors = options.actors;
     o.domain = options.domain;
     o.seed = options.seed;

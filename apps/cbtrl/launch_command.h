@@ -5,11 +5,13 @@
 #include <iosfwd>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace cbtrl::apps {
 
 struct LaunchCommandOptions {
   std::string config_path;
+  std::vector<std::string> overrides;  ///< --set KEY=VALUE, in order; every process applies them
   int actors = 2;
   int domain = 0;
   std::optional<std::uint64_t> seed;

@@ -30,6 +30,7 @@ int main(int argc, char** argv) {
   std::uint64_t train_seed = 0;
   auto* train_cmd = app.add_subcommand("train", "Train a run from a YAML config (configs/<env>/<method>.yaml)");
   train_cmd->add_option("config", train.config_path, "Config file")->required()->check(CLI::ExistingFile);
+  train_cmd->add_option("--set", train.overrides, "Override a config value (repeatable): KEY=VALUE with dotted keys and list indices, e.g. --set ppo.learning_rate=1e-4 --set stages[1].steps=50000; checked like the file's keys and kept in the run's config.yaml")->allow_extra_args(false);
   train_cmd->add_option("--seed", train_seed, "Override the config's seed");
   train_cmd->add_option("--out", train.out_dir, "Run directory (default runs/<env>/<method>-seed<N>)");
   train_cmd->add_flag("--quiet", train.quiet, "No progress line");
@@ -52,6 +53,7 @@ int main(int argc, char** argv) {
                          "Start a feasibility trainer that dies again, up to this many times; it goes on from its "
                          "dataset and checkpoints (default 0: its death ends the run)")
       ->check(CLI::NonNegativeNumber);
+  launch_cmd->add_option("--set", launch.overrides, "Override a config value (repeatable): KEY=VALUE with dotted keys and list indices, e.g. --set ppo.learning_rate=1e-4 --set stages[1].steps=50000; checked like the file's keys and kept in the run's config.yaml")->allow_extra_args(false);
   launch_cmd->add_option("--seed", launch_seed, "Override the config's seed");
   launch_cmd->add_option("--out", launch.out_dir, "Run directory (default runs/<env>/<method>-seed<N>-distributed)");
   launch_cmd->add_option("--profiles", launch.profiles, "Fast DDS XML profiles (default: this host only)")->check(CLI::ExistingFile);

@@ -49,7 +49,7 @@ class ProgressLine {
 
 int runTrain(const TrainOptions& options, std::ostream& out, std::ostream& err) {
   try {
-    training::TrainConfig config = training::loadTrainConfig(options.config_path);
+    training::TrainConfig config = training::loadTrainConfig(options.config_path, options.overrides);
     if (options.seed) config.seed = *options.seed;
     const std::string dir = options.out_dir.empty()
                                 ? "runs/" + config.env + "/" + training::toString(config.method) + "-seed" +

@@ -4,11 +4,13 @@
 #include <iosfwd>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace cbtrl::apps {
 
 struct TrainOptions {
   std::string config_path;
+  std::vector<std::string> overrides;  ///< --set KEY=VALUE, in order
   std::optional<std::uint64_t> seed;
   std::string out_dir;  ///< default: runs/<env>/<method>-seed<N>
   bool quiet = false;

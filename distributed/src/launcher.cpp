@@ -162,7 +162,7 @@ std::string progressLine(const std::map<std::string, transport::ProcessStats>& a
 }  // namespace
 
 int launch(const LaunchOptions& o) {
-  const training::TrainConfig config = training::loadTrainConfig(o.config_path);
+  const training::TrainConfig config = training::loadTrainConfig(o.config_path, o.overrides);
   const bool has_feasibility = config.method != training::Method::Standard;
   if (o.actors < 1) throw std::runtime_error("cbtrl launch: --actors must be at least 1");
   std::filesystem::create_directories(o.run_dir / "logs");
@@ -171,6 +171,7 @@ int launch(const LaunchOptions& o) {
   std::vector<std::string> common = {"--config", o.config_path, "--run-dir", o.run_dir.string(), "--domain",
                                      std::to_string(o.domain), "--run-id", run_id};
   if (o.seed) common.insert(common.end(), {"--seed", std::to_string(*o.seed)});
+  for (const auto& s : o.overrides) common.insert(common.end(), {"--set", s});
   if (!o.profiles.empty()) common.insert(common.end(), {"--profiles", o.profiles});
   std::vector<Child> children;
   auto add = [&](const std::string& name, Role role, std::vector<std::string> extra) {

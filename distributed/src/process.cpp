@@ -33,7 +33,7 @@ void installStopHandlers() {
 bool stopRequested() { return g_stop != 0; }
 
 training::TrainConfig loadProcessConfig(const ProcessOptions& options) {
-  training::TrainConfig config = training::loadTrainConfig(options.config_path);
+  training::TrainConfig config = training::loadTrainConfig(options.config_path, options.overrides);
   if (options.seed) config.seed = *options.seed;
   return config;
 }
@@ -71,6 +71,7 @@ int processMain(Role role, int argc, char** argv) {
   }
   app.name(name);
   app.add_option("--config", o.config_path, "training config (configs/<env>/<method>.yaml)")->required()->check(CLI::ExistingFile);
+  app.add_option("--set", o.overrides, "override a config value: KEY=VALUE (repeatable)")->allow_extra_args(false);
   app.add_option("--run-dir", o.run_dir, "the run directory all processes write into")->required();
   app.add_option("--domain", o.domain, "DDS domain id (0..232)")->check(CLI::Range(0, 232));
   app.add_option("--run-id", o.run_id, "run id (default: the run directory's absolute path)");

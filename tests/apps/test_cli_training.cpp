@@ -73,8 +73,11 @@ class CliTraining : public ::testing::Test {
 
 TEST_F(CliTraining, TrainWritesACompleteRunDirectoryAndEvalReproducesIt) {
   const fs::path run = dir / "run";
-  const auto r = runCommand(kCli + " train " + tinyConfig(dir, "cbtrl").string() + " --out " + run.string());
+  // --set overrides the file (repeatable) and the run's config.yaml keeps it.
+  const auto r = runCommand(kCli + " train " + tinyConfig(dir, "cbtrl").string() +
+                            " --set evaluation.final_episodes=12 --set ppo.learning_rate=2.5e-4 --out " + run.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(slurp(run / "config.yaml").find("learning_rate: 0.00025"), std::string::npos) << slurp(run / "config.yaml");
   EXPECT_NE(r.err.find("[Goal] steps"), std::string::npos) << "a progress line: " << r.err;
   EXPECT_NE(r.err.find("env steps/s"), std::string::npos);
   EXPECT_NE(r.out.find("run directory: " + run.string()), std::string::npos);
@@ -86,7 +89,7 @@ TEST_F(CliTraining, TrainWritesACompleteRunDirectoryAndEvalReproducesIt) {
   for (const char* key : {"episodes", "success_rate", "timeout_rate", "failure_rate", "steps_to_complete", "violations"}) {
     EXPECT_TRUE(eval.contains(key)) << key;
   }
-  EXPECT_EQ(eval["episodes"], 20);
+  EXPECT_EQ(eval["episodes"], 12);
   EXPECT_NEAR(eval["success_rate"].get<double>() + eval["timeout_rate"].get<double>() + eval["failure_rate"].get<double>(),
               1.0, 1e-9);
   EXPECT_TRUE(eval["steps_to_complete"].contains("mean") && eval["steps_to_complete"].contains("sd"));
@@ -196,6 +199,11 @@ TEST_F(CliTraining, BadConfigsAndRunsAreNamedErrors) {
   auto r = runCommand(kCli + " train " + (dir / "bad.yaml").string() + " --out " + (dir / "x").string());
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("ppo.epoch is not a known setting"), std::string::npos) << r.err;
+  // An override is checked like the file's keys, and named.
+  r = runCommand(kCli + " train " + tinyConfig(dir, "cbtrl").string() + " --set ppo.gamma=2 --out " + (dir / "y").string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("--set ppo.gamma must be in (0, 1], not 2"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "y" / "metrics.csv")) << "nothing ran";
   fs::create_directories(dir / "empty");
   r = runCommand(kCli + " eval " + (dir / "empty").string());
   EXPECT_EQ(r.exit_code, 1);

@@ -74,10 +74,13 @@ std::vector<std::string> shmPortSegments(int domain) {
 TEST(Launch, TrainsAndEveryPublishedBatchReachesTheLearnerAndTheTrainerExactlyOnce) {
   const fs::path dir = freshDir("run");
   const int domain = testDomain(0);
+  // The overrides reach every process: an actor with 8 environments would send
+  // environment indices the learner's and the trainer's gates refuse for 4.
   const std::string cmd = std::string(CBTRL_CLI) + " launch " + CBTRL_SOURCE_DIR + "/tests/data/cbtrl_short.yaml --actors 2 --domain " +
-                          std::to_string(domain) + " --out " + dir.string();
+                          std::to_string(domain) + " --set num_envs=4 --set evaluation.final_episodes=30 --out " + dir.string();
   const fs::path log = dir.string() + ".log";
   ASSERT_EQ(run(cmd, log), 0) << slurp(log);
+  EXPECT_NE(slurp(dir / "config.yaml").find("num_envs: 4"), std::string::npos);
 
   // The run directory of `cbtrl train`, plus the distributed system's own records.
   for (const char* f : {"config.yaml", "metrics.csv", "train_summary.json", "eval.json", "eval.md", "plots/return.png",
@@ -90,7 +93,7 @@ TEST(Launch, TrainsAndEveryPublishedBatchReachesTheLearnerAndTheTrainerExactlyOn
   const auto summary = readJson(dir / "train_summary.json");
   EXPECT_GE(summary["controllers"]["Safety"]["controller_steps"].get<long>(), 16000);
   EXPECT_GE(summary["controllers"]["Goal"]["controller_steps"].get<long>(), 16000);
-  EXPECT_EQ(readJson(dir / "eval.json")["episodes"].get<int>(), 40);
+  EXPECT_EQ(readJson(dir / "eval.json")["episodes"].get<int>(), 30);
   // Each process's CPU time, for telling which one a run waited on.
   const auto launch = readJson(dir / "launch.json");
   for (const char* p : {"learner", "feasibility", "actor-0", "actor-1"}) {

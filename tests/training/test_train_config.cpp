@@ -137,3 +137,34 @@ stages:
     EXPECT_NE(error.find("stages[2].rehearse"), std::string::npos) << bad << " gave: " << error;
   }
 }
+
+TEST(TrainConfig, OverridesSetValuesAndAreCheckedLikeTheFilesKeys) {
+  const TrainConfig c = parseTrainConfig(kMinimal, "cfg.yaml",
+                                         {"ppo.learning_rate=1e-4", "stages[1].steps=5000", "stages.0.under_tree=true",
+                                          "ppo.hidden=[32, 16]", "evaluation.episodes=7", "num_envs=3"});
+  EXPECT_FLOAT_EQ(c.ppo.ppo.learning_rate, 1e-4f);
+  EXPECT_EQ(c.stages[1].steps, 5000);
+  EXPECT_TRUE(c.stages[0].under_tree);
+  EXPECT_EQ(c.ppo.hidden, (std::vector<int>{32, 16}));
+  EXPECT_EQ(c.eval_episodes, 7);
+  EXPECT_EQ(c.num_envs, 3);
+  EXPECT_NE(toYaml(c).find("steps: 5000"), std::string::npos) << "the resolved config keeps the override";
+
+  auto errorWith = [](const std::string& set) {
+    try {
+      parseTrainConfig(kMinimal, "cfg.yaml", {set});
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(errorWith("ppo.gamma=1.5"), "cfg.yaml: --set ppo.gamma must be in (0, 1], not 1.5");
+  EXPECT_EQ(errorWith("ppo.learnign_rate=1"), "cfg.yaml: --set ppo.learnign_rate is not a known setting");
+  EXPECT_EQ(errorWith("stages[5].steps=1"), "cfg.yaml: --set stages[5].steps=1: stages has 2 elements");
+  EXPECT_EQ(errorWith("num_envs"), "cfg.yaml: --set num_envs: expected KEY=VALUE");
+  EXPECT_EQ(errorWith("num_envs.x=1"), "cfg.yaml: --set num_envs has the wrong type") << "num_envs: {x: 1}";
+  EXPECT_EQ(errorWith("tree.x=1"), "cfg.yaml: --set tree.x=1: tree is not a map") << "tree is a path in the file";
+  EXPECT_EQ(errorWith("stages[x].steps=1"), "cfg.yaml: --set stages[x].steps=1: '[x]' is not a list index");
+  EXPECT_NE(errorWith("ppo.hidden=[1,").find("the value is not YAML"), std::string::npos);
+  EXPECT_NE(errorWith("num_envs=many").find("cfg.yaml: --set num_envs has the wrong type"), std::string::npos);
+}

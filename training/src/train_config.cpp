@@ -67,12 +67,100 @@ const Range kLearningRate{0, 1, true, false};
 const Range kLayerWidth{1, 16384};           // allocates: bounded
 const Range kEnvironments{1, 4096};
 
+// Keys set on the command line (--set), named as MapReader names them
+// ("ppo.gamma", "stages[2].steps"): errors about them name the override, not a line.
+struct Overrides {
+  std::vector<std::string> keys;
+  bool covers(const std::string& what) const {
+    for (const auto& k : keys) {
+      // The key itself, something inside what it set, or what contains it.
+      if (what == k || what.rfind(k + ".", 0) == 0 || what.rfind(k + "[", 0) == 0 || k.rfind(what + ".", 0) == 0 ||
+          k.rfind(what + "[", 0) == 0) {
+        return true;
+      }
+    }
+    return false;
+  }
+};
+
+// KEY=VALUE: KEY is dotted map keys with list indices ("stages[1].steps", or
+// "stages.1.steps"); VALUE is YAML ("1e-4", "[64, 64]", "{epochs: 3}"). Maps on
+// the way are created; list elements must exist.
+std::string applyOverride(YAML::Node& root, const std::string& assignment, const std::string& source) {
+  const std::string where = source + ": --set " + assignment;
+  const auto eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0) throw std::runtime_error(where + ": expected KEY=VALUE");
+  const std::string key = assignment.substr(0, eq);
+  YAML::Node value;
+  try {
+    value = YAML::Load(assignment.substr(eq + 1));
+  } catch (const YAML::Exception& e) {
+    throw std::runtime_error(where + ": the value is not YAML: " + e.msg);
+  }
+  // Segments: names and [indices], in order.
+  std::vector<std::string> segments;
+  std::string name;
+  for (std::size_t i = 0; i < key.size(); ++i) {
+    const char ch = key[i];
+    if (ch == '.' || ch == '[') {
+      if (!name.empty()) segments.push_back(name), name.clear();
+      if (ch == '[') {
+        const auto close = key.find(']', i);
+        if (close == std::string::npos) throw std::runtime_error(where + ": unclosed [");
+        // Built in steps: "[" + std::string&& trips GCC 12's -Wrestrict (a false positive).
+        std::string index(1, '[');
+        index.append(key, i + 1, close - i - 1);
+        index.push_back(']');
+        segments.push_back(std::move(index));
+        i = close;
+      }
+    } else {
+      name += ch;
+    }
+  }
+  if (!name.empty()) segments.push_back(name);
+  if (segments.empty()) throw std::runtime_error(where + ": no key");
+  if (!root || root.IsNull()) root = YAML::Node(YAML::NodeType::Map);
+  YAML::Node at = root;
+  std::string path;  // as MapReader names it
+  for (std::size_t s = 0; s < segments.size(); ++s) {
+    std::string seg = segments[s];
+    const bool all_digits = !seg.empty() && seg.find_first_not_of("0123456789") == std::string::npos;
+    if (at.IsSequence() && all_digits) seg.insert(seg.begin(), '['), seg.push_back(']');  // Hydra's stages.1.steps
+    const bool last = s + 1 == segments.size();
+    if (seg.front() == '[') {
+      const std::string digits = seg.substr(1, seg.size() - 2);
+      if (!at.IsSequence()) throw std::runtime_error(where + ": " + (path.empty() ? "the document" : path) + " is not a list");
+      if (digits.empty() || digits.size() > 6 || digits.find_first_not_of("0123456789") != std::string::npos) {
+        throw std::runtime_error(where + ": '" + seg + "' is not a list index");
+      }
+      const std::size_t index = std::stoul(digits);
+      if (index >= at.size()) {
+        throw std::runtime_error(where + ": " + path + " has " + std::to_string(at.size()) + " elements");
+      }
+      path += seg;
+      if (last) at[index] = value;
+      else at.reset(at[index]);
+    } else {
+      if (!at.IsMap() && !at.IsNull()) throw std::runtime_error(where + ": " + (path.empty() ? "the document" : path) + " is not a map");
+      path += (path.empty() ? "" : ".") + seg;
+      if (last) {
+        at[seg] = value;
+      } else {
+        if (!at[seg] || at[seg].IsNull()) at[seg] = YAML::Node(YAML::NodeType::Map);
+        at.reset(at[seg]);
+      }
+    }
+  }
+  return path;
+}
+
 // Reads one YAML map strictly: every key must be consumed, every value convert
 // and lie in its range, no key twice.
 class MapReader {
  public:
-  MapReader(const YAML::Node& node, std::string path, const std::string& source)
-      : node_(node), path_(std::move(path)), source_(source) {
+  MapReader(const YAML::Node& node, std::string path, const std::string& source, const Overrides* overrides = nullptr)
+      : node_(node), path_(std::move(path)), source_(source), overrides_(overrides) {
     if (node_ && !node_.IsNull() && !node_.IsMap()) fail(path_.empty() ? "the document" : path_, node_, "must be a map");
     if (node_ && node_.IsMap()) {
       std::set<std::string> keys;
@@ -114,7 +202,7 @@ class MapReader {
 
   MapReader child(const char* key) {
     seen_.insert(key);
-    return MapReader(node_ ? node_[key] : YAML::Node(YAML::NodeType::Undefined), name(key), source_);
+    return MapReader(node_ ? node_[key] : YAML::Node(YAML::NodeType::Undefined), name(key), source_, overrides_);
   }
 
   YAML::Node raw(const char* key) {
@@ -132,14 +220,17 @@ class MapReader {
 
   std::string name(const char* key) const { return path_.empty() ? key : path_ + "." + key; }
   [[noreturn]] void fail(const std::string& what, const YAML::Node& at, const std::string& message) const {
+    if (overrides_ && overrides_->covers(what)) throw std::runtime_error(source_ + ": --set " + what + " " + message);
     throw std::runtime_error(source_ + ":" + std::to_string(at.Mark().line + 1) + ": " + what + " " + message);
   }
   const std::string& source() const { return source_; }
+  const Overrides* overrides() const { return overrides_; }
 
  private:
   YAML::Node node_;
   std::string path_;
   const std::string& source_;
+  const Overrides* overrides_;
   std::set<std::string> seen_;
 };
 
@@ -150,16 +241,18 @@ void requirePositive(const MapReader& r, const char* key, T value) {
 
 }  // namespace
 
-TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& source) {
+TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& source, const std::vector<std::string>& overrides) {
   YAML::Node root;
   try {
     root = YAML::Load(yaml_text);
   } catch (const YAML::Exception& e) {
     throw std::runtime_error(source + ":" + std::to_string(e.mark.line + 1) + ": malformed YAML: " + e.msg);
   }
+  Overrides set;
+  for (const auto& o : overrides) set.keys.push_back(applyOverride(root, o, source));
   TrainConfig c;
   c.source = source;
-  MapReader r(root, "", source);
+  MapReader r(root, "", source, &set);
   std::string method = toString(c.method);
   r.get("method", method);
   c.method = methodFrom(method, source);
@@ -181,7 +274,7 @@ TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& so
     throw std::runtime_error(source + ": stages must be a non-empty list of {controller, setup, under_tree, steps}");
   }
   for (std::size_t i = 0; i < stages.size(); ++i) {
-    MapReader s(stages[i], "stages[" + std::to_string(i) + "]", source);
+    MapReader s(stages[i], "stages[" + std::to_string(i) + "]", source, &set);
     StageConfig stage;
     s.get("controller", stage.controller);
     s.get("setup", stage.setup);
@@ -323,9 +416,9 @@ std::string stageName(const TrainConfig& config, std::size_t stage) {
   return stages_of > 1 ? sc.controller + "/" + (sc.node.empty() ? sc.setup : sc.node) : sc.controller;
 }
 
-TrainConfig loadTrainConfig(const std::filesystem::path& path) {
+TrainConfig loadTrainConfig(const std::filesystem::path& path, const std::vector<std::string>& overrides) {
   constexpr std::uintmax_t kMaxBytes = 1 << 20;  // a config is a few KB: a huge or endless file is refused
-  return parseTrainConfig(io::readRegularFile(path, kMaxBytes, "a config"), path.string());
+  return parseTrainConfig(io::readRegularFile(path, kMaxBytes, "a config"), path.string(), overrides);
 }
 
 std::string toYaml(const TrainConfig& c) {

@@ -9,11 +9,13 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace cbtrl::distributed {
 
 struct LaunchOptions {
   std::string config_path;
+  std::vector<std::string> overrides;  ///< --set KEY=VALUE, passed to every process
   int actors = 2;
   int domain = 0;
   std::optional<std::uint64_t> seed;

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "cbtrl/training/train_config.h"
 #include "cbtrl/transport/transport.h"
@@ -17,6 +18,7 @@ std::string binaryName(Role role);  ///< "cbtrl-actor", ...
 
 struct ProcessOptions {
   std::string config_path;
+  std::vector<std::string> overrides;  ///< --set KEY=VALUE over the config, as the launcher was given them
   std::string run_dir;
   std::string run_id;  ///< control of other runs on the domain is ignored
   std::string id;      ///< the process's name: "actor-0", "learner", "feasibility"

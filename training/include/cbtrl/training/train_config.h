@@ -94,8 +94,13 @@ struct TrainConfig {
 std::string stageName(const TrainConfig& config, std::size_t stage);
 
 /// Throws std::runtime_error naming the file and key on any problem.
-TrainConfig loadTrainConfig(const std::filesystem::path& path);
-TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& source);
+/// `overrides`: KEY=VALUE assignments applied over the file before it is checked
+/// (`--set ppo.learning_rate=1e-4 --set stages[1].steps=50000`; Hydra's
+/// `stages.1.steps` works too). Checked like the file's own keys; errors about them
+/// name the override.
+TrainConfig loadTrainConfig(const std::filesystem::path& path, const std::vector<std::string>& overrides = {});
+TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& source,
+                             const std::vector<std::string>& overrides = {});
 /// Every value, as YAML that loadTrainConfig reads back unchanged.
 std::string toYaml(const TrainConfig& config);
 
