@@ -33,7 +33,7 @@ cbtrl_add_test(test_training
 cbtrl_add_test(test_cli_training SOURCES apps/test_cli_training.cpp DEPS nlohmann_json::nlohmann_json)
 add_dependencies(test_cli_training cbtrl)
 target_compile_definitions(test_cli_training PRIVATE CBTRL_CLI="$<TARGET_FILE:cbtrl>")
-cbtrl_add_test(test_report SOURCES report/test_canvas.cpp DEPS cbtrl::report)
+cbtrl_add_test(test_report SOURCES report/test_canvas.cpp report/test_tensorboard.cpp DEPS cbtrl::report)
 if(CBTRL_BUILD_TRANSPORT)
   cbtrl_add_test(test_transport SOURCES transport/test_dds_loopback.cpp DEPS cbtrl::transport)
 endif()

@@ -8,6 +8,7 @@
 
 #include "../support/run_command.h"
 #include "../support/run_metrics.h"
+#include "../support/tfevents_reader.h"
 
 using cbtrl::testing::runCommand;
 using nlohmann::json;
@@ -101,6 +102,28 @@ TEST_F(CliTraining, TrainWritesACompleteRunDirectoryAndEvalReproducesIt) {
   EXPECT_GT(summary["wall_seconds"].get<double>(), 0.0);
   const std::string header = slurp(run / "metrics.csv").substr(0, 80);
   EXPECT_EQ(header.rfind("stage,controller,env_steps,controller_steps,wall_seconds,episodes,episode_return", 0), 0u);
+  // TensorBoard gets the same scalars: a Goal/violations event per metrics.csv row of the Goal stage, same values.
+  std::vector<fs::path> event_files;
+  for (const auto& e : fs::directory_iterator(run / "tensorboard")) event_files.push_back(e.path());
+  ASSERT_EQ(event_files.size(), 1u);
+  std::vector<std::pair<long, double>> tb_violations;
+  for (const auto& e : cbtrl::test::readEvents(event_files.front())) {
+    if (e.tag == "Goal/violations") tb_violations.emplace_back(e.step, e.value);
+  }
+  std::vector<std::pair<long, double>> csv_violations;
+  {
+    std::istringstream csv(slurp(run / "metrics.csv"));
+    std::string line;
+    std::getline(csv, line);
+    while (std::getline(csv, line)) {
+      std::vector<std::string> cells;
+      std::stringstream row(line);
+      for (std::string cell; std::getline(row, cell, ',');) cells.push_back(cell);
+      if (cells.at(0) == "1") csv_violations.emplace_back(std::stol(cells.at(2)), std::stod(cells.at(8)));
+    }
+  }
+  ASSERT_FALSE(csv_violations.empty());
+  EXPECT_EQ(tb_violations, csv_violations);
 
   const std::string eval_cmd = kCli + " eval " + run.string() + " --episodes 15 --seed 4";
   const auto e1 = runCommand(eval_cmd), e2 = runCommand(eval_cmd);

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "cbtrl/report/tensorboard.h"
+
 namespace cbtrl::training {
 
 RunRecorder::RunRecorder(const TrainConfig& config, std::filesystem::path run_dir,
@@ -14,9 +16,12 @@ RunRecorder::RunRecorder(const TrainConfig& config, std::filesystem::path run_di
                {"stage", "controller", "env_steps", "controller_steps", "wall_seconds", "episodes", "episode_return",
                 "success_rate", "violations", "eval_success_rate", "policy_version", "estimator_version",
                 "estimator_loss", "feasibility_gamma", "approx_kl", "entropy", "clip_fraction", "mask_fallbacks"}),
-      violations_(run_dir_ / "violations.csv", std::move(observation_names)) {
+      violations_(run_dir_ / "violations.csv", std::move(observation_names)),
+      tensorboard_(std::make_unique<report::TensorBoardWriter>(run_dir_ / "tensorboard")) {
   writeFileAtomically(run_dir_ / "config.yaml", toYaml(config_));
 }
+
+RunRecorder::~RunRecorder() = default;
 
 double RunRecorder::elapsedSeconds() const {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
@@ -60,9 +65,28 @@ void RunRecorder::record(const StepRecord& step) {
                 step.estimator ? formatNumber(step.estimator->gamma) : "",
                 updated ? formatNumber(step.learner->ppo.approx_kl) : "", updated ? formatNumber(step.learner->ppo.entropy) : "",
                 updated ? formatNumber(step.learner->ppo.clip_fraction) : "", std::to_string(fallbacks)});
+  // The same scalars for TensorBoard, one tag group per stage, against env steps.
+  auto& tb = *tensorboard_;
+  const std::string prefix = name + "/";
+  if (n) {
+    tb.scalar(prefix + "episode_return", step.env_steps, ret / per);
+    tb.scalar(prefix + "success_rate", step.env_steps, successes / per);
+    tb.scalar(prefix + "mask_fallbacks_per_episode", step.env_steps, static_cast<double>(fallbacks) / per);
+  }
+  tb.scalar(prefix + "violations", step.env_steps, static_cast<double>(step.violations));
+  if (has_eval) tb.scalar(prefix + "eval_success_rate", step.env_steps, step.eval_success);
+  if (step.estimator) tb.scalar(prefix + "estimator_loss", step.env_steps, step.estimator->loss);
+  if (updated) {
+    tb.scalar(prefix + "approx_kl", step.env_steps, step.learner->ppo.approx_kl);
+    tb.scalar(prefix + "entropy", step.env_steps, step.learner->ppo.entropy);
+    tb.scalar(prefix + "clip_fraction", step.env_steps, step.learner->ppo.clip_fraction);
+  }
 }
 
-void RunRecorder::endStage(const StageSummary& stage) { summary_.stages.push_back(stage); }
+void RunRecorder::endStage(const StageSummary& stage) {
+  summary_.stages.push_back(stage);
+  tensorboard_->flush();
+}
 
 void RunRecorder::setStageViolations(std::size_t stage, long violations) { summary_.stages.at(stage).violations = violations; }
 
@@ -77,6 +101,9 @@ TrainSummary RunRecorder::finish(RunContext& run, long env_steps) {
     }
   }
   summary_.final_eval = evaluate(run, finalEvalOptions(config_));
+  tensorboard_->scalar("final_eval/success_rate", env_steps, summary_.final_eval.success_rate);
+  tensorboard_->scalar("final_eval/failure_rate", env_steps, summary_.final_eval.failure_rate);
+  tensorboard_->flush();
   summary_.wall_seconds = elapsedSeconds();
   summary_.env_steps = env_steps;
   writeFileAtomically(run_dir_ / "train_summary.json", summary_.toJson(run.config).dump(2) + "\n");

@@ -1,11 +1,13 @@
 #pragma once
 // What a run writes as it trains and when it ends, shared by the single-process
 // Trainer and the distributed learner: config.yaml, metrics.csv (a row per
-// collect or received batch), the learning curves, train_summary.json, the final
-// evaluation (eval.json, eval.md) and the figures.
+// collect or received batch) and the same scalars as TensorBoard event files
+// (tensorboard/), the learning curves, train_summary.json, the final evaluation
+// (eval.json, eval.md) and the figures.
 
 #include <chrono>
 #include <filesystem>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -15,6 +17,10 @@
 #include "cbtrl/training/run_files.h"
 #include "cbtrl/training/trainer.h"
 #include "cbtrl/training/violation_log.h"
+
+namespace cbtrl::report {
+class TensorBoardWriter;
+}
 
 namespace cbtrl::training {
 
@@ -45,6 +51,7 @@ class RunRecorder {
   /// Creates run_dir, writes config.yaml and opens metrics.csv; violations.csv
   /// rows carry the environment's observation names.
   RunRecorder(const TrainConfig& config, std::filesystem::path run_dir, std::vector<std::string> observation_names);
+  ~RunRecorder();
   const std::filesystem::path& runDir() const { return run_dir_; }
   double elapsedSeconds() const;
 
@@ -70,6 +77,7 @@ class RunRecorder {
   std::chrono::steady_clock::time_point start_;
   CsvWriter metrics_;
   ViolationLog violations_;
+  std::unique_ptr<report::TensorBoardWriter> tensorboard_;
   std::vector<StageCurve> curves_;
   TrainSummary summary_;
 };
