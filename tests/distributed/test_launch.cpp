@@ -75,9 +75,10 @@ TEST(Launch, TrainsAndEveryPublishedBatchReachesTheLearnerAndTheTrainerExactlyOn
   const fs::path dir = freshDir("run");
   const int domain = testDomain(0);
   // The overrides reach every process: an actor with 8 environments would send
-  // environment indices the learner's and the trainer's gates refuse for 4.
+  // environment indices the learner's and the trainer's gates refuse for 4
+  // (rollout_steps doubled: the same 512-transition batches, as many collects).
   const std::string cmd = std::string(CBTRL_CLI) + " launch " + CBTRL_SOURCE_DIR + "/tests/data/cbtrl_short.yaml --actors 2 --domain " +
-                          std::to_string(domain) + " --set num_envs=4 --set evaluation.final_episodes=30 --out " + dir.string();
+                          std::to_string(domain) + " --set num_envs=4 --set rollout_steps=128 --set evaluation.final_episodes=30 --out " + dir.string();
   const fs::path log = dir.string() + ".log";
   ASSERT_EQ(run(cmd, log), 0) << slurp(log);
   EXPECT_NE(slurp(dir / "config.yaml").find("num_envs: 4"), std::string::npos);
@@ -338,35 +339,25 @@ TEST(Launch, BadBatchesFromTheNetworkAreDroppedAndCountedAndTheRunGoesOn) {
   // its log; the run finishes and the real actors' batches arrive exactly once.
   const fs::path dir = freshDir("rogue");
   const int domain = testDomain(5);
-  // The short config with its Goal stage three times as long, so that the rogue is
-  // surely matched while the consumers run (a send after they ended fails the test).
-  std::string text = slurp(std::string(CBTRL_SOURCE_DIR) + "/tests/data/cbtrl_short.yaml");
-  text.replace(text.find("../../trees/"), 12, std::string(CBTRL_SOURCE_DIR) + "/trees/");
-  text.replace(text.find("under_tree: true, steps: 16000"), 30, "under_tree: true, steps: 48000");
-  const fs::path config = dir.string() + ".yaml";
-  std::ofstream(config) << text;
-  const std::string cmd = std::string(CBTRL_CLI) + " launch " + config.string() + " --actors 2 --domain " +
-                          std::to_string(domain) + " --out " + dir.string();
-  const fs::path log = dir.string() + ".log";
-  int code = -1;
-  std::thread launcher([&] { code = run(cmd, log); });
-  std::string run_id;
-  const auto deadline = std::chrono::steady_clock::now() + 60s;
-  while (run_id.empty() && std::chrono::steady_clock::now() < deadline) {
-    std::this_thread::sleep_for(100ms);
-    try {
-      run_id = readJson(dir / "launch.json")["run_id"].get<std::string>();
-    } catch (const std::exception&) {
-    }
-  }
+  // The rogue is there before the launch (the run id is the run directory's
+  // absolute path) and sends as soon as the learner's and the trainer's readers
+  // match it, long before the run can end. Cheap estimator training: the gates,
+  // not learning, are under test.
+  cbtrl::transport::TransportOptions t;
+  t.domain_id = domain;
+  t.name = "rogue";
+  t.partition = cbtrl::distributed::runPartition(dir.lexically_normal().string());
   bool sent = false;
-  if (!run_id.empty()) {
-    cbtrl::transport::TransportOptions t;
-    t.domain_id = domain;
-    t.name = "rogue";
-    t.partition = cbtrl::distributed::runPartition(run_id);
+  int code = -1;
+  const fs::path log = dir.string() + ".log";
+  {
     cbtrl::transport::Participant participant(t);
     cbtrl::transport::TransitionPublisher rogue(participant, "rogue"), impostor(participant, "actor-0");
+    const std::string cmd = std::string(CBTRL_CLI) + " launch " + CBTRL_SOURCE_DIR + "/tests/data/cbtrl_short.yaml --actors 2 --domain " +
+                            std::to_string(domain) + " --set feasibility.pretrain_updates=50 --set feasibility.updates_per_collect=5 --out " +
+                            dir.string();
+    std::thread launcher([&] { code = run(cmd, log); });
+    const auto deadline = std::chrono::steady_clock::now() + 60s;
     while (std::chrono::steady_clock::now() < deadline && (rogue.matchedReaders() < 2 || impostor.matchedReaders() < 2)) {
       std::this_thread::sleep_for(20ms);
     }
@@ -391,8 +382,8 @@ TEST(Launch, BadBatchesFromTheNetworkAreDroppedAndCountedAndTheRunGoesOn) {
     b.action = {4000};
     impostor.publish(b, 1);
     sent = rogue.waitForAcknowledgments(10s) && impostor.waitForAcknowledgments(10s);
+    launcher.join();
   }
-  launcher.join();
   ASSERT_TRUE(sent) << "the rogue never matched the run's readers: " << slurp(log);
   ASSERT_EQ(code, 0) << slurp(log);
   for (const char* consumer : {"learner", "feasibility"}) {
@@ -416,5 +407,4 @@ TEST(Launch, BadBatchesFromTheNetworkAreDroppedAndCountedAndTheRunGoesOn) {
   EXPECT_GT(records, 10);
   fs::remove_all(dir);
   fs::remove(log);
-  fs::remove(config);
 }
