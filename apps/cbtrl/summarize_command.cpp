@@ -1,5 +1,6 @@
 #include "cbtrl/summarize_command.h"
 
+#include "cbtrl/training/evaluation.h"
 #include "cbtrl/training/figures.h"
 
 #include <nlohmann/json.hpp>
@@ -71,16 +72,15 @@ void addEval(Row& r, const json& e) {
   r.viol_pct.add(pct);
 }
 
-// Violation columns in the paper's order (Table I), then any others.
-std::vector<std::string> conditionOrder(const std::set<std::string>& names) {
-  std::vector<std::string> order;
-  for (const char* n : {"HaveItem", "NearItem", "AtGoal", "Safe"}) {
-    if (names.count(n)) order.push_back(n);
+// DIR/<method>/*/ that hold `file`, in name order (seed1, seed2, ...).
+std::vector<fs::path> runsOf(const fs::path& method_dir, const char* file) {
+  std::vector<fs::path> runs;
+  if (!fs::is_directory(method_dir)) return runs;
+  for (const auto& e : fs::directory_iterator(method_dir)) {
+    if (e.is_directory() && fs::exists(e.path() / file)) runs.push_back(e.path());
   }
-  for (const auto& n : names) {
-    if (std::find(order.begin(), order.end(), n) == order.end()) order.push_back(n);
-  }
-  return order;
+  std::sort(runs.begin(), runs.end());
+  return runs;
 }
 
 // The paper's Table I over seeds: rows BTRL, BTRL w. pc, BT-Penalty, BT-Penalty w.
@@ -112,14 +112,7 @@ void warehouseTable(const fs::path& dir, std::ostream& out) {
     }
   };
   for (const std::string method : {"btrl", "bt_penalty", "cbtrl"}) {
-    const fs::path m = dir / method;
-    if (!fs::is_directory(m)) continue;
-    std::vector<fs::path> seeds;
-    for (const auto& e : fs::directory_iterator(m)) {
-      if (e.is_directory() && fs::exists(e.path() / "eval.json")) seeds.push_back(e.path());
-    }
-    std::sort(seeds.begin(), seeds.end());
-    for (const auto& s : seeds) {
+    for (const auto& s : runsOf(dir / method, "eval.json")) {
       add(method, readJson(s / "eval.json"));
       if (fs::exists(s / "eval_with_pc.json")) add(method + " w. pc", readJson(s / "eval_with_pc.json"));
       if (!fs::exists(s / "train_summary.json")) continue;
@@ -142,7 +135,7 @@ void warehouseTable(const fs::path& dir, std::ostream& out) {
   std::stable_sort(order.begin(), order.end(), [&](const std::string& a, const std::string& b) {
     return std::find(rank.begin(), rank.end(), a) < std::find(rank.begin(), rank.end(), b);
   });
-  const std::vector<std::string> columns = conditionOrder(conditions);
+  const std::vector<std::string> columns = training::violationColumns(conditions);
   out << "| method | seeds | steps to complete | success % | timeout % | failure % |";
   for (const auto& c : columns) out << ' ' << c << " viol. |";
   out << "\n|---|---|---|---|---|---|";
@@ -212,13 +205,8 @@ int runSummarize(const std::string& dir, std::ostream& out, std::ostream& err, c
     if (!figures.empty()) {
       std::vector<std::pair<std::string, std::vector<fs::path>>> runs;
       for (const std::string method : {"btrl", "bt_penalty", "cbtrl", "standard"}) {
-        std::vector<fs::path> seeds;
-        if (!fs::is_directory(fs::path(dir) / method)) continue;
-        for (const auto& e : fs::directory_iterator(fs::path(dir) / method)) {
-          if (fs::exists(e.path() / "metrics.csv")) seeds.push_back(e.path());
-        }
-        std::sort(seeds.begin(), seeds.end());
-        if (!seeds.empty()) runs.push_back({method, seeds});
+        auto seeds = runsOf(fs::path(dir) / method, "metrics.csv");
+        if (!seeds.empty()) runs.push_back({method, std::move(seeds)});
       }
       std::vector<std::string> names;  // the stages of the first run, in training order
       if (!runs.empty() && fs::exists(runs.front().second.front() / "train_summary.json")) {
@@ -234,14 +222,7 @@ int runSummarize(const std::string& dir, std::ostream& out, std::ostream& err, c
     std::map<std::string, Row> rows;
     std::vector<std::string> order;
     for (const std::string method : {"cbtrl", "btrl", "bt_penalty", "standard"}) {
-      const fs::path m = fs::path(dir) / method;
-      if (!fs::is_directory(m)) continue;
-      std::vector<fs::path> seeds;
-      for (const auto& e : fs::directory_iterator(m)) {
-        if (e.is_directory() && fs::exists(e.path() / "train_summary.json")) seeds.push_back(e.path());
-      }
-      std::sort(seeds.begin(), seeds.end());
-      for (const auto& s : seeds) {
+      for (const auto& s : runsOf(fs::path(dir) / method, "train_summary.json")) {
         const json summary = readJson(s / "train_summary.json");
         Row& r = rows[method];
         if (r.seeds == 0) order.push_back(method);

@@ -128,15 +128,21 @@ nlohmann::json toJson(const EvalResult& r) {
   return j;
 }
 
-std::vector<std::string> violationColumns(const EvalResult& r) {
+std::vector<std::string> violationColumns(const std::set<std::string>& conditions) {
   std::vector<std::string> order;
   for (const char* n : {"HaveItem", "NearItem", "AtGoal", "Safe"}) {
-    if (r.violations.count(n)) order.push_back(n);
+    if (conditions.count(n)) order.push_back(n);
   }
-  for (const auto& [name, v] : r.violations) {
+  for (const auto& name : conditions) {
     if (std::find(order.begin(), order.end(), name) == order.end()) order.push_back(name);
   }
   return order;
+}
+
+std::vector<std::string> violationColumns(const EvalResult& r) {
+  std::set<std::string> names;
+  for (const auto& [name, v] : r.violations) names.insert(name);
+  return violationColumns(names);
 }
 
 std::string toMarkdown(const EvalResult& r) {

@@ -112,13 +112,9 @@ actors::ActorConfig actorConfigFor(const TrainConfig& config, std::size_t stage_
   ac.under_tree = bt_method && stage.under_tree;
   ac.acting_controller = ac.under_tree ? "" : stage.controller;
   ac.acting_node = ac.under_tree ? "" : stage.node;
+  const std::span<const StageConfig> earlier(config.stages.data(), stage_index);
   for (const auto& node : stage.rehearse) {
-    for (const auto& earlier : config.stages) {
-      if (earlier.controller == stage.controller && !earlier.under_tree && earlier.node == node) {
-        ac.rehearsals.push_back({earlier.setup, node});
-        break;
-      }
-    }
+    if (const StageConfig* rehearsed = rehearsedStage(earlier, stage, node)) ac.rehearsals.push_back({rehearsed->setup, node});
   }
   ac.learning_controller = stage.controller;
   for (const auto& s : config.stages) ac.reward_channels[s.controller] = s.reward;

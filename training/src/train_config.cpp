@@ -2,7 +2,6 @@
 
 #include "cbtrl/io/bounded_file.h"
 
-#include <algorithm>
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
@@ -288,10 +287,7 @@ TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& so
     if (stage.controller.empty()) throw std::runtime_error(where + ".controller is missing");
     for (const auto& node : stage.rehearse) {
       if (stage.under_tree) throw std::runtime_error(where + ".rehearse needs a flat set-up (under_tree: false)");
-      const bool earlier = std::any_of(c.stages.begin(), c.stages.end(), [&](const StageConfig& e) {
-        return e.controller == stage.controller && !e.under_tree && e.node == node;
-      });
-      if (!earlier || node == stage.node) {
+      if (!rehearsedStage(c.stages, stage, node) || node == stage.node) {
         throw std::runtime_error(where + ".rehearse: '" + node + "' is not the node of an earlier flat stage of controller '" +
                                  stage.controller + "'");
       }
@@ -414,6 +410,13 @@ std::string stageName(const TrainConfig& config, std::size_t stage) {
   int stages_of = 0;
   for (const auto& s : config.stages) stages_of += s.controller == sc.controller;
   return stages_of > 1 ? sc.controller + "/" + (sc.node.empty() ? sc.setup : sc.node) : sc.controller;
+}
+
+const StageConfig* rehearsedStage(std::span<const StageConfig> earlier, const StageConfig& stage, const std::string& node) {
+  for (const auto& e : earlier) {
+    if (e.controller == stage.controller && !e.under_tree && e.node == node) return &e;
+  }
+  return nullptr;
 }
 
 TrainConfig loadTrainConfig(const std::filesystem::path& path, const std::vector<std::string>& overrides) {

@@ -132,6 +132,9 @@ class ActorLoop {
   int activeNode(bt::Valuation v, bt::Status* status) const;
   void allowAll(std::span<std::uint64_t> mask) const;
   int controllerIndex(const std::string& controller) const;
+  /// A flat set-up's node by name (empty: the acting controller's first node; 0
+  /// if it is not in the tree); throws if it is not one of the acting controller's.
+  int flatNode(const std::string& node) const;
 
   const analysis::ConvergenceAnalysis& analysis_;
   ConstraintMonitor monitor_;
@@ -139,7 +142,6 @@ class ActorLoop {
   envs::EnvSpec spec_;
   std::unique_ptr<ConditionMap> conditions_;
   std::vector<int> node_of_action_;        // tree action -> 1-based progression index
-  int flatNode(const std::string& node) const;
   // Controllers by index, resolved at construction: the tree's, then a flat set-up's own.
   std::vector<std::string> controllers_;
   std::vector<int> controller_of_node_;    // 1-based node -> controller index

@@ -3,6 +3,7 @@
 // complete, success / timeout / failure rates, violations per constraint).
 
 #include <map>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -44,6 +45,7 @@ struct EvalResult {
 EvalResult evaluate(RunContext& run, const EvalOptions& options);
 /// The table's violation columns: the paper's order (HaveItem, NearItem, AtGoal,
 /// Safe), then any other condition.
+std::vector<std::string> violationColumns(const std::set<std::string>& conditions);
 std::vector<std::string> violationColumns(const EvalResult& r);
 
 /// The evaluations while training (config.eval_episodes, masked for CBTRL) and

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <map>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -92,6 +93,9 @@ struct TrainConfig {
 /// A stage's name in summaries and plots: its controller, or "controller/node" for a
 /// controller trained in several stages (the warehouse's Move/MoveToItem).
 std::string stageName(const TrainConfig& config, std::size_t stage);
+/// What `stage` rehearses for `node`: the flat stage among `earlier` that trains
+/// the same controller for that node, or nullptr.
+const StageConfig* rehearsedStage(std::span<const StageConfig> earlier, const StageConfig& stage, const std::string& node);
 
 /// Throws std::runtime_error naming the file and key on any problem.
 /// `overrides`: KEY=VALUE assignments applied over the file before it is checked
