@@ -107,6 +107,8 @@ int runFeasibility(const ProcessOptions& o) {
   transport::StatsPublisher stats_out(participant);
   transport::StatsSubscriber stats_in(participant);
   ActorRoster roster;
+  std::cout << "feasibility: on DDS domain " << o.domain << (o.shared_memory ? "" : " (UDP only)")
+            << "; waiting for the learner's run control" << std::endl;
 
   auto consume = [&](transport::ReceivedTransitions&& r) {
     if (r.batch.size() > 0) ledger.noteVersions(r.actor, r.batch.policy_version.back(), r.batch.estimator_version.back());
@@ -178,7 +180,10 @@ int runFeasibility(const ProcessOptions& o) {
   stats.run = o.run_id;
   auto last_sync = Clock::now();
   while (!stopRequested()) {
-    if (auto c = control_in.take(0ms); c && c->run == o.run_id) control = std::move(c);
+    if (auto c = control_in.take(0ms); c && c->run == o.run_id) {
+      if (!control) std::cout << "feasibility: run control received (stage " << c->stage << ")" << std::endl;
+      control = std::move(c);
+    }
     int fresh = 0;
     for (auto& r : transitions.take(constrained.empty() ? 50ms : 0ms)) {
       // Checked before it is logged: a bad batch must never reach the append-only dataset.
@@ -193,6 +198,8 @@ int runFeasibility(const ProcessOptions& o) {
       for (const int node : constrained) {
         trainer.loadAsNextVersion(node, trainer.snapshot(node));
         publish(node, control->stage);
+        std::cout << "feasibility: stage " << control->stage << ": Q for node " << node << " published again as version "
+                  << trainer.version(node) << std::endl;
       }
       republish = false;
     }

@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <csignal>
 #include <cstring>
@@ -298,6 +299,11 @@ int launch(const LaunchOptions& o) {
         {
           std::ofstream mark(c.log, std::ios::app);
           mark << "---- cbtrl launch: restarted after " << describeExit(c.status) << " ----" << std::endl;
+        }
+        // Its predecessor may have died inside a write to a peer's shared-memory
+        // port, which Fast DDS 2.9 does not recover: the new one talks over UDP.
+        if (WIFSIGNALED(c.status) && std::find(c.args.begin(), c.args.end(), "--no-shared-memory") == c.args.end()) {
+          c.args.push_back("--no-shared-memory");
         }
         c.pid = spawn(c.binary, c.args, c.log, true);
         c.running = true;

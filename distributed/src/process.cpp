@@ -47,6 +47,7 @@ transport::TransportOptions transportOptions(const ProcessOptions& options) {
   t.profiles_file = options.profiles;
   t.name = "cbtrl/" + options.id;
   t.partition = runPartition(options.run_id);
+  t.shared_memory = options.shared_memory;
   return t;
 }
 
@@ -76,6 +77,9 @@ int processMain(Role role, int argc, char** argv) {
   app.add_option("--domain", o.domain, "DDS domain id (0..232)")->check(CLI::Range(0, 232));
   app.add_option("--run-id", o.run_id, "run id (default: the run directory's absolute path)");
   app.add_option("--profiles", o.profiles, "Fast DDS XML profiles (default: shared memory + UDP on 127.0.0.1)");
+  bool no_shared_memory = false;
+  app.add_flag("--no-shared-memory", no_shared_memory,
+               "with the default transport: UDP on 127.0.0.1 only (a process restarted after a kill; docs/reliability.md)");
   std::uint64_t seed = 0;
   auto* seed_opt = app.add_option("--seed", seed, "override the config's seed");
   if (role == Role::Actor) {
@@ -97,6 +101,7 @@ int processMain(Role role, int argc, char** argv) {
     return app.exit(e);
   }
   if (*seed_opt) o.seed = seed;
+  o.shared_memory = !no_shared_memory;
   if (o.id.empty()) o.id = role == Role::Actor ? "actor-" + std::to_string(o.index) : role == Role::Learner ? "learner" : "feasibility";
   if (o.run_id.empty()) o.run_id = std::filesystem::absolute(o.run_dir).lexically_normal().string();
   installStopHandlers();

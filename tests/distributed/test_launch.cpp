@@ -300,6 +300,13 @@ TEST(Launch, AFeasibilityTrainerKilledInAStageIsRestartedAndGoesOnWithoutLosingA
   const std::string trainer_log = slurp(dir / "logs" / "feasibility.log");
   EXPECT_NE(trainer_log.find("batches read back from"), std::string::npos) << trainer_log;
   EXPECT_NE(trainer_log.find("restarted in stage 1: Q for node 2 from its checkpoint"), std::string::npos) << trainer_log;
+  // Its predecessor was killed, perhaps inside a write to a peer's shared-memory
+  // port: the new one joins over UDP, hears the learner, and publishes again.
+  const std::size_t rejoined = trainer_log.find("waiting for the learner's run control", trainer_log.find("restarted after"));
+  EXPECT_NE(rejoined, std::string::npos) << trainer_log;
+  EXPECT_NE(trainer_log.find("(UDP only)", trainer_log.find("restarted after")), std::string::npos) << trainer_log;
+  EXPECT_NE(trainer_log.find("run control received (stage 1)", rejoined), std::string::npos) << trainer_log;
+  EXPECT_NE(trainer_log.find("stage 1: Q for node 2 published again as version", rejoined), std::string::npos) << trainer_log;
   EXPECT_EQ(trainer_log.find("stage 1: Q for node 2 pretrained", trainer_log.find("restarted in stage 1")), std::string::npos)
       << "the restarted trainer went on from its checkpoint, without pretraining again: " << trainer_log;
 

@@ -37,13 +37,15 @@ constexpr const char* kStatsTopic = "cbtrl/stats";
 // Local-only defaults when no XML profile is given: shared memory with a 32 MiB
 // segment (8 MB weights in a few ms; toolchain.md) and UDP restricted to
 // 127.0.0.1 with 4 MiB buffers, so that nothing leaves the host.
-dds::DomainParticipantQos localParticipantQos(const std::string& name) {
+dds::DomainParticipantQos localParticipantQos(const std::string& name, bool shared_memory) {
   dds::DomainParticipantQos qos = dds::DomainParticipantFactory::get_instance()->get_default_participant_qos();
   qos.name(name);
   qos.transport().use_builtin_transports = false;
-  auto shm = std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>();
-  shm->segment_size(32 * 1024 * 1024);
-  qos.transport().user_transports.push_back(shm);
+  if (shared_memory) {
+    auto shm = std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>();
+    shm->segment_size(32 * 1024 * 1024);
+    qos.transport().user_transports.push_back(shm);
+  }
   auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
   udp->interfaceWhiteList.emplace_back("127.0.0.1");
   udp->sendBufferSize = 4 * 1024 * 1024;
@@ -94,7 +96,7 @@ Participant::Participant(const TransportOptions& options) : impl_(std::make_uniq
     qos = factory->get_default_participant_qos();  // after loading: the XML default profile
     qos.name(options.name);
   } else {
-    qos = localParticipantQos(options.name);
+    qos = localParticipantQos(options.name, options.shared_memory);
   }
   impl_->participant = factory->create_participant(options.domain_id, qos);
   if (!impl_->participant) throw TransportError("cannot create a DDS participant on domain " + std::to_string(options.domain_id));

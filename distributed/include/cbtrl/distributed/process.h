@@ -24,6 +24,7 @@ struct ProcessOptions {
   std::string id;      ///< the process's name: "actor-0", "learner", "feasibility"
   int domain = 0;
   std::string profiles;  ///< Fast DDS XML profiles; empty: local-only defaults
+  bool shared_memory = true;  ///< with the local-only defaults: false is UDP on 127.0.0.1 alone
   std::optional<std::uint64_t> seed;
   /// Learner, feasibility trainer: actors to wait for at the end (0: those seen).
   /// Actors: how many share the run, for each one's share of a PPO batch.

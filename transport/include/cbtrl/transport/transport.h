@@ -35,6 +35,11 @@ struct TransportOptions {
   /// see each other's messages (the processes of a run use the run id). Empty: the
   /// default partition. DDS wildcards in it (* ? [ ]) are taken literally.
   std::string partition;
+  /// The built-in settings only: false leaves shared memory out (UDP on 127.0.0.1
+  /// alone). A process restarted after its predecessor was killed uses this:
+  /// Fast DDS 2.9's shared-memory ports are not robust to a process killed while
+  /// it writes into them, and a new participant can block on what it left.
+  bool shared_memory = true;
 };
 
 /// `name` as a DDS partition that matches only itself: wildcard characters become '_'.
