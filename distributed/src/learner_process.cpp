@@ -10,8 +10,8 @@
 #include "cbtrl/distributed/network_exchange.h"
 #include "cbtrl/distributed/process.h"
 #include "cbtrl/distributed/run_end.h"
-#include "cbtrl/training/best_policy.h"
 #include "cbtrl/training/run_recorder.h"
+#include "cbtrl/training/stage_loop.h"
 
 namespace cbtrl::distributed {
 
@@ -81,24 +81,22 @@ int runLearner(const ProcessOptions& o) {
     }
   };
   std::size_t si = 0;
+  training::StageHooks hooks;
+  hooks.restore_kept = [&](const training::BestPolicy& kept, learner::ControllerLearner& learner) {
+    if (stopRequested() || !kept.restorePolicy(learner)) return false;
+    handBackKeptEstimators(kept, static_cast<std::uint32_t>(si));
+    return true;
+  };
   for (; si < config.stages.size() && !stopRequested(); ++si) {
     const training::StageConfig& stage = config.stages[si];
-    const auto stage_start = Clock::now();
-    learner::ControllerLearner& learner = *run.learners.at(stage.controller);
-    const std::vector<int> constrained = training::constrainedNodes(run, si);
     control_out.publish(controlFor(run, o.run_id, static_cast<std::uint32_t>(si)));
     std::cout << "learner: stage " << si << " (" << stage.controller << ", " << stage.steps << " steps)" << std::endl;
-
-    training::StageSummary ss;
-    ss.controller = stage.controller;
-    recorder.beginStage(training::stageName(config, si));
-    const bool evaluates = stage.under_tree || run.config.method == training::Method::Standard;
-    training::EpisodeTotals reported;  // the actors' totals of this stage at the last record
-    long next_eval = config.eval_every;
-    double last_eval = -1;
-    training::BestPolicy best;
+    training::StageLoop loop(run, recorder, si, hooks);
+    learner::ControllerLearner& learner = loop.learner();
+    long stage_env_steps = 0;
+    training::EpisodeTotals reported;  // the actors' totals of this stage at the last row
     auto last_arrival = Clock::now();  // for the stall limit
-    while (ss.controller_steps < stage.steps && !stopRequested()) {
+    while (!loop.finished() && !stopRequested()) {
       for (const auto& w : weights_in.take(0ms)) estimators.apply(w);
       roster.update(stats_in, 0ms);
       if (received.empty()) {
@@ -109,12 +107,12 @@ int runLearner(const ProcessOptions& o) {
         }
         if (o.stall_seconds > 0 && Clock::now() - last_arrival > std::chrono::seconds(o.stall_seconds)) {
           throw std::runtime_error("stage " + std::to_string(si) + " (" + stage.controller + ") received no transitions for " +
-                                   std::to_string(o.stall_seconds) + " s at " + std::to_string(ss.controller_steps) + " of " +
-                                   std::to_string(stage.steps) + " steps; the actors last reported: " +
+                                   std::to_string(o.stall_seconds) + " s at " + std::to_string(loop.summary().controller_steps) +
+                                   " of " + std::to_string(stage.steps) + " steps; the actors last reported: " +
                                    roster.describe());
         }
       }
-      while (!received.empty() && ss.controller_steps < stage.steps) {
+      while (!received.empty() && !loop.finished()) {
         const transport::ReceivedTransitions r = std::move(received.front());
         received.pop_front();
         const rl::TransitionBatch& batch = r.batch;
@@ -124,66 +122,35 @@ int runLearner(const ProcessOptions& o) {
           ++stale_stage_batches;
           continue;
         }
-        ss.env_steps += batch.size();
-        const float progress = std::min(1.0f, static_cast<float>(ss.controller_steps) / static_cast<float>(stage.steps));
-        const learner::LearnerStats ls = learner.learn(batch, progress);
-        ss.controller_steps += ls.transitions;  // stale ones (older than the policy lag) do not count
+        stage_env_steps += batch.size();
+        const learner::LearnerStats ls = loop.learn(batch);
         if (ls.updated) publishController(weights_out, learner, static_cast<std::uint32_t>(si));
-        training::StepRecord step;
-        step.stage = si;
-        step.env_steps = total_env_steps;
-        step.controller_steps = ss.controller_steps;
-        if (evaluates && ss.controller_steps >= next_eval) {
-          next_eval += config.eval_every;
-          last_eval = step.eval_success = training::evaluate(run, training::periodicEvalOptions(run.config)).success_rate;
-          if (last_eval >= config.success_target && ss.steps_to_target < 0) ss.steps_to_target = ss.controller_steps;
-          if (config.keep_best) best.offer(learner, run.feasibility.get(), constrained, last_eval, ss.controller_steps);
-        }
-        step.policy_version = learner.version();
-        step.estimator_version = constrained.empty() ? 0 : run.feasibility->version(constrained.front());
-        step.learner = &ls;
-        // Episodes and violations of this stage, as the actors report them.
-        training::EpisodeTotals now;
-        for (const auto& [id, s] : roster.actors()) {
-          if (s.stage != si) continue;
-          now.episodes += static_cast<long>(s.episodes);
-          now.successes += static_cast<long>(s.successes);
-          now.mask_fallbacks += static_cast<long>(s.mask_fallbacks);
-          now.return_sum += s.episode_return_sum;
-          now.violations += static_cast<long>(s.violations);
-        }
-        step.episodes = {now.episodes - reported.episodes, now.successes - reported.successes,
-                         now.mask_fallbacks - reported.mask_fallbacks, now.return_sum - reported.return_sum,
-                         now.violations - reported.violations};
-        if (step.episodes.episodes < 0) step.episodes = {};  // an actor restarted: its counts began again
+        // Episodes and violations of this stage, as the actors last reported them.
+        const training::EpisodeTotals now = roster.stageTotals(si);
+        training::EpisodeTotals since{now.episodes - reported.episodes, now.successes - reported.successes,
+                                      now.mask_fallbacks - reported.mask_fallbacks, now.return_sum - reported.return_sum,
+                                      now.violations - reported.violations};
+        if (since.episodes < 0) since = {};  // an actor restarted: its counts began again
         reported = now;
-        step.violations = now.violations;
-        ss.violations = std::max(ss.violations, now.violations);
-        recorder.record(step);
+        loop.addEpisodes(since);
+        loop.record(ls, total_env_steps);
       }
       if (Clock::now() - last_stats > 500ms) {
+        const training::StageSummary& ss = loop.summary();
         stats.stage = static_cast<std::uint32_t>(si);
         stats.env_steps = static_cast<std::uint64_t>(total_env_steps);
         stats.controller_steps = static_cast<std::uint64_t>(ss.controller_steps);
         stats.stage_steps = static_cast<std::uint64_t>(stage.steps);
         stats.policy_version = learner.version();
-        stats.estimator_version = constrained.empty() ? 0 : run.feasibility->version(constrained.front());
-        stats.eval_success = last_eval;
+        stats.estimator_version = loop.constrained().empty() ? 0 : run.feasibility->version(loop.constrained().front());
+        stats.eval_success = loop.lastEvaluation();
         stats.violations = static_cast<std::uint64_t>(ss.violations);
         stats.steps_per_second = static_cast<double>(total_env_steps) / std::max(1e-9, recorder.elapsedSeconds());
         stats_out.publish(stats);
         last_stats = Clock::now();
       }
-      if (config.stop_at_target && ss.steps_to_target >= 0) break;
     }
-    ss.final_success = last_eval;
-    if (config.keep_best && !stopRequested() && best.restorePolicy(learner)) {
-      ss.kept_success = best.success(), ss.kept_at_steps = best.controllerSteps();
-      handBackKeptEstimators(best, static_cast<std::uint32_t>(si));
-    }
-    ss.wall_seconds = std::chrono::duration<double>(Clock::now() - stage_start).count();
-    if (!stopRequested()) training::evaluateInSetup(run, si, ss);
-    recorder.endStage(ss);
+    loop.end(stage_env_steps, !stopRequested());
     publishController(weights_out, learner, static_cast<std::uint32_t>(si));
     training::saveCheckpoints(run, o.run_dir);
   }

@@ -31,6 +31,19 @@ std::string ActorRoster::describe() const {
   return out;
 }
 
+training::EpisodeTotals ActorRoster::stageTotals(std::size_t stage) const {
+  training::EpisodeTotals t;
+  for (const auto& [id, s] : actors_) {
+    if (s.stage != stage) continue;  // its counts are of another stage
+    t.episodes += static_cast<long>(s.episodes);
+    t.successes += static_cast<long>(s.successes);
+    t.mask_fallbacks += static_cast<long>(s.mask_fallbacks);
+    t.return_sum += s.episode_return_sum;
+    t.violations += static_cast<long>(s.violations);
+  }
+  return t;
+}
+
 std::string drainActors(transport::TransitionSubscriber& transitions, transport::StatsSubscriber& stats,
                         BatchGate& gate, DeliveryLedger& ledger, ActorRoster& roster, int expected_actors,
                         const std::function<void(transport::ReceivedTransitions&&)>& consume, std::chrono::seconds limit) {

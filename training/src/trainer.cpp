@@ -9,9 +9,9 @@
 
 #include "cbtrl/feasibility/transition_log.h"
 #include "cbtrl/training/background_worker.h"
-#include "cbtrl/training/best_policy.h"
 #include "cbtrl/training/run_files.h"
 #include "cbtrl/training/run_recorder.h"
+#include "cbtrl/training/stage_loop.h"
 
 namespace cbtrl::training {
 
@@ -124,11 +124,24 @@ TrainSummary Trainer::run() {
     std::uint64_t version = 0;
   } latest;
 
+  // The estimators' state for a metrics row. Without masks they only serve "w. pc"
+  // evaluations and the worker runs ahead: how far it has got is a matter of
+  // timing, so it is not recorded.
+  StageHooks hooks;
+  hooks.before_estimators_read = settle;
+  hooks.estimators = [&] {
+    EstimatorReport r;
+    if (!masks_in_training) return r;
+    std::lock_guard lock(latest.mutex);
+    r.version = latest.version;
+    r.stats = latest.stats;
+    return r;
+  };
+
   long total_env_steps = 0;
   for (std::size_t si = 0; si < config_.stages.size(); ++si) {
     const StageConfig& stage = config_.stages[si];
     const auto stage_start = Clock::now();
-    learner::ControllerLearner& learner = *run.learners.at(stage.controller);
     const std::vector<int> constrained = constrainedNodes(run, si);
     // Q_i is trained on all data so far before its controller starts (and masks).
     dispatch([&run, constrained, updates = config_.feasibility.pretrain_updates] {
@@ -141,21 +154,16 @@ TrainSummary Trainer::run() {
     if (masks_in_training) connectActor(actor, run);
     else connectPolicies(actor, run);
 
-    StageSummary ss;
-    ss.controller = stage.controller;
-    recorder.beginStage(stageName(config_, si));
-    const bool evaluates = ac.under_tree || config_.method == Method::Standard;  // dedicated set-ups are not the task
-    long next_eval = config_.eval_every;
-    double last_eval = -1;
-    BestPolicy best;
     {
       std::lock_guard lock(latest.mutex);
       latest.stats.reset();
+      latest.version = 0;
     }
-    while (ss.controller_steps < stage.steps) {
+    StageLoop loop(run, recorder, si, hooks);
+    long stage_env_steps = 0;
+    while (!loop.finished()) {
       auto batch = std::make_shared<const rl::TransitionBatch>(actor.collect(config_.rollout_steps));
-      ss.env_steps += batch->size();
-      ss.controller_steps += learner.ownSteps(*batch);
+      stage_env_steps += batch->size();
       dispatch([&, batch, constrained, si] {
         if (dataset_log) {
           dataset_log->append({"trainer", static_cast<std::uint64_t>(dataset_log->records()), static_cast<std::uint32_t>(si), *batch});
@@ -169,68 +177,41 @@ TrainSummary Trainer::run() {
           latest.version = run.feasibility->version(constrained.front());
         }
       });
-      const float progress = std::min(1.0f, static_cast<float>(ss.controller_steps) / static_cast<float>(stage.steps));
-      const learner::LearnerStats ls = learner.learn(*batch, progress);
+      const learner::LearnerStats ls = loop.learn(*batch);
       if (masks_in_training) {
         settle();
         for (const int node : constrained) actor.setEstimator(node, &run.feasibility->estimator(node), run.feasibility->version(node));
       }
-      actor.setPolicyVersion(learner.version());
+      actor.setPolicyVersion(loop.learner().version());
 
       const std::vector<actors::EpisodeRecord> finished = actor.takeFinishedEpisodes();
-      recorder.recordViolations(si, total_env_steps + ss.env_steps, finished);
-      const EpisodeTotals episodes = EpisodeTotals::of(finished);
-      ss.violations += episodes.violations;
-      StepRecord step;
-      step.stage = si;
-      step.env_steps = total_env_steps + ss.env_steps;
-      step.controller_steps = ss.controller_steps;
-      step.violations = ss.violations;
-      step.episodes = episodes;
-      if (evaluates && ss.controller_steps >= next_eval) {
-        next_eval += config_.eval_every;
-        settle();  // an evaluation (and keep_best) reads the estimators
-        last_eval = step.eval_success = evaluate(run, periodicEvalOptions(config_)).success_rate;
-        if (last_eval >= config_.success_target && ss.steps_to_target < 0) ss.steps_to_target = ss.controller_steps;
-        if (config_.keep_best) best.offer(learner, run.feasibility.get(), constrained, last_eval, ss.controller_steps);
-      }
-      step.policy_version = learner.version();
-      // Without masks the estimators only serve "w. pc" evaluations, and the worker
-      // runs ahead: how far it has got is a matter of timing, so it is not recorded.
-      if (masks_in_training) {
-        std::lock_guard lock(latest.mutex);
-        step.estimator_version = constrained.empty() ? 0 : latest.version;
-        step.estimator = latest.stats;
-      }
-      step.learner = &ls;
-      recorder.record(step);
+      recorder.recordViolations(si, total_env_steps + stage_env_steps, finished);
+      loop.addEpisodes(EpisodeTotals::of(finished));
+      loop.record(ls, total_env_steps + stage_env_steps);
       if (progress_) {
+        const StageSummary& ss = loop.summary();
         Progress p;
         p.controller = stage.controller;
         p.controller_steps = ss.controller_steps;
         p.stage_steps = stage.steps;
-        const double elapsed = secondsSince(stage_start);
-        p.steps_per_second = static_cast<double>(total_env_steps + ss.env_steps) / std::max(1e-9, secondsSince(start));
-        p.success_rate = last_eval;
+        p.steps_per_second = static_cast<double>(total_env_steps + stage_env_steps) / std::max(1e-9, secondsSince(start));
+        p.success_rate = loop.lastEvaluation();
         p.violations = ss.violations;
-        p.eta_seconds = elapsed / std::max(1e-9, static_cast<double>(progress)) - elapsed;
+        const double done = std::min(1.0, static_cast<double>(ss.controller_steps) / static_cast<double>(stage.steps));
+        const double elapsed = secondsSince(stage_start);
+        p.eta_seconds = elapsed / std::max(1e-9, done) - elapsed;
         progress_(p);
       }
-      if (config_.stop_at_target && ss.steps_to_target >= 0) break;
     }
     // Without masks nothing here reads the estimators: the worker goes on into the
     // next stage (its pretraining follows this stage's updates in its queue).
-    if (masks_in_training || config_.keep_best) settle();  // keep_best puts estimators back
+    if (masks_in_training) settle();
     // The episodes still running when the budget ran out: their violations happened in this stage too.
     const std::vector<actors::EpisodeRecord> cut = actor.takeUnfinishedEpisodes();
-    recorder.recordViolations(si, total_env_steps + ss.env_steps, cut);
-    ss.violations += EpisodeTotals::of(cut).violations;
-    ss.final_success = last_eval;
-    if (config_.keep_best && best.restore(learner, run.feasibility.get())) ss.kept_success = best.success(), ss.kept_at_steps = best.controllerSteps();
-    ss.wall_seconds = secondsSince(stage_start);
-    evaluateInSetup(run, si, ss);
-    total_env_steps += ss.env_steps;
-    recorder.endStage(ss);
+    recorder.recordViolations(si, total_env_steps + stage_env_steps, cut);
+    loop.addEpisodes(EpisodeTotals::of(cut));
+    loop.end(stage_env_steps);
+    total_env_steps += stage_env_steps;
     saveCheckpoints(run, run_dir_, masks_in_training);
   }
   settle();

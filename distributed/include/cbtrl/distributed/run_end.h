@@ -11,6 +11,7 @@
 
 #include "cbtrl/distributed/batch_gate.h"
 #include "cbtrl/distributed/delivery_ledger.h"
+#include "cbtrl/training/run_recorder.h"
 #include "cbtrl/transport/transport.h"
 
 namespace cbtrl::distributed {
@@ -23,6 +24,8 @@ class ActorRoster {
   int finished() const;
   /// What each actor last reported, one line (stage, versions, batches): for errors.
   std::string describe() const;
+  /// The episodes and violations of stage `stage` the actors acting in it reported last.
+  training::EpisodeTotals stageTotals(std::size_t stage) const;
 
  private:
   std::map<std::string, transport::ProcessStats> actors_;

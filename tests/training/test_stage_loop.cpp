@@ -1,0 +1,152 @@
+// The one stage loop both schedules drive (cbtrl train feeds it the batches it
+// collects, the distributed learner those it receives): budget and staleness
+// accounting, the evaluation cadence, keep_best through the schedule's hook, and
+// what it records. Driven here by an ActorLoop in this process, no DDS.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "cbtrl/training/run_recorder.h"
+#include "cbtrl/training/run_setup.h"
+#include "cbtrl/training/stage_loop.h"
+
+using namespace cbtrl;
+namespace fs = std::filesystem;
+
+namespace {
+
+training::TrainConfig shortConfig(std::vector<std::string> more = {}) {
+  std::vector<std::string> set = {"num_envs=4",          "rollout_steps=64",       "stages[1].steps=1024",
+                                  "evaluation.every=256", "evaluation.episodes=2", "evaluation.setup_episodes=0",
+                                  "feasibility.hidden=[16]", "feasibility.pretrain_updates=10", "ppo.hidden=[16]",
+                                  "ppo.batch_transitions=256", "ppo.epochs=1"};
+  set.insert(set.end(), more.begin(), more.end());
+  return training::loadTrainConfig(std::string(CBTRL_SOURCE_DIR) + "/tests/data/cbtrl_short.yaml", set);
+}
+
+fs::path freshDir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("cbtrl_stage_loop_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  return dir;
+}
+
+// metrics.csv rows of a stage: (controller_steps, eval_success_rate) as text.
+std::vector<std::pair<long, std::string>> rows(const fs::path& metrics) {
+  std::ifstream in(metrics);
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::pair<long, std::string>> out;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
+    if (line.back() == ',') cells.emplace_back();
+    out.emplace_back(std::stol(cells.at(3)), cells.at(9));
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST(StageLoop, SpendsTheBudgetInOwnStepsEvaluatesEveryIntervalAndEndsTheStage) {
+  const fs::path dir = freshDir("budget");
+  const training::TrainConfig config = shortConfig();
+  auto run = training::makeRunContext(config);
+  {
+    training::RunRecorder recorder(run->config, dir, run->spec.observation_names);
+    const std::size_t si = 1;  // Goal, under the tree: Safety acts too, and only Goal's steps count
+    actors::ActorLoop actor(run->make_env, *run->analysis, training::actorConfigFor(config, si, 3));
+    training::connectActor(actor, *run);
+    training::StageLoop loop(*run, recorder, si);
+    EXPECT_EQ(loop.constrained(), std::vector<int>{2});
+    long own = 0, own_before_last = 0, env_steps = 0;
+    int batches = 0;
+    while (!loop.finished()) {
+      const rl::TransitionBatch batch = actor.collect(config.rollout_steps);
+      own_before_last = own;
+      own += loop.learner().ownSteps(batch);
+      env_steps += batch.size();
+      const learner::LearnerStats ls = loop.learn(batch);
+      EXPECT_EQ(ls.transitions, loop.learner().ownSteps(batch)) << "a batch of the current policy has no stale steps";
+      actor.setPolicyVersion(loop.learner().version());
+      loop.addEpisodes({.episodes = 1, .violations = 2});
+      loop.record(ls, env_steps);
+      ASSERT_LT(++batches, 100) << "the stage never ended";
+    }
+    EXPECT_EQ(loop.summary().controller_steps, own);
+    EXPECT_GE(own, 1024);
+    EXPECT_LT(own_before_last, 1024) << "it ends with the first batch that reaches the budget";
+    EXPECT_EQ(loop.summary().violations, 2 * batches);
+    const training::StageSummary& s = loop.end(env_steps);
+    EXPECT_EQ(s.env_steps, env_steps);
+    EXPECT_GE(s.final_success, 0.0);
+    EXPECT_EQ(s.kept_at_steps, -1) << "keep_best is off";
+    EXPECT_EQ(s.setup_success, -1) << "setup_episodes 0: no set-up evaluation";
+  }
+  // One row a batch; an evaluation each time 256 more controller steps have passed.
+  const auto r = rows(dir / "metrics.csv");
+  long next = 256;
+  int evaluations = 0;
+  for (const auto& [steps, eval] : r) {
+    const bool due = steps >= next;
+    EXPECT_EQ(!eval.empty(), due) << "at " << steps << " controller steps";
+    if (due) next += 256, ++evaluations;
+  }
+  EXPECT_EQ(evaluations, 4);
+  fs::remove_all(dir);
+}
+
+TEST(StageLoop, StaleTransitionsDoNotCountAndTheKeptPolicyGoesBackThroughTheSchedulesHook) {
+  const fs::path dir = freshDir("kept");
+  const training::TrainConfig config = shortConfig({"evaluation.keep_best=true", "ppo.max_policy_lag=0"});
+  auto run = training::makeRunContext(config);
+  training::RunRecorder recorder(run->config, dir, run->spec.observation_names);
+  const std::size_t si = 1;
+  actors::ActorLoop actor(run->make_env, *run->analysis, training::actorConfigFor(config, si, 4));
+  training::connectActor(actor, *run);
+  int restored = 0;
+  double offered_best = -1;
+  training::StageHooks hooks;
+  hooks.restore_kept = [&](const training::BestPolicy& best, learner::ControllerLearner& learner) {
+    ++restored;
+    offered_best = best.success();
+    return best.restorePolicy(learner);
+  };
+  int reads = 0;
+  hooks.before_estimators_read = [&] { ++reads; };
+  training::StageLoop loop(*run, recorder, si, hooks);
+  // A batch acted by a policy one version behind: with a lag of 0 none of it counts.
+  rl::TransitionBatch old = actor.collect(config.rollout_steps);
+  long env_steps = old.size();
+  {
+    rl::TransitionBatch first = actor.collect(config.rollout_steps);
+    env_steps += first.size();
+    while (loop.learner().version() == 0) {  // until the first update (a PPO batch of 256 own steps)
+      const auto ls = loop.learn(first);
+      loop.record(ls, env_steps);
+      first = actor.collect(config.rollout_steps);
+    }
+  }
+  const long before = loop.summary().controller_steps;
+  const learner::LearnerStats stale = loop.learn(old);
+  EXPECT_EQ(stale.transitions, 0);
+  EXPECT_EQ(stale.dropped_stale, loop.learner().ownSteps(old));
+  EXPECT_GT(stale.dropped_stale, 0);
+  EXPECT_EQ(loop.summary().controller_steps, before);
+  while (!loop.finished()) {
+    actor.setPolicyVersion(loop.learner().version());
+    const rl::TransitionBatch batch = actor.collect(config.rollout_steps);
+    env_steps += batch.size();
+    loop.record(loop.learn(batch), env_steps);
+  }
+  const int evaluations = reads;
+  EXPECT_GE(evaluations, 3) << "the schedule is told before each evaluation reads the estimators";
+  const training::StageSummary& s = loop.end(env_steps);
+  EXPECT_EQ(restored, 1);
+  EXPECT_EQ(reads, evaluations + 1) << "and before keep_best reads them at the end";
+  EXPECT_EQ(s.kept_success, offered_best);
+  EXPECT_GE(s.kept_at_steps, 256);
+  fs::remove_all(dir);
+}
