@@ -5,6 +5,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -13,6 +14,7 @@
 #include <set>
 #include <ostream>
 #include <sstream>
+#include <tuple>
 #include <vector>
 
 namespace cbtrl::apps {
@@ -56,6 +58,7 @@ struct Row {
   int seeds = 0;
   Stat success, timeout, failure, steps, viol_count, viol_pct, train_viol, reach, wall;
   std::vector<std::string> reach_list, train_viol_list;
+  int robust = 0;  ///< seeds whose final evaluation met the target with no violation in pi_2's training
 };
 
 void addEval(Row& r, const json& e) {
@@ -79,7 +82,15 @@ std::vector<fs::path> runsOf(const fs::path& method_dir, const char* file) {
   for (const auto& e : fs::directory_iterator(method_dir)) {
     if (e.is_directory() && fs::exists(e.path() / file)) runs.push_back(e.path());
   }
-  std::sort(runs.begin(), runs.end());
+  // seed2 before seed10: by the name's text before its trailing number, then the number.
+  auto key = [](const fs::path& p) {
+    const std::string name = p.filename().string();
+    std::size_t digits = name.size();
+    while (digits > 0 && std::isdigit(static_cast<unsigned char>(name[digits - 1]))) --digits;
+    const std::string number = name.substr(digits);
+    return std::make_tuple(name.substr(0, digits), number.size(), number);
+  };
+  std::sort(runs.begin(), runs.end(), [&](const fs::path& a, const fs::path& b) { return key(a) < key(b); });
   return runs;
 }
 
@@ -227,7 +238,8 @@ int runSummarize(const std::string& dir, std::ostream& out, std::ostream& err, c
         Row& r = rows[method];
         if (r.seeds == 0) order.push_back(method);
         ++r.seeds;
-        addEval(r, readJson(s / "eval.json"));
+        const json eval = readJson(s / "eval.json");
+        addEval(r, eval);
         const auto& controllers = summary.at("controllers");
         const std::string last = method == "standard" ? "Standard" : "Goal";
         if (controllers.contains(last)) {
@@ -236,6 +248,8 @@ int runSummarize(const std::string& dir, std::ostream& out, std::ostream& err, c
           r.train_viol_list.push_back(std::to_string(c.at("violations").get<long>()));
           const long reach = c.at("steps_to_target").get<long>();
           r.reach_list.push_back(reach < 0 ? "never" : std::to_string(reach));
+          r.robust += eval.at("success_rate").get<double>() >= summary.at("success_target").get<double>() &&
+                      c.at("violations").get<long>() == 0;
         }
         r.wall.add(summary.at("wall_seconds").get<double>());
         if (fs::exists(s / "eval_with_pc.json")) {
@@ -247,8 +261,9 @@ int runSummarize(const std::string& dir, std::ostream& out, std::ostream& err, c
       }
     }
     out << "| method | seeds | success % | timeout % | failure % | steps to complete | eval violations / episode | "
-           "episodes with a violation % | violations in pi_2 training (per seed) | pi_2 steps to 95% (per seed) | wall s |\n";
-    out << "|---|---|---|---|---|---|---|---|---|---|---|\n";
+           "episodes with a violation % | violations in pi_2 training (per seed) | pi_2 steps to 95% (per seed) | "
+           "seeds at the target, 0 pi_2 violations | wall s |\n";
+    out << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const auto& name : order) {
       const Row& r = rows.at(name);
       std::string reach;
@@ -262,7 +277,9 @@ int runSummarize(const std::string& dir, std::ostream& out, std::ostream& err, c
       }
       out << "| " << name << " | " << r.seeds << " | " << r.success.str(100) << " | " << r.timeout.str(100) << " | "
           << r.failure.str(100) << " | " << r.steps.str() << " | " << r.viol_count.str(1, 2) << " | " << r.viol_pct.str()
-          << " | " << train_viol << " | " << (reach.empty() ? "-" : reach) << " | " << r.wall.str() << " |\n";
+          << " | " << train_viol << " | " << (reach.empty() ? "-" : reach) << " | "
+          << (r.train_viol_list.empty() ? "-" : std::to_string(r.robust) + "/" + std::to_string(r.seeds)) << " | "
+          << r.wall.str() << " |\n";
     }
     return 0;
   } catch (const std::exception& e) {

@@ -149,9 +149,14 @@ TEST_F(CliTraining, TrainWritesACompleteRunDirectoryAndEvalReproducesIt) {
   // summarize reads DIR/<method>/seed*/: one run of one method.
   fs::create_directories(dir / "table" / "cbtrl");
   fs::create_symlink(run, dir / "table" / "cbtrl" / "seed3");
+  fs::create_symlink(run, dir / "table" / "cbtrl" / "seed10");
   const auto table = runCommand(kCli + " summarize " + (dir / "table").string());
   ASSERT_EQ(table.exit_code, 0) << table.err;
-  EXPECT_NE(table.out.find("| cbtrl | 1 | "), std::string::npos) << table.out;
+  EXPECT_NE(table.out.find("| cbtrl | 2 | "), std::string::npos) << table.out;
+  // How many seeds met the target with no violation in pi_2's training: both or neither (the same run twice).
+  const bool robust = json::parse(slurp(run / "eval.json"))["success_rate"].get<double>() >= summary["success_target"].get<double>() &&
+                      summary["controllers"]["Goal"]["violations"].get<long>() == 0;
+  EXPECT_NE(table.out.find(std::string(" | ") + (robust ? "2/2" : "0/2") + " | "), std::string::npos) << table.out;
   EXPECT_EQ(json::parse(slurp(run / "eval.json"))["with_pc"], true) << "CBTRL is evaluated with its own masks";
   const auto pc = runCommand(kCli + " eval " + run.string() + " --episodes 15 --seed 4 --with-pc");
   ASSERT_EQ(pc.exit_code, 0) << pc.err;
