@@ -9,6 +9,7 @@
 
 #include "cbtrl/distributed/network_exchange.h"
 #include "cbtrl/distributed/process.h"
+#include "cbtrl/learner/algorithms.h"
 #include "cbtrl/training/run_files.h"
 #include "cbtrl/training/run_recorder.h"
 #include "cbtrl/training/violation_log.h"
@@ -67,9 +68,9 @@ int runActor(const ProcessOptions& o) {
   // per batch it consumes, so versions count consumed batches: with N actors, an
   // actor sends its k-th batch of the stage once N*k <= consumed + N - 1, which
   // keeps at most about one batch per actor in flight.
-  const bool dqn = config.algorithm == "dqn";
+  const bool per_batch = !learner::algorithm(config.algorithm).on_policy;
   const long actors_n = std::max(1, o.actors);
-  const long share = dqn ? 0 : (config.ppo.batch_transitions + actors_n - 1) / actors_n;
+  const long share = per_batch ? 0 : (config.ppo.batch_transitions + actors_n - 1) / actors_n;
   std::uint64_t stage_start_version = 0;
   long batches_in_stage = 0;
   std::uint64_t counted_version = ~std::uint64_t{0};
@@ -152,7 +153,7 @@ int runActor(const ProcessOptions& o) {
     for (const int node : constrained) estimator_versions += inbox.estimatorVersion(node);
     if (estimator_versions != estimator_versions_seen) estimator_versions_seen = estimator_versions, batches_at_estimator_version = 0;
     const long consumed = static_cast<long>(policy_version - std::min(policy_version, stage_start_version));
-    if ((share > 0 && learning_steps_at_version >= share) || (dqn && actors_n * batches_in_stage > consumed + actors_n - 1) ||
+    if ((share > 0 && learning_steps_at_version >= share) || (per_batch && actors_n * batches_in_stage > consumed + actors_n - 1) ||
         (!constrained.empty() && batches_at_estimator_version >= kBatchesPerEstimatorVersion)) {
       std::this_thread::sleep_for(1ms);  // wait for the learner's or the feasibility trainer's next version
       continue;

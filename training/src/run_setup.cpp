@@ -6,6 +6,7 @@
 #include "cbtrl/btxml/xml_loader.h"
 #include "cbtrl/envs/registry.h"
 #include "cbtrl/feasibility/transition_log.h"
+#include "cbtrl/learner/algorithms.h"
 
 namespace cbtrl::training {
 
@@ -70,13 +71,10 @@ std::unique_ptr<RunContext> makeRunContext(const TrainConfig& config) {
   for (const auto& stage : config.stages) {
     if (ctx->learners.count(stage.controller)) continue;
     const std::uint64_t seed = config.seed * 1000003ULL + (++salt);
-    auto nodes = nodesOf(*ctx->analysis, stage.controller);
+    const learner::LearnerRequest request{stage.controller, nodesOf(*ctx->analysis, stage.controller), obs,
+                                          ctx->spec.actions, ctx->spec.action_factors, seed};
     try {
-      ctx->learners[stage.controller] =
-          config.algorithm == "dqn"
-              ? learner::makeDqnLearner(stage.controller, nodes, obs, ctx->spec.actions, config.dqn, seed)
-              : learner::makePpoLearner(stage.controller, nodes, obs, ctx->spec.actions, ctx->spec.action_factors, config.ppo,
-                                        seed);
+      ctx->learners[stage.controller] = learner::algorithm(config.algorithm).make(request, {config.ppo, config.dqn});
     } catch (const std::invalid_argument& e) {
       throw std::runtime_error(config.source + ": controller " + stage.controller + " (environment " + config.env + "): " + e.what());
     }
@@ -121,7 +119,7 @@ actors::ActorConfig actorConfigFor(const TrainConfig& config, std::size_t stage_
   ac.progress_constraints = config.method == Method::Cbtrl;
   ac.mask_threshold = config.feasibility.threshold;
   ac.penalty = config.method == Method::BtPenalty ? config.penalty : 0.0f;
-  ac.record_next_masks = config.algorithm == "dqn";
+  ac.record_next_masks = learner::algorithm(config.algorithm).needs_next_masks;
   ac.seed = seed;
   return ac;
 }

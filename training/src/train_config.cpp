@@ -1,6 +1,7 @@
 #include "cbtrl/training/train_config.h"
 
 #include "cbtrl/io/bounded_file.h"
+#include "cbtrl/learner/algorithms.h"
 
 #include <yaml-cpp/yaml.h>
 
@@ -258,8 +259,10 @@ TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& so
   r.get("env", c.env);
   r.get("tree", c.tree);
   r.get("algorithm", c.algorithm);
-  if (c.algorithm != "ppo" && c.algorithm != "dqn") {
-    throw std::runtime_error(source + ": algorithm '" + c.algorithm + "' is not one of ppo, dqn");
+  try {
+    learner::algorithm(c.algorithm);
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error(source + ": " + e.what());
   }
   r.get("seed", c.seed);
   r.get("num_envs", c.num_envs, kEnvironments);

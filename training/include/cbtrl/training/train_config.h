@@ -60,7 +60,7 @@ struct TrainConfig {
   Method method = Method::Cbtrl;
   std::string env = "goal_reach_2d";
   std::string tree;    ///< BT XML file; relative paths are relative to the repository root
-  std::string algorithm = "ppo";  ///< ppo | dqn
+  std::string algorithm = "ppo";  ///< a name of learner::algorithms(): ppo | dqn
   std::uint64_t seed = 1;
   int num_envs = 8;
   int rollout_steps = 64;  ///< steps per environment per collect
