@@ -7,6 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "cbtrl/distributed/message_checks.h"
 #include "cbtrl/distributed/network_exchange.h"
 #include "cbtrl/distributed/process.h"
 #include "cbtrl/learner/algorithms.h"
@@ -48,7 +49,8 @@ int runActor(const ProcessOptions& o) {
   transport::WeightsSubscriber weights_in(participant);
   transport::ControlSubscriber control_in(participant);
   transport::StatsPublisher stats_out(participant);
-  NetworkInbox inbox(run, {});
+  Rejections bad_weights(o.id, std::cerr), bad_control(o.id, std::cerr);
+  NetworkInbox inbox(run, {}, bad_weights);
 
   std::optional<transport::RunControl> control;
   std::unique_ptr<actors::ActorLoop> actor;
@@ -106,7 +108,7 @@ int runActor(const ProcessOptions& o) {
   };
 
   while (!stopRequested()) {
-    if (auto c = control_in.take(actor ? 0ms : 50ms); c && c->run == o.run_id) control = std::move(c);
+    if (auto c = newestValidControl(control_in.take(actor ? 0ms : 50ms), o.run_id, config, bad_control)) control = std::move(c);
     for (const auto& w : weights_in.take(0ms)) inbox.apply(w);
     if (Clock::now() - last_stats > 500ms) publishStats(false);
     if (!control) continue;
@@ -124,10 +126,6 @@ int runActor(const ProcessOptions& o) {
     }
     if (!actor || acting_stage != control->stage) {
       if (actor) countEpisodes(actor->takeUnfinishedEpisodes());  // the old stage's episodes, cut where they stand
-      if (control->stage >= config.stages.size()) {
-        throw std::runtime_error("run control names stage " + std::to_string(control->stage) + ", but the config has " +
-                                 std::to_string(config.stages.size()));
-      }
       acting_stage = control->stage;
       counted_version = ~std::uint64_t{0};
       own_steps_in_stage = 0;
@@ -191,6 +189,10 @@ int runActor(const ProcessOptions& o) {
   j["networks_loaded"] = inbox.loads();
   j["policy_versions_used"] = policy_versions_used;
   j["stopped_by_signal"] = stopRequested();
+  j["rejected_messages"] = {{"weights", {{"rejected", bad_weights.count()}, {"senders", bad_weights.toJson()}}},
+                            {"control", {{"rejected", bad_control.count() + control_in.malformed()},
+                                         {"malformed", control_in.malformed()},
+                                         {"senders", bad_control.toJson()}}}};
   training::writeFileAtomically(std::filesystem::path(o.run_dir) / "actors" / (o.id + ".json"), j.dump(2) + "\n");
   // Stay long enough for the final statistics to reach the learner (transient-local, reliable).
   std::this_thread::sleep_for(300ms);

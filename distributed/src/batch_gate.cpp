@@ -2,15 +2,6 @@
 
 namespace cbtrl::distributed {
 
-namespace {
-// Sender names end up in logs and JSON keys: keep them short and printable.
-std::string printable(const std::string& name) {
-  std::string out;
-  for (const char c : name.substr(0, 64)) out += (c >= 32 && c < 127) ? c : '?';
-  return out;
-}
-}  // namespace
-
 RunShape shapeOf(const training::RunContext& run) {
   RunShape s;
   s.observations = static_cast<int>(run.spec.observation_names.size());
@@ -22,7 +13,7 @@ RunShape shapeOf(const training::RunContext& run) {
 }
 
 BatchGate::BatchGate(RunShape shape, std::string consumer, std::ostream& log)
-    : shape_(shape), consumer_(std::move(consumer)), log_(log) {}
+    : shape_(shape), rejections_(std::move(consumer), log) {}
 
 bool BatchGate::admit(const std::string& from, std::uint64_t sequence, std::uint32_t stage, const rl::TransitionBatch& batch) {
   std::string reason;
@@ -41,23 +32,8 @@ bool BatchGate::admit(const std::string& from, std::uint64_t sequence, std::uint
     }
   }
   if (reason.empty()) return true;
-  ++rejected_;
-  const std::string sender = printable(from);
-  // A flood of invented sender names must not grow the table without bound.
-  const bool known = senders_.count(sender) > 0;
-  Sender& s = known || senders_.size() < 256 ? senders_[sender] : senders_["(other senders)"];
-  if (s.rejected++ == 0) {
-    s.first_reason = reason;
-    log_ << consumer_ << ": dropped batch " << sequence << " from '" << sender << "': " << reason
-         << " (later ones from it are only counted)" << std::endl;
-  }
+  rejections_.add(from, "batch " + std::to_string(sequence), reason);
   return false;
-}
-
-nlohmann::ordered_json BatchGate::toJson() const {
-  nlohmann::ordered_json j = nlohmann::ordered_json::object();
-  for (const auto& [sender, s] : senders_) j[sender] = {{"rejected", s.rejected}, {"first_reason", s.first_reason}};
-  return j;
 }
 
 }  // namespace cbtrl::distributed

@@ -1,5 +1,7 @@
 // cbtrl-feasibility: the growing dataset (on disk, append-only) and the estimators.
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <fstream>
 #include <iostream>
 #include <map>
@@ -7,6 +9,7 @@
 #include <set>
 
 #include "cbtrl/distributed/delivery_ledger.h"
+#include "cbtrl/distributed/message_checks.h"
 #include "cbtrl/distributed/network_exchange.h"
 #include "cbtrl/distributed/process.h"
 #include "cbtrl/distributed/run_end.h"
@@ -106,7 +109,8 @@ int runFeasibility(const ProcessOptions& o) {
   transport::ControlSubscriber control_in(participant);
   transport::StatsPublisher stats_out(participant);
   transport::StatsSubscriber stats_in(participant);
-  ActorRoster roster;
+  Rejections bad_weights("feasibility", std::cerr), bad_control("feasibility", std::cerr), bad_stats("feasibility", std::cerr);
+  ActorRoster roster(shapeOf(run), bad_stats);
   std::cout << "feasibility: on DDS domain " << o.domain << (o.shared_memory ? "" : " (UDP only)")
             << "; waiting for the learner's run control" << std::endl;
 
@@ -180,7 +184,7 @@ int runFeasibility(const ProcessOptions& o) {
   stats.run = o.run_id;
   auto last_sync = Clock::now();
   while (!stopRequested()) {
-    if (auto c = control_in.take(0ms); c && c->run == o.run_id) {
+    if (auto c = newestValidControl(control_in.take(0ms), o.run_id, config, bad_control)) {
       if (!control) std::cout << "feasibility: run control received (stage " << c->stage << ")" << std::endl;
       control = std::move(c);
     }
@@ -225,9 +229,20 @@ int runFeasibility(const ProcessOptions& o) {
       const std::optional<int> node = keptEstimatorNode(w);
       if (!node || w.stage != control->stage || held.count(*node)) continue;
       if (!trainer.hasEstimator(*node)) {
-        throw std::runtime_error("the learner kept an estimator for node " + std::to_string(*node) + ", which this run does not have");
+        bad_weights.add(w.owner, "a kept estimator", "this run has no estimator for node " + std::to_string(*node));
+        continue;
       }
-      const std::uint64_t version = trainer.loadAsNextVersion(*node, w.snapshot);
+      if (!std::all_of(w.snapshot.values.begin(), w.snapshot.values.end(), [](float v) { return std::isfinite(v); })) {
+        bad_weights.add(w.owner, "a kept estimator", "a parameter that is not finite");
+        continue;
+      }
+      std::uint64_t version = 0;
+      try {
+        version = trainer.loadAsNextVersion(*node, w.snapshot);
+      } catch (const nn::SnapshotError& e) {
+        bad_weights.add(w.owner, "a kept estimator", e.what());
+        continue;
+      }
       held.insert(*node);
       publish(*node, control->stage);
       checkpoint(control->stage);  // a restart must come back with the kept values, which the learner waits for
@@ -260,7 +275,8 @@ int runFeasibility(const ProcessOptions& o) {
   for (const int node : trainer.constraints()) training::saveNetworks(checkpointPath(dir, node), {trainer.snapshot(node)});
   writeDeliveryReport(o.run_dir, "feasibility", missing, ledger,
                       {{"dataset_transitions", trainer.datasetSize()}, {"log_records", log.records()},
-                       {"rejected_batches", gate.rejected()}, {"rejected", gate.toJson()}});
+                       {"rejected_batches", gate.rejected()}, {"rejected", gate.toJson()},
+                       {"rejected_messages", rejectedMessages(bad_weights, &bad_control, bad_stats, control_in.malformed())}});
   stats.finished = true;
   stats_out.publish(stats);
   if (stopRequested()) return 130;

@@ -23,6 +23,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "cbtrl/distributed/message_checks.h"
 #include "cbtrl/distributed/process.h"
 #include "cbtrl/distributed/run_end.h"
 #include "cbtrl/training/run_files.h"
@@ -276,6 +277,8 @@ int launch(const LaunchOptions& o) {
     }
   };
 
+  RunShape shown;  // what statistics must fit to be shown (their consumers report the rest)
+  shown.stages = static_cast<int>(config.stages.size());
   std::string failure;
   bool learner_done = false;
   bool restarted_after_a_signal = false;  // its predecessor's shared memory is left to clean up
@@ -284,8 +287,10 @@ int launch(const LaunchOptions& o) {
   const auto learner_end_grace = 60s;
   Clock::time_point learner_end{};
   while (anyRunning()) {
-    for (auto& s : stats_in.take(100ms)) stats[s.process] = std::move(s);
-    if (const auto c = control_in.take(0ms); c && c->run == run_id && c->stop) run_stopping = true;
+    for (auto& s : stats_in.take(100ms)) {
+      if (statsProblem(s, shown).empty()) stats[s.process] = std::move(s);  // the view shows only what fits the run
+    }
+    for (const auto& c : control_in.take(0ms)) run_stopping = run_stopping || (c.run == run_id && c.stop);
     reap(false);
     for (auto& c : children) {
       if (c.running) continue;

@@ -42,10 +42,11 @@ int runLearner(const ProcessOptions& o) {
   transport::ControlPublisher control_out(participant);
   transport::StatsPublisher stats_out(participant);
   transport::StatsSubscriber stats_in(participant);
-  NetworkInbox estimators(run, {.controllers = false, .estimators = true});
+  Rejections bad_weights("learner", std::cerr), bad_stats("learner", std::cerr);
+  NetworkInbox estimators(run, {.controllers = false, .estimators = true}, bad_weights);
   DeliveryLedger ledger;
   BatchGate gate(shapeOf(run), "learner", std::cerr);
-  ActorRoster roster;
+  ActorRoster roster(shapeOf(run), bad_stats);
 
   for (const auto& [id, l] : run.learners) publishController(weights_out, *l, 0);
   transport::ProcessStats stats;
@@ -89,7 +90,10 @@ int runLearner(const ProcessOptions& o) {
   };
   for (; si < config.stages.size() && !stopRequested(); ++si) {
     const training::StageConfig& stage = config.stages[si];
-    control_out.publish(controlFor(run, o.run_id, static_cast<std::uint32_t>(si)));
+    // Published again with the statistics: the control topic has one instance for
+    // every writer, so a reader that missed it (or had it displaced) hears it again.
+    const transport::RunControl stage_control = controlFor(run, o.run_id, static_cast<std::uint32_t>(si));
+    control_out.publish(stage_control);
     std::cout << "learner: stage " << si << " (" << stage.controller << ", " << stage.steps << " steps)" << std::endl;
     training::StageLoop loop(run, recorder, si, hooks);
     learner::ControllerLearner& learner = loop.learner();
@@ -147,6 +151,7 @@ int runLearner(const ProcessOptions& o) {
         stats.violations = static_cast<std::uint64_t>(ss.violations);
         stats.steps_per_second = static_cast<double>(total_env_steps) / std::max(1e-9, recorder.elapsedSeconds());
         stats_out.publish(stats);
+        control_out.publish(stage_control);
         last_stats = Clock::now();
       }
     }
@@ -163,7 +168,8 @@ int runLearner(const ProcessOptions& o) {
   for (const auto& r : received) total_env_steps += r.batch.size();
   for (const auto& w : weights_in.take(0ms)) estimators.apply(w);
   writeDeliveryReport(o.run_dir, "learner", missing, ledger,
-                      {{"batches_from_an_earlier_stage", stale_stage_batches}, {"rejected_batches", gate.rejected()}, {"rejected", gate.toJson()}});
+                      {{"batches_from_an_earlier_stage", stale_stage_batches}, {"rejected_batches", gate.rejected()}, {"rejected", gate.toJson()},
+                       {"rejected_messages", rejectedMessages(bad_weights, nullptr, bad_stats, 0)}});
   if (stopRequested()) {
     std::cerr << "learner: stopped by a signal after stage " << si << "; checkpoints kept, no final evaluation" << std::endl;
     return 130;

@@ -1,5 +1,6 @@
 #include "cbtrl/distributed/run_end.h"
 
+#include "cbtrl/distributed/message_checks.h"
 #include "cbtrl/distributed/process.h"
 #include "cbtrl/training/run_files.h"
 
@@ -9,7 +10,12 @@ bool isActorName(const std::string& process) { return process != "learner" && pr
 
 void ActorRoster::update(transport::StatsSubscriber& in, std::chrono::milliseconds wait) {
   for (auto& s : in.take(wait)) {
-    if (isActorName(s.process)) actors_[s.process] = std::move(s);
+    if (!isActorName(s.process)) continue;
+    if (const std::string problem = statsProblem(s, shape_); !problem.empty()) {
+      rejections_.add(s.process, "statistics", problem);
+      continue;
+    }
+    actors_[s.process] = std::move(s);
   }
 }
 
@@ -42,6 +48,17 @@ training::EpisodeTotals ActorRoster::stageTotals(std::size_t stage) const {
     t.violations += static_cast<long>(s.violations);
   }
   return t;
+}
+
+nlohmann::ordered_json rejectedMessages(const Rejections& weights, const Rejections* control, const Rejections& stats,
+                                        long malformed_control) {
+  nlohmann::ordered_json j;
+  j["weights"] = {{"rejected", weights.count()}, {"senders", weights.toJson()}};
+  if (control) {
+    j["control"] = {{"rejected", control->count() + malformed_control}, {"malformed", malformed_control}, {"senders", control->toJson()}};
+  }
+  j["statistics"] = {{"rejected", stats.count()}, {"senders", stats.toJson()}};
+  return j;
 }
 
 std::string drainActors(transport::TransitionSubscriber& transitions, transport::StatsSubscriber& stats,

@@ -18,6 +18,7 @@
 #include "../support/run_metrics.h"
 #include "cbtrl/distributed/process.h"
 #include "cbtrl/feasibility/transition_log.h"
+#include "cbtrl/training/run_setup.h"
 #include "cbtrl/transport/transport.h"
 
 namespace fs = std::filesystem;
@@ -339,11 +340,14 @@ TEST(Launch, AFeasibilityTrainerKilledInAStageIsRestartedAndGoesOnWithoutLosingA
   fs::remove(log);
 }
 
-TEST(Launch, BadBatchesFromTheNetworkAreDroppedAndCountedAndTheRunGoesOn) {
+TEST(Launch, BadMessagesFromTheNetworkAreDroppedAndCountedAndTheRunGoesOn) {
   // A participant that knows the run's partition sends batches that do not fit it:
   // one with a NaN observation under a name of its own, one with an action out of
   // range under a real actor's name. Each consumer drops both before its ledger and
   // its log; the run finishes and the real actors' batches arrive exactly once.
+  // It also sends an estimator with a NaN parameter (and a huge version), a run
+  // control of a stage the run does not have, and statistics of an invented actor
+  // with more successes than episodes: each receiver drops and counts them.
   const fs::path dir = freshDir("rogue");
   const int domain = testDomain(5);
   // The rogue is there before the launch (the run id is the run directory's
@@ -360,6 +364,9 @@ TEST(Launch, BadBatchesFromTheNetworkAreDroppedAndCountedAndTheRunGoesOn) {
   {
     cbtrl::transport::Participant participant(t);
     cbtrl::transport::TransitionPublisher rogue(participant, "rogue"), impostor(participant, "actor-0");
+    cbtrl::transport::WeightsPublisher weights(participant);
+    cbtrl::transport::ControlPublisher control(participant);
+    cbtrl::transport::StatsPublisher stats(participant);
     const std::string cmd = std::string(CBTRL_CLI) + " launch " + CBTRL_SOURCE_DIR + "/tests/data/cbtrl_short.yaml --actors 2 --domain " +
                             std::to_string(domain) + " --set feasibility.pretrain_updates=50 --set feasibility.updates_per_collect=5 --out " +
                             dir.string();
@@ -388,6 +395,23 @@ TEST(Launch, BadBatchesFromTheNetworkAreDroppedAndCountedAndTheRunGoesOn) {
     b.obs[2] = 0;
     b.action = {4000};
     impostor.publish(b, 1);
+    const auto shapes = cbtrl::training::makeRunContext(
+        cbtrl::training::loadTrainConfig(std::string(CBTRL_SOURCE_DIR) + "/tests/data/cbtrl_short.yaml"));
+    cbtrl::nn::ParameterSnapshot poisoned = shapes->feasibility->snapshot(2);
+    poisoned.values[0] = std::nanf("");
+    poisoned.version = 1'000'000'000;
+    weights.publish("estimator/node2", poisoned, 1);
+    cbtrl::transport::RunControl bogus;
+    bogus.run = dir.lexically_normal().string();
+    bogus.stage = 7;
+    bogus.learning_controller = "Goal";
+    control.publish(bogus);
+    cbtrl::transport::ProcessStats forged;
+    forged.process = "actor-9";
+    forged.run = bogus.run;
+    forged.episodes = 1;
+    forged.successes = 5;
+    stats.publish(forged);
     sent = rogue.waitForAcknowledgments(10s) && impostor.waitForAcknowledgments(10s);
     launcher.join();
   }
@@ -404,6 +428,22 @@ TEST(Launch, BadBatchesFromTheNetworkAreDroppedAndCountedAndTheRunGoesOn) {
     EXPECT_EQ(report["actors"]["actor-0"]["contiguous"].get<long>(), a0["batches_published"].get<long>());
     EXPECT_EQ(report["actors"]["actor-0"]["duplicates"].get<long>(), 0) << "the impostor took no real batch's place";
     EXPECT_NE(slurp(dir / "logs" / (std::string(consumer) + ".log")).find("dropped batch 0 from 'rogue'"), std::string::npos);
+    const auto& messages = report["rejected_messages"];
+    EXPECT_GE(messages["statistics"]["rejected"].get<long>(), 1) << report.dump();
+    EXPECT_EQ(messages["statistics"]["senders"]["actor-9"]["first_reason"], "5 successes in 1 episodes") << report.dump();
+    EXPECT_FALSE(report["actors"].contains("actor-9")) << "the invented actor is not waited for";
+  }
+  const auto learner = readJson(dir / "delivery" / "learner.json");
+  EXPECT_EQ(learner["rejected_messages"]["weights"]["senders"]["estimator/node2"]["first_reason"], "a parameter that is not finite")
+      << learner.dump();
+  const auto trainer = readJson(dir / "delivery" / "feasibility.json");
+  EXPECT_EQ(trainer["rejected_messages"]["control"]["senders"]["run control"]["first_reason"], "stage 7 of a run with 2")
+      << trainer.dump();
+  for (const std::string actor : {"actor-0", "actor-1"}) {
+    const auto a = readJson(dir / "actors" / (actor + ".json"));
+    EXPECT_EQ(a["rejected_messages"]["weights"]["senders"]["estimator/node2"]["first_reason"], "a parameter that is not finite")
+        << a.dump();
+    EXPECT_EQ(a["rejected_messages"]["control"]["senders"]["run control"]["first_reason"], "stage 7 of a run with 2") << a.dump();
   }
   long records = 0;
   cbtrl::feasibility::readTransitionLog(dir / "feasibility" / "transitions.log", [&](cbtrl::feasibility::LoggedBatch&& r) {

@@ -192,7 +192,7 @@ TEST(DdsLoopback, ALateProcessGetsTheCurrentRunControlAndEveryProcessesNewestSta
   transport::StatsSubscriber stats_in(late);
   std::optional<transport::RunControl> got;
   ASSERT_TRUE(waitFor([&] {
-    if (auto x = control_in.take(100ms)) got = x;
+    for (auto& x : control_in.take(100ms)) got = std::move(x);
     return got.has_value();
   }, 10s)) << "transient-local control did not reach the late process";
   EXPECT_EQ(got->run, "run-a");

@@ -409,22 +409,31 @@ void ControlPublisher::publish(const RunControl& c) {
   writeWithRetry(impl_->writer, m, "run control");
 }
 
+dds::DataReaderQos controlReaderQos(dds::Subscriber* subscriber) {
+  dds::DataReaderQos qos = durableReaderQos(subscriber);
+  qos.history().depth = 16;  // one topic instance for every writer: a stranger's sample must not displace the learner's
+  return qos;
+}
+
 struct ControlSubscriber::Impl {
-  explicit Impl(Participant& p) : in(p, &Participant::Impl::control, durableReaderQos(p.impl().subscriber), "control") {}
+  explicit Impl(Participant& p) : in(p, &Participant::Impl::control, controlReaderQos(p.impl().subscriber), "control") {}
   WaitingReader in;
   msg::RunControl sample;
+  long malformed = 0;
 };
 
 ControlSubscriber::ControlSubscriber(Participant& participant) : impl_(std::make_unique<Impl>(participant)) {}
 
 ControlSubscriber::~ControlSubscriber() = default;
 
-std::optional<RunControl> ControlSubscriber::take(std::chrono::milliseconds wait) {
-  std::optional<RunControl> newest;
+long ControlSubscriber::malformed() const { return impl_->malformed; }
+
+std::vector<RunControl> ControlSubscriber::take(std::chrono::milliseconds wait) {
+  std::vector<RunControl> out;
   impl_->in.takeAll(impl_->sample, wait, [&](const msg::RunControl& m) {
     if (m.controllers().size() != m.policy_versions().size()) {
-      throw TransportError("run control of run " + m.run() + ": " + std::to_string(m.controllers().size()) +
-                           " controllers but " + std::to_string(m.policy_versions().size()) + " policy versions");
+      ++impl_->malformed;  // cannot be read as a RunControl: dropped, counted
+      return;
     }
     RunControl c;
     c.run = m.run();
@@ -432,9 +441,9 @@ std::optional<RunControl> ControlSubscriber::take(std::chrono::milliseconds wait
     c.learning_controller = m.learning_controller();
     c.stop = m.stop();
     for (std::size_t i = 0; i < m.controllers().size(); ++i) c.policy_versions.emplace_back(m.controllers()[i], m.policy_versions()[i]);
-    newest = std::move(c);
+    out.push_back(std::move(c));
   });
-  return newest;
+  return out;
 }
 
 // ---- statistics ----------------------------------------------------------------

@@ -6,12 +6,12 @@
 // goes on. Dropped batches are not recorded in the delivery ledger, so a forged
 // one cannot take the place of an actor's real batch of that sequence number.
 
-#include <map>
 #include <ostream>
 #include <string>
 
 #include <nlohmann/json.hpp>
 
+#include "cbtrl/distributed/rejections.h"
 #include "cbtrl/training/run_setup.h"
 #include "cbtrl/transport/transport.h"
 
@@ -34,20 +34,13 @@ class BatchGate {
   /// True if the batch fits the run; otherwise it is counted against its sender.
   bool admit(const transport::ReceivedTransitions& r) { return admit(r.actor, r.sequence, r.stage, r.batch); }
   bool admit(const std::string& sender, std::uint64_t sequence, std::uint32_t stage, const rl::TransitionBatch& batch);
-  long rejected() const { return rejected_; }
+  long rejected() const { return rejections_.count(); }
   /// Per sender: how many were dropped and why the first one was.
-  nlohmann::ordered_json toJson() const;
+  nlohmann::ordered_json toJson() const { return rejections_.toJson(); }
 
  private:
-  struct Sender {
-    long rejected = 0;
-    std::string first_reason;
-  };
   RunShape shape_;
-  std::string consumer_;
-  std::ostream& log_;
-  std::map<std::string, Sender> senders_;
-  long rejected_ = 0;
+  Rejections rejections_;
 };
 
 }  // namespace cbtrl::distributed

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "cbtrl/distributed/rejections.h"
 #include "cbtrl/training/run_setup.h"
 #include "cbtrl/transport/transport.h"
 
@@ -34,10 +35,13 @@ class NetworkInbox {
     bool controllers = true;
     bool estimators = true;
   };
-  NetworkInbox(training::RunContext& run, Accept accept);
+  /// Networks that do not fit the run are counted in `rejections`.
+  NetworkInbox(training::RunContext& run, Accept accept, Rejections& rejections);
 
   /// Loads the network if it completes a newer version; false if it was ignored.
-  /// A network of unknown owner or wrong shape is an error naming it.
+  /// A network that does not fit the run (an unknown owner, a wrong shape, a value
+  /// that is not finite, a stage the run does not have) is dropped and counted
+  /// under its owner: what is loaded is unchanged.
   bool apply(const transport::ReceivedWeights& weights);
 
   /// A version of the controller at least this new has been loaded.
@@ -50,8 +54,11 @@ class NetworkInbox {
   std::uint64_t loads() const { return loads_; }
 
  private:
+  bool reject(const transport::ReceivedWeights& weights, const std::string& reason);
+
   training::RunContext& run_;
   Accept accept_;
+  Rejections& rejections_;
   struct Pending {
     std::uint64_t version = 0;
     std::vector<nn::ParameterSnapshot> parts;

@@ -19,6 +19,8 @@ namespace cbtrl::distributed {
 /// Actors' newest statistics, from the stats topic (learner and feasibility trainer left out).
 class ActorRoster {
  public:
+  /// Statistics that do not fit the run (statsProblem) are dropped into `rejections`.
+  ActorRoster(RunShape shape, Rejections& rejections) : shape_(shape), rejections_(rejections) {}
   void update(transport::StatsSubscriber& in, std::chrono::milliseconds wait);
   const std::map<std::string, transport::ProcessStats>& actors() const { return actors_; }
   int finished() const;
@@ -28,6 +30,8 @@ class ActorRoster {
   training::EpisodeTotals stageTotals(std::size_t stage) const;
 
  private:
+  RunShape shape_;
+  Rejections& rejections_;
   std::map<std::string, transport::ProcessStats> actors_;
 };
 
@@ -44,6 +48,12 @@ std::string drainActors(transport::TransitionSubscriber& transitions, transport:
 /// How long a consumer waits for the actors at the end: shorter when this process
 /// was told to stop (its peers are being stopped too, or have died).
 std::chrono::seconds drainLimit();
+
+/// The weights, run control (`control` null: not read) and statistics a process
+/// dropped, for its report: counts and the table per sender; `malformed_control`
+/// counts control samples the transport could not read.
+nlohmann::ordered_json rejectedMessages(const Rejections& weights, const Rejections* control, const Rejections& stats,
+                                        long malformed_control);
 
 /// run_dir/delivery/<consumer>.json: complete, what is missing, duplicates, the
 /// ledger per actor, and the consumer's own `extra` fields.

@@ -158,8 +158,12 @@ class ControlSubscriber {
  public:
   explicit ControlSubscriber(Participant& participant);
   ~ControlSubscriber();
-  /// The newest control received since the last call, if any.
-  std::optional<RunControl> take(std::chrono::milliseconds wait);
+  /// The controls received since the last call, oldest first: any writer in the
+  /// partition can publish one, so the receiver picks the newest that fits its
+  /// run (the reader keeps the 16 newest). A sample that cannot be one (lists of
+  /// different lengths) is dropped and counted.
+  std::vector<RunControl> take(std::chrono::milliseconds wait);
+  long malformed() const;
 
  private:
   struct Impl;
