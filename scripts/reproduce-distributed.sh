@@ -12,6 +12,7 @@ cli=./build/apps/cbtrl
 mkdir -p "$out/cbtrl"
 for seed in 1 2 3 4 5; do
   dir="$out/cbtrl/seed$seed"
+  rm -rf "$dir"  # a launch refuses a used run directory
   "$cli" launch configs/goal_reach_2d/cbtrl.yaml --actors "$actors" --domain $((200 + seed)) --seed "$seed" --out "$dir" \
     > "$dir.log" 2>&1 || { echo "launch of seed $seed failed: see $dir.log" >&2; exit 1; }
 done

@@ -33,6 +33,7 @@ for mode in $modes; do
     launch)
       for seed in $seeds; do
         dir="$out/$mode/$method/seed$seed"
+        rm -rf "$dir"  # a launch refuses a used run directory
         "$cli" launch "$config" --actors 2 --domain $((150 + seed % 80)) --seed "$seed" --out "$dir" > "$dir.log" 2>&1 ||
           echo "launch of seed $seed failed: see $dir.log" >&2
       done

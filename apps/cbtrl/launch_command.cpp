@@ -31,11 +31,11 @@ int runLaunch(const LaunchCommandOptions& options, const char* argv0, std::ostre
     o.config_path = options.config_path;
     o.overrides = options.overrides;
     o.actors = options.actors;
-    o.domain = options.domain;
     o.seed = options.seed;
     o.run_dir = options.out_dir.empty()
                     ? "runs/" + config.env + "/" + training::toString(config.method) + "-seed" + std::to_string(seed) + "-distributed"
                     : options.out_dir;
+    o.domain = options.domain.value_or(distributed::domainFor(o.run_dir));
     o.profiles = options.profiles;
     o.stall_seconds = options.stall_seconds;
     o.feasibility_restarts = options.feasibility_restarts;

@@ -13,7 +13,7 @@ struct LaunchCommandOptions {
   std::string config_path;
   std::vector<std::string> overrides;  ///< --set KEY=VALUE, in order; every process applies them
   int actors = 2;
-  int domain = 0;
+  std::optional<int> domain;  ///< unset: distributed::domainFor(the run directory)
   std::optional<std::uint64_t> seed;
   std::string out_dir;  ///< default: runs/<env>/<method>-seed<N>-distributed
   std::string profiles;

@@ -44,7 +44,9 @@ int main(int argc, char** argv) {
   launch_cmd->add_option("config", launch.config_path, "Config file")->required()->check(CLI::ExistingFile);
   launch_cmd->add_option("--actors", launch.actors, "Actor processes")->check(CLI::Range(1, 64));
   launch_cmd->add_option("--domain", launch.domain,
-                         "DDS domain id (runs sharing one are kept apart by their run ids, as DDS partitions)")
+                         "DDS domain id, 0..232 (default: one of 1..232 derived from the run directory, not 0, the "
+                         "default of every other DDS application; runs sharing one are kept apart by their run ids, as "
+                         "DDS partitions)")
       ->check(CLI::Range(0, 232));
   launch_cmd->add_option("--stall-timeout", launch.stall_seconds,
                          "Seconds a stage may go without transitions before the run fails with an error (0: no limit)")

@@ -163,10 +163,22 @@ std::string progressLine(const std::map<std::string, transport::ProcessStats>& a
 
 }  // namespace
 
+int domainFor(const std::filesystem::path& run_dir) {
+  const std::string id = std::filesystem::absolute(run_dir).lexically_normal().string();
+  std::uint64_t h = 0xcbf29ce484222325ULL;  // FNV-1a: stable across builds and hosts
+  for (const unsigned char c : id) h = (h ^ c) * 0x100000001b3ULL;
+  return 1 + static_cast<int>(h % 232);
+}
+
 int launch(const LaunchOptions& o) {
   const training::TrainConfig config = training::loadTrainConfig(o.config_path, o.overrides);
   const bool has_feasibility = config.method != training::Method::Standard;
   if (o.actors < 1) throw std::runtime_error("cbtrl launch: --actors must be at least 1");
+  if (std::filesystem::exists(o.run_dir) && !std::filesystem::is_empty(o.run_dir)) {
+    throw std::runtime_error(o.run_dir.string() + " already holds files (" +
+                             std::filesystem::directory_iterator(o.run_dir)->path().filename().string() +
+                             ", ...): a launch needs a new run directory, or remove that one");
+  }
   std::filesystem::create_directories(o.run_dir / "logs");
   const std::string run_id = std::filesystem::absolute(o.run_dir).lexically_normal().string();
 

@@ -6,16 +6,20 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <string>
+#include <set>
 #include <thread>
 
 #include <nlohmann/json.hpp>
 
 #include "../support/run_metrics.h"
+#include "cbtrl/distributed/launcher.h"
 #include "cbtrl/distributed/process.h"
 #include "cbtrl/feasibility/transition_log.h"
 #include "cbtrl/training/run_setup.h"
@@ -340,6 +344,18 @@ TEST(Launch, AFeasibilityTrainerKilledInAStageIsRestartedAndGoesOnWithoutLosingA
   fs::remove(log);
 }
 
+namespace {
+// The first reason a report gives for dropping `kind` messages from `sender`; "" if none were.
+std::string firstReason(const nlohmann::json& report, const std::string& kind, const std::string& sender) {
+  const nlohmann::json* j = &report;
+  for (const std::string key : {"rejected_messages", kind.c_str(), "senders", sender.c_str(), "first_reason"}) {
+    if (!j->is_object() || !j->contains(key)) return "";
+    j = &(*j)[key];
+  }
+  return j->is_string() ? j->get<std::string>() : "";
+}
+}  // namespace
+
 TEST(Launch, BadMessagesFromTheNetworkAreDroppedAndCountedAndTheRunGoesOn) {
   // A participant that knows the run's partition sends batches that do not fit it:
   // one with a NaN observation under a name of its own, one with an action out of
@@ -350,27 +366,58 @@ TEST(Launch, BadMessagesFromTheNetworkAreDroppedAndCountedAndTheRunGoesOn) {
   // with more successes than episodes: each receiver drops and counts them.
   const fs::path dir = freshDir("rogue");
   const int domain = testDomain(5);
-  // The rogue is there before the launch (the run id is the run directory's
-  // absolute path) and sends as soon as the learner's and the trainer's readers
-  // match it, long before the run can end. Cheap estimator training: the gates,
-  // not learning, are under test.
+  bool sent = false;
+  int code = -1;
+  const fs::path log = dir.string() + ".log";
+  const std::string cmd = std::string(CBTRL_CLI) + " launch " + CBTRL_SOURCE_DIR + "/tests/data/cbtrl_short.yaml --actors 2 --domain " +
+                          std::to_string(domain) + " --set feasibility.pretrain_updates=50 --set feasibility.updates_per_collect=5"
+                          " --set stages[0].steps=64000 --out " + dir.string();
+  // Cheap estimator training (the gates, not learning, are under test), and a first
+  // stage long enough for the stranger to be found and heard before the run ends.
+  std::thread launcher([&] { code = run(cmd, log); });
+  // The rogue joins once the run's processes are up, as a stranger would; it is
+  // found at the next announcement of each side (every 0.5 s with the local
+  // settings; at Fast DDS's default of 3 s, 5 of 10 loaded runs ended before some
+  // process had matched it). The run id is the run directory's absolute path.
+  const auto up_by = std::chrono::steady_clock::now() + 60s;
+  while (std::chrono::steady_clock::now() < up_by && slurp(dir / "logs" / "feasibility.log").find("waiting for the learner") == std::string::npos) {
+    std::this_thread::sleep_for(20ms);
+  }
+  std::this_thread::sleep_for(300ms);  // the actors start right after the trainer
   cbtrl::transport::TransportOptions t;
   t.domain_id = domain;
   t.name = "rogue";
   t.partition = cbtrl::distributed::runPartition(dir.lexically_normal().string());
-  bool sent = false;
-  int code = -1;
-  const fs::path log = dir.string() + ".log";
   {
     cbtrl::transport::Participant participant(t);
     cbtrl::transport::TransitionPublisher rogue(participant, "rogue"), impostor(participant, "actor-0");
     cbtrl::transport::WeightsPublisher weights(participant);
     cbtrl::transport::ControlPublisher control(participant);
     cbtrl::transport::StatsPublisher stats(participant);
-    const std::string cmd = std::string(CBTRL_CLI) + " launch " + CBTRL_SOURCE_DIR + "/tests/data/cbtrl_short.yaml --actors 2 --domain " +
-                            std::to_string(domain) + " --set feasibility.pretrain_updates=50 --set feasibility.updates_per_collect=5 --out " +
-                            dir.string();
-    std::thread launcher([&] { code = run(cmd, log); });
+    const auto shapes = cbtrl::training::makeRunContext(
+        cbtrl::training::loadTrainConfig(std::string(CBTRL_SOURCE_DIR) + "/tests/data/cbtrl_short.yaml"));
+    cbtrl::nn::ParameterSnapshot poisoned = shapes->feasibility->snapshot(2);
+    poisoned.values[0] = std::nanf("");
+    poisoned.version = 1'000'000'000;
+    weights.publish("estimator/node2", poisoned, 1);
+    cbtrl::transport::RunControl bogus;
+    bogus.run = dir.lexically_normal().string();
+    bogus.stage = 7;
+    bogus.learning_controller = "Goal";
+    cbtrl::transport::ProcessStats forged;
+    forged.process = "actor-9";
+    forged.run = bogus.run;
+    forged.episodes = 1;
+    forged.successes = 5;
+    // Control and statistics every 100 ms while the run goes on, as a persistent stranger would.
+    std::atomic<bool> run_over = false;
+    std::thread persistent([&] {
+      while (!run_over) {
+        control.publish(bogus);
+        stats.publish(forged);
+        std::this_thread::sleep_for(100ms);
+      }
+    });
     const auto deadline = std::chrono::steady_clock::now() + 60s;
     while (std::chrono::steady_clock::now() < deadline && (rogue.matchedReaders() < 2 || impostor.matchedReaders() < 2)) {
       std::this_thread::sleep_for(20ms);
@@ -395,25 +442,11 @@ TEST(Launch, BadMessagesFromTheNetworkAreDroppedAndCountedAndTheRunGoesOn) {
     b.obs[2] = 0;
     b.action = {4000};
     impostor.publish(b, 1);
-    const auto shapes = cbtrl::training::makeRunContext(
-        cbtrl::training::loadTrainConfig(std::string(CBTRL_SOURCE_DIR) + "/tests/data/cbtrl_short.yaml"));
-    cbtrl::nn::ParameterSnapshot poisoned = shapes->feasibility->snapshot(2);
-    poisoned.values[0] = std::nanf("");
-    poisoned.version = 1'000'000'000;
-    weights.publish("estimator/node2", poisoned, 1);
-    cbtrl::transport::RunControl bogus;
-    bogus.run = dir.lexically_normal().string();
-    bogus.stage = 7;
-    bogus.learning_controller = "Goal";
-    control.publish(bogus);
-    cbtrl::transport::ProcessStats forged;
-    forged.process = "actor-9";
-    forged.run = bogus.run;
-    forged.episodes = 1;
-    forged.successes = 5;
-    stats.publish(forged);
     sent = rogue.waitForAcknowledgments(10s) && impostor.waitForAcknowledgments(10s);
     launcher.join();
+    run_over = true;
+    persistent.join();
+
   }
   ASSERT_TRUE(sent) << "the rogue never matched the run's readers: " << slurp(log);
   ASSERT_EQ(code, 0) << slurp(log);
@@ -428,22 +461,17 @@ TEST(Launch, BadMessagesFromTheNetworkAreDroppedAndCountedAndTheRunGoesOn) {
     EXPECT_EQ(report["actors"]["actor-0"]["contiguous"].get<long>(), a0["batches_published"].get<long>());
     EXPECT_EQ(report["actors"]["actor-0"]["duplicates"].get<long>(), 0) << "the impostor took no real batch's place";
     EXPECT_NE(slurp(dir / "logs" / (std::string(consumer) + ".log")).find("dropped batch 0 from 'rogue'"), std::string::npos);
-    const auto& messages = report["rejected_messages"];
-    EXPECT_GE(messages["statistics"]["rejected"].get<long>(), 1) << report.dump();
-    EXPECT_EQ(messages["statistics"]["senders"]["actor-9"]["first_reason"], "5 successes in 1 episodes") << report.dump();
+    EXPECT_EQ(firstReason(report, "statistics", "actor-9"), "5 successes in 1 episodes") << report.dump();
     EXPECT_FALSE(report["actors"].contains("actor-9")) << "the invented actor is not waited for";
   }
   const auto learner = readJson(dir / "delivery" / "learner.json");
-  EXPECT_EQ(learner["rejected_messages"]["weights"]["senders"]["estimator/node2"]["first_reason"], "a parameter that is not finite")
-      << learner.dump();
+  EXPECT_EQ(firstReason(learner, "weights", "estimator/node2"), "a parameter that is not finite") << learner.dump();
   const auto trainer = readJson(dir / "delivery" / "feasibility.json");
-  EXPECT_EQ(trainer["rejected_messages"]["control"]["senders"]["run control"]["first_reason"], "stage 7 of a run with 2")
-      << trainer.dump();
+  EXPECT_EQ(firstReason(trainer, "control", "run control"), "stage 7 of a run with 2") << trainer.dump();
   for (const std::string actor : {"actor-0", "actor-1"}) {
     const auto a = readJson(dir / "actors" / (actor + ".json"));
-    EXPECT_EQ(a["rejected_messages"]["weights"]["senders"]["estimator/node2"]["first_reason"], "a parameter that is not finite")
-        << a.dump();
-    EXPECT_EQ(a["rejected_messages"]["control"]["senders"]["run control"]["first_reason"], "stage 7 of a run with 2") << a.dump();
+    EXPECT_EQ(firstReason(a, "weights", "estimator/node2"), "a parameter that is not finite") << a.dump();
+    EXPECT_EQ(firstReason(a, "control", "run control"), "stage 7 of a run with 2") << a.dump();
   }
   long records = 0;
   cbtrl::feasibility::readTransitionLog(dir / "feasibility" / "transitions.log", [&](cbtrl::feasibility::LoggedBatch&& r) {
@@ -454,4 +482,35 @@ TEST(Launch, BadMessagesFromTheNetworkAreDroppedAndCountedAndTheRunGoesOn) {
   EXPECT_GT(records, 10);
   fs::remove_all(dir);
   fs::remove(log);
+}
+
+TEST(Launch, AUsedRunDirectoryIsRefusedAndLeftAsItWas) {
+  // Another run's feasibility log would be read back as this run's restart.
+  const fs::path dir = freshDir("used");
+  fs::create_directories(dir / "feasibility");
+  { std::ofstream(dir / "feasibility" / "transitions.log") << "another run's"; }
+  const std::string cmd = std::string(CBTRL_CLI) + " launch " + CBTRL_SOURCE_DIR + "/tests/data/cbtrl_short.yaml --actors 1 --domain " +
+                          std::to_string(testDomain(6)) + " --out " + dir.string();
+  const fs::path log = dir.string() + ".log";
+  EXPECT_EQ(run(cmd, log), 1);
+  const std::string out = slurp(log);
+  EXPECT_NE(out.find(dir.string() + " already holds files (feasibility, ...): a launch needs a new run directory"), std::string::npos)
+      << out;
+  EXPECT_FALSE(fs::exists(dir / "logs")) << "nothing was started in it";
+  EXPECT_EQ(slurp(dir / "feasibility" / "transitions.log"), "another run's");
+  fs::remove_all(dir);
+  fs::remove(log);
+}
+
+TEST(Launch, TheDefaultDomainComesFromTheRunDirectoryAndIsNeverZero) {
+  std::set<int> seen;
+  for (int i = 0; i < 200; ++i) {
+    const fs::path dir = fs::path("/tmp/runs") / ("seed" + std::to_string(i));
+    const int d = cbtrl::distributed::domainFor(dir);
+    EXPECT_GE(d, 1);
+    EXPECT_LE(d, 232);
+    EXPECT_EQ(d, cbtrl::distributed::domainFor(dir)) << "the same directory, the same domain";
+    seen.insert(d);
+  }
+  EXPECT_GT(seen.size(), 100u) << "runs rarely share a domain";
 }

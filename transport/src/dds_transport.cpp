@@ -40,6 +40,12 @@ constexpr const char* kStatsTopic = "cbtrl/stats";
 dds::DomainParticipantQos localParticipantQos(const std::string& name, bool shared_memory) {
   dds::DomainParticipantQos qos = dds::DomainParticipantFactory::get_instance()->get_default_participant_qos();
   qos.name(name);
+  // A participant learns of one that was there before it only at that one's next
+  // announcement (measured: a newcomer's own burst is not answered at once), and
+  // until then endpoints do not match: every 3 s by default, half a second here,
+  // so that a process joining a running run (a restart, a late actor) is found
+  // within a second. A few hundred bytes a participant each time, on this host.
+  qos.wire_protocol().builtin.discovery_config.leaseDuration_announcementperiod = eprosima::fastrtps::Duration_t(0, 500'000'000);
   qos.transport().use_builtin_transports = false;
   if (shared_memory) {
     auto shm = std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>();
@@ -356,9 +362,19 @@ void WeightsPublisher::publish(const std::string& owner, const nn::ParameterSnap
   writeWithRetry(impl_->writer, m, "weights of " + owner);
 }
 
+// Each owner is an instance every writer shares: with a depth of 1, a stranger's
+// sample that a receiver then drops could take the place of the real version
+// before it is taken, and an actor waiting for that version would wait for ever.
+// A few are kept; they are taken at once, so the depth bounds memory only in bursts.
+dds::DataReaderQos weightsReaderQos(dds::Subscriber* subscriber) {
+  dds::DataReaderQos qos = durableReaderQos(subscriber);
+  qos.history().depth = 4;
+  return qos;
+}
+
 struct WeightsSubscriber::Impl {
   explicit Impl(Participant& p)
-      : in(p, &Participant::Impl::weights, durableReaderQos(p.impl().subscriber), "weights") {}
+      : in(p, &Participant::Impl::weights, weightsReaderQos(p.impl().subscriber), "weights") {}
   WaitingReader in;
   msg::NetworkWeights sample;
 };
@@ -393,6 +409,12 @@ ControlPublisher::ControlPublisher(Participant& participant) : impl_(std::make_u
 }
 
 ControlPublisher::~ControlPublisher() = default;
+
+int ControlPublisher::matchedReaders() const {
+  dds::PublicationMatchedStatus s;
+  impl_->writer->get_publication_matched_status(s);
+  return s.current_count;
+}
 
 void ControlPublisher::publish(const RunControl& c) {
   msg::RunControl& m = impl_->sample;

@@ -29,7 +29,14 @@ struct LaunchOptions {
   bool progress = true;           ///< one progress line a second on stderr
 };
 
-/// Returns the exit code: 0 when the run finished, 1 when a process failed, 130 when interrupted.
+/// Returns the exit code: 0 when the run finished, 1 when a process failed, 130 when
+/// interrupted. A run directory that already holds files is refused (another run's
+/// log would be taken for this run's restart): give a new one or remove it.
 int launch(const LaunchOptions& options);
+
+/// The default DDS domain of a launch into `run_dir`: 1..232 from a hash of its
+/// absolute path, so that launches do not sit on domain 0, where every other DDS
+/// (and ROS 2) application is by default, and two runs rarely share one.
+int domainFor(const std::filesystem::path& run_dir);
 
 }  // namespace cbtrl::distributed
