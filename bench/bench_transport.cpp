@@ -13,6 +13,7 @@
 #include <chrono>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -59,10 +60,21 @@ double bytesOf(const rl::TransitionBatch& b) {
   return static_cast<double>(b.size()) * (4 + 8 + 4 + 8 * 4 + 4 + 4 + 1 + 8 + 4 + 4 + 16 + 16);
 }
 
-void transitionThroughput(int domain, int batch_transitions, int batches) {
+// CBTRL_BENCH_SECURITY=DIR (scripts/make-certs.sh): both sides secured, in the
+// roles that own each end, to measure what DDS Security costs.
+transport::TransportOptions optionsFor(int domain, const std::string& role) {
   transport::TransportOptions o;
   o.domain_id = domain;
-  transport::Participant learner_side(o), actor_side(o);
+  if (const char* dir = std::getenv("CBTRL_BENCH_SECURITY")) {
+    o.security_dir = dir;
+    o.security_role = role;
+    o.partition = "cbtrl-run:bench";  // the permissions grant the run partitions only
+  }
+  return o;
+}
+
+void transitionThroughput(int domain, int batch_transitions, int batches) {
+  transport::Participant learner_side(optionsFor(domain, "learner")), actor_side(optionsFor(domain, "actor"));
   transport::TransitionSubscriber in(learner_side);
   transport::TransitionPublisher out(actor_side, "bench");
   while (out.matchedReaders() == 0) std::this_thread::sleep_for(5ms);
@@ -123,9 +135,7 @@ void transitionThroughputAcrossProcesses(int domain, int batch_transitions, int 
 }
 
 void weightsLatency(int domain, int repeats) {
-  transport::TransportOptions o;
-  o.domain_id = domain;
-  transport::Participant learner_side(o), actor_side(o);
+  transport::Participant learner_side(optionsFor(domain, "learner")), actor_side(optionsFor(domain, "actor"));
   transport::WeightsPublisher out(learner_side);
   transport::WeightsSubscriber in(actor_side);
   const std::size_t params = 37 * 256 + 256 + 256 * 256 + 256 + 256 * 6250 + 6250;

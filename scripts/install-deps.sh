@@ -9,6 +9,7 @@ packages=(
   libtinyxml2-dev libyaml-cpp-dev libcli11-dev libspdlog-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libpng-dev
+  openssl                      # scripts/make-certs.sh (DDS Security)
 )
 
 missing=()

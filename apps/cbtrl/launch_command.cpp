@@ -37,6 +37,7 @@ int runLaunch(const LaunchCommandOptions& options, const char* argv0, std::ostre
                     : options.out_dir;
     o.domain = options.domain.value_or(distributed::domainFor(o.run_dir));
     o.profiles = options.profiles;
+    o.security_dir = options.security.empty() ? "" : std::filesystem::absolute(options.security).string();
     o.stall_seconds = options.stall_seconds;
     o.feasibility_restarts = options.feasibility_restarts;
     o.bin_dir = ownDirectory(argv0);

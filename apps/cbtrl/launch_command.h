@@ -17,6 +17,7 @@ struct LaunchCommandOptions {
   std::optional<std::uint64_t> seed;
   std::string out_dir;  ///< default: runs/<env>/<method>-seed<N>-distributed
   std::string profiles;
+  std::string security;  ///< DDS Security directory (scripts/make-certs.sh)
   int stall_seconds = 300;
   int feasibility_restarts = 0;  ///< restarts of a feasibility trainer that dies  ///< the learner's limit on a stage without transitions (0: none)
   bool quiet = false;

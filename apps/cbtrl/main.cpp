@@ -59,6 +59,10 @@ int main(int argc, char** argv) {
   launch_cmd->add_option("--seed", launch_seed, "Override the config's seed");
   launch_cmd->add_option("--out", launch.out_dir, "Run directory (default runs/<env>/<method>-seed<N>-distributed)");
   launch_cmd->add_option("--profiles", launch.profiles, "Fast DDS XML profiles (default: this host only)")->check(CLI::ExistingFile);
+  launch_cmd->add_option("--security", launch.security,
+                         "DDS Security: a directory made by scripts/make-certs.sh; only participants with its CA's "
+                         "certificates join, topics are encrypted, each role writes only its topics (docs/security.md)")
+      ->check(CLI::ExistingDirectory);
   launch_cmd->add_flag("--quiet", launch.quiet, "No progress lines");
 
 #endif

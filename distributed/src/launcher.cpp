@@ -187,6 +187,7 @@ int launch(const LaunchOptions& o) {
   if (o.seed) common.insert(common.end(), {"--seed", std::to_string(*o.seed)});
   for (const auto& s : o.overrides) common.insert(common.end(), {"--set", s});
   if (!o.profiles.empty()) common.insert(common.end(), {"--profiles", o.profiles});
+  if (!o.security_dir.empty()) common.insert(common.end(), {"--security", o.security_dir});
   std::vector<Child> children;
   auto add = [&](const std::string& name, Role role, std::vector<std::string> extra) {
     Child c;
@@ -234,6 +235,8 @@ int launch(const LaunchOptions& o) {
   t.domain_id = o.domain;
   t.profiles_file = o.profiles;
   t.name = "cbtrl/launcher";
+  t.security_dir = o.security_dir;
+  t.security_role = "launcher";
   t.partition = runPartition(run_id);
   // The launcher's own participant, closed before the shared-memory clean-up.
   struct View {

@@ -48,6 +48,8 @@ transport::TransportOptions transportOptions(const ProcessOptions& options) {
   t.name = "cbtrl/" + options.id;
   t.partition = runPartition(options.run_id);
   t.shared_memory = options.shared_memory;
+  t.security_dir = options.security_dir;
+  t.security_role = options.role == Role::Actor ? "actor" : options.role == Role::Learner ? "learner" : "feasibility";
   return t;
 }
 
@@ -77,6 +79,9 @@ int processMain(Role role, int argc, char** argv) {
   app.add_option("--domain", o.domain, "DDS domain id (0..232)")->check(CLI::Range(0, 232));
   app.add_option("--run-id", o.run_id, "run id (default: the run directory's absolute path)");
   app.add_option("--profiles", o.profiles, "Fast DDS XML profiles (default: shared memory + UDP on 127.0.0.1)");
+  app.add_option("--security", o.security_dir,
+                 "DDS Security: the directory scripts/make-certs.sh made (this role's certificate, key and permissions)")
+      ->check(CLI::ExistingDirectory);
   bool no_shared_memory = false;
   app.add_flag("--no-shared-memory", no_shared_memory,
                "with the default transport: UDP on 127.0.0.1 only (a process restarted after a kill; docs/reliability.md)");
@@ -102,6 +107,7 @@ int processMain(Role role, int argc, char** argv) {
   }
   if (*seed_opt) o.seed = seed;
   o.shared_memory = !no_shared_memory;
+  o.role = role;
   if (o.id.empty()) o.id = role == Role::Actor ? "actor-" + std::to_string(o.index) : role == Role::Learner ? "learner" : "feasibility";
   if (o.run_id.empty()) o.run_id = std::filesystem::absolute(o.run_dir).lexically_normal().string();
   installStopHandlers();

@@ -16,6 +16,7 @@
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 
+#include <filesystem>
 #include <mutex>
 #include <thread>
 
@@ -58,6 +59,29 @@ dds::DomainParticipantQos localParticipantQos(const std::string& name, bool shar
   udp->receiveBufferSize = 4 * 1024 * 1024;
   qos.transport().user_transports.push_back(udp);
   return qos;
+}
+
+// The builtin plugins (PKI-DH, Access-Permissions, AES-GCM-GMAC) with the files
+// scripts/make-certs.sh writes; each is checked first, so that a missing one is
+// named instead of Fast DDS's bare "initialization error".
+void addSecurity(dds::DomainParticipantQos& qos, const std::string& dir, const std::string& role) {
+  auto file = [&](const std::string& name) {
+    const std::filesystem::path p = std::filesystem::absolute(std::filesystem::path(dir) / name);
+    if (!std::filesystem::is_regular_file(p)) {
+      throw TransportError("DDS Security: " + p.string() + " is missing (role " + role + "; scripts/make-certs.sh makes it)");
+    }
+    return "file://" + p.string();  // Fast DDS takes file:// and the path after it
+  };
+  auto& props = qos.properties().properties();
+  props.emplace_back("dds.sec.auth.plugin", "builtin.PKI-DH");
+  props.emplace_back("dds.sec.auth.builtin.PKI-DH.identity_ca", file("ca.pem"));
+  props.emplace_back("dds.sec.auth.builtin.PKI-DH.identity_certificate", file(role + "_cert.pem"));
+  props.emplace_back("dds.sec.auth.builtin.PKI-DH.private_key", file(role + "_key.pem"));
+  props.emplace_back("dds.sec.access.plugin", "builtin.Access-Permissions");
+  props.emplace_back("dds.sec.access.builtin.Access-Permissions.permissions_ca", file("ca.pem"));
+  props.emplace_back("dds.sec.access.builtin.Access-Permissions.governance", file("governance.p7s"));
+  props.emplace_back("dds.sec.access.builtin.Access-Permissions.permissions", file("permissions_" + role + ".p7s"));
+  props.emplace_back("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
 }
 
 template <class Seq, class Vec>
@@ -104,8 +128,14 @@ Participant::Participant(const TransportOptions& options) : impl_(std::make_uniq
   } else {
     qos = localParticipantQos(options.name, options.shared_memory);
   }
+  if (!options.security_dir.empty()) addSecurity(qos, options.security_dir, options.security_role);
   impl_->participant = factory->create_participant(options.domain_id, qos);
-  if (!impl_->participant) throw TransportError("cannot create a DDS participant on domain " + std::to_string(options.domain_id));
+  if (!impl_->participant) {
+    throw TransportError("cannot create a DDS participant on domain " + std::to_string(options.domain_id) +
+                         (options.security_dir.empty() ? std::string()
+                                                       : " with the security files of role " + options.security_role + " in " +
+                                                             options.security_dir + " (made by scripts/make-certs.sh?)"));
+  }
   auto topic = [&](const char* name, dds::TopicDataType* type) {
     dds::TypeSupport support(type);
     if (support.register_type(impl_->participant) != ReturnCode_t::RETCODE_OK) {

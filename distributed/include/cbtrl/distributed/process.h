@@ -25,6 +25,8 @@ struct ProcessOptions {
   int domain = 0;
   std::string profiles;  ///< Fast DDS XML profiles; empty: local-only defaults
   bool shared_memory = true;  ///< with the local-only defaults: false is UDP on 127.0.0.1 alone
+  std::string security_dir;   ///< DDS Security files (scripts/make-certs.sh); empty: none
+  Role role = Role::Actor;
   std::optional<std::uint64_t> seed;
   /// Learner, feasibility trainer: actors to wait for at the end (0: those seen).
   /// Actors: how many share the run, for each one's share of a PPO batch.

@@ -40,6 +40,13 @@ struct TransportOptions {
   /// Fast DDS 2.9's shared-memory ports are not robust to a process killed while
   /// it writes into them, and a new participant can block on what it left.
   bool shared_memory = true;
+  /// DDS Security (docs/security.md): the directory scripts/make-certs.sh made and
+  /// this participant's role in it ("learner", "feasibility", "actor",
+  /// "launcher"). Empty: no security. With it only participants with a
+  /// certificate of the run's CA join, every topic is encrypted, and the role's
+  /// permissions say which topics it may write and read.
+  std::string security_dir;
+  std::string security_role;
 };
 
 /// `name` as a DDS partition that matches only itself: wildcard characters become '_'.
