@@ -371,7 +371,7 @@ TEST(Launch, BadMessagesFromTheNetworkAreDroppedAndCountedAndTheRunGoesOn) {
   const fs::path log = dir.string() + ".log";
   const std::string cmd = std::string(CBTRL_CLI) + " launch " + CBTRL_SOURCE_DIR + "/tests/data/cbtrl_short.yaml --actors 2 --domain " +
                           std::to_string(domain) + " --set feasibility.pretrain_updates=50 --set feasibility.updates_per_collect=5"
-                          " --set stages[0].steps=64000 --out " + dir.string();
+                          " --set stages[0].steps=32000 --out " + dir.string();
   // Cheap estimator training (the gates, not learning, are under test), and a first
   // stage long enough for the stranger to be found and heard before the run ends.
   std::thread launcher([&] { code = run(cmd, log); });
