@@ -10,6 +10,7 @@
 #include "cbtrl/distributed/message_checks.h"
 #include "cbtrl/distributed/network_exchange.h"
 #include "cbtrl/distributed/process.h"
+#include "cbtrl/distributed/run_end.h"
 #include "cbtrl/learner/algorithms.h"
 #include "cbtrl/training/run_files.h"
 #include "cbtrl/training/run_recorder.h"
@@ -189,10 +190,7 @@ int runActor(const ProcessOptions& o) {
   j["networks_loaded"] = inbox.loads();
   j["policy_versions_used"] = policy_versions_used;
   j["stopped_by_signal"] = stopRequested();
-  j["rejected_messages"] = {{"weights", {{"rejected", bad_weights.count()}, {"senders", bad_weights.toJson()}}},
-                            {"control", {{"rejected", bad_control.count() + control_in.malformed()},
-                                         {"malformed", control_in.malformed()},
-                                         {"senders", bad_control.toJson()}}}};
+  j["rejected_messages"] = rejectedMessages(bad_weights, &bad_control, nullptr, control_in.malformed());
   training::writeFileAtomically(std::filesystem::path(o.run_dir) / "actors" / (o.id + ".json"), j.dump(2) + "\n");
   // Stay long enough for the final statistics to reach the learner (transient-local, reliable).
   std::this_thread::sleep_for(300ms);

@@ -1,7 +1,6 @@
 // cbtrl-feasibility: the growing dataset (on disk, append-only) and the estimators.
 #include <algorithm>
 #include <chrono>
-#include <cmath>
 #include <fstream>
 #include <iostream>
 #include <map>
@@ -232,12 +231,8 @@ int runFeasibility(const ProcessOptions& o) {
         bad_weights.add(w.owner, "a kept estimator", "this run has no estimator for node " + std::to_string(*node));
         continue;
       }
-      if (!std::all_of(w.snapshot.values.begin(), w.snapshot.values.end(), [](float v) { return std::isfinite(v); })) {
-        bad_weights.add(w.owner, "a kept estimator", "a parameter that is not finite");
-        continue;
-      }
       std::uint64_t version = 0;
-      try {
+      try {  // the estimator refuses a wrong shape or a value that is not finite, unchanged
         version = trainer.loadAsNextVersion(*node, w.snapshot);
       } catch (const nn::SnapshotError& e) {
         bad_weights.add(w.owner, "a kept estimator", e.what());
@@ -276,7 +271,7 @@ int runFeasibility(const ProcessOptions& o) {
   writeDeliveryReport(o.run_dir, "feasibility", missing, ledger,
                       {{"dataset_transitions", trainer.datasetSize()}, {"log_records", log.records()},
                        {"rejected_batches", gate.rejected()}, {"rejected", gate.toJson()},
-                       {"rejected_messages", rejectedMessages(bad_weights, &bad_control, bad_stats, control_in.malformed())}});
+                       {"rejected_messages", rejectedMessages(bad_weights, &bad_control, &bad_stats, control_in.malformed())}});
   stats.finished = true;
   stats_out.publish(stats);
   if (stopRequested()) return 130;

@@ -131,9 +131,7 @@ int runLearner(const ProcessOptions& o) {
         if (ls.updated) publishController(weights_out, learner, static_cast<std::uint32_t>(si));
         // Episodes and violations of this stage, as the actors last reported them.
         const training::EpisodeTotals now = roster.stageTotals(si);
-        training::EpisodeTotals since{now.episodes - reported.episodes, now.successes - reported.successes,
-                                      now.mask_fallbacks - reported.mask_fallbacks, now.return_sum - reported.return_sum,
-                                      now.violations - reported.violations};
+        training::EpisodeTotals since = now - reported;
         if (since.episodes < 0) since = {};  // an actor restarted: its counts began again
         reported = now;
         loop.addEpisodes(since);
@@ -169,7 +167,7 @@ int runLearner(const ProcessOptions& o) {
   for (const auto& w : weights_in.take(0ms)) estimators.apply(w);
   writeDeliveryReport(o.run_dir, "learner", missing, ledger,
                       {{"batches_from_an_earlier_stage", stale_stage_batches}, {"rejected_batches", gate.rejected()}, {"rejected", gate.toJson()},
-                       {"rejected_messages", rejectedMessages(bad_weights, nullptr, bad_stats, 0)}});
+                       {"rejected_messages", rejectedMessages(bad_weights, nullptr, &bad_stats, 0)}});
   if (stopRequested()) {
     std::cerr << "learner: stopped by a signal after stage " << si << "; checkpoints kept, no final evaluation" << std::endl;
     return 130;

@@ -41,23 +41,20 @@ training::EpisodeTotals ActorRoster::stageTotals(std::size_t stage) const {
   training::EpisodeTotals t;
   for (const auto& [id, s] : actors_) {
     if (s.stage != stage) continue;  // its counts are of another stage
-    t.episodes += static_cast<long>(s.episodes);
-    t.successes += static_cast<long>(s.successes);
-    t.mask_fallbacks += static_cast<long>(s.mask_fallbacks);
-    t.return_sum += s.episode_return_sum;
-    t.violations += static_cast<long>(s.violations);
+    t += {static_cast<long>(s.episodes), static_cast<long>(s.successes), static_cast<long>(s.mask_fallbacks),
+          s.episode_return_sum, static_cast<long>(s.violations)};
   }
   return t;
 }
 
-nlohmann::ordered_json rejectedMessages(const Rejections& weights, const Rejections* control, const Rejections& stats,
+nlohmann::ordered_json rejectedMessages(const Rejections& weights, const Rejections* control, const Rejections* stats,
                                         long malformed_control) {
   nlohmann::ordered_json j;
   j["weights"] = {{"rejected", weights.count()}, {"senders", weights.toJson()}};
   if (control) {
     j["control"] = {{"rejected", control->count() + malformed_control}, {"malformed", malformed_control}, {"senders", control->toJson()}};
   }
-  j["statistics"] = {{"rejected", stats.count()}, {"senders", stats.toJson()}};
+  if (stats) j["statistics"] = {{"rejected", stats->count()}, {"senders", stats->toJson()}};
   return j;
 }
 

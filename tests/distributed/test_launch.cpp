@@ -11,7 +11,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <iostream>
 #include <string>
 #include <set>
 #include <thread>
@@ -446,7 +445,6 @@ TEST(Launch, BadMessagesFromTheNetworkAreDroppedAndCountedAndTheRunGoesOn) {
     launcher.join();
     run_over = true;
     persistent.join();
-
   }
   ASSERT_TRUE(sent) << "the rogue never matched the run's readers: " << slurp(log);
   ASSERT_EQ(code, 0) << slurp(log);

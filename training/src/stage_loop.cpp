@@ -39,11 +39,7 @@ learner::LearnerStats StageLoop::learn(const rl::TransitionBatch& batch) {
 }
 
 void StageLoop::addEpisodes(const EpisodeTotals& episodes) {
-  pending_.episodes += episodes.episodes;
-  pending_.successes += episodes.successes;
-  pending_.mask_fallbacks += episodes.mask_fallbacks;
-  pending_.return_sum += episodes.return_sum;
-  pending_.violations += episodes.violations;
+  pending_ += episodes;
   summary_.violations += episodes.violations;
 }
 

@@ -197,12 +197,15 @@ dds::DataWriterQos durableWriterQos(dds::Publisher* publisher) {
   return qos;
 }
 
-dds::DataReaderQos durableReaderQos(dds::Subscriber* subscriber) {
+// `depth` samples per instance: more than 1 where every writer shares an instance
+// (weights by owner, control), so that a stranger's sample, which the receiver then
+// drops, cannot take the place of the real one before it is taken.
+dds::DataReaderQos durableReaderQos(dds::Subscriber* subscriber, int depth = 1) {
   dds::DataReaderQos qos = subscriber->get_default_datareader_qos();
   qos.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
   qos.durability().kind = dds::TRANSIENT_LOCAL_DURABILITY_QOS;
   qos.history().kind = dds::KEEP_LAST_HISTORY_QOS;
-  qos.history().depth = 1;
+  qos.history().depth = depth;
   return qos;
 }
 
@@ -392,19 +395,12 @@ void WeightsPublisher::publish(const std::string& owner, const nn::ParameterSnap
   writeWithRetry(impl_->writer, m, "weights of " + owner);
 }
 
-// Each owner is an instance every writer shares: with a depth of 1, a stranger's
-// sample that a receiver then drops could take the place of the real version
-// before it is taken, and an actor waiting for that version would wait for ever.
-// A few are kept; they are taken at once, so the depth bounds memory only in bursts.
-dds::DataReaderQos weightsReaderQos(dds::Subscriber* subscriber) {
-  dds::DataReaderQos qos = durableReaderQos(subscriber);
-  qos.history().depth = 4;
-  return qos;
-}
-
 struct WeightsSubscriber::Impl {
+  // 4 an owner: an actor waiting for a version would otherwise wait for ever if a
+  // stranger's sample took its place. They are taken at once, so the depth bounds
+  // memory only in bursts.
   explicit Impl(Participant& p)
-      : in(p, &Participant::Impl::weights, weightsReaderQos(p.impl().subscriber), "weights") {}
+      : in(p, &Participant::Impl::weights, durableReaderQos(p.impl().subscriber, 4), "weights") {}
   WaitingReader in;
   msg::NetworkWeights sample;
 };
@@ -440,12 +436,6 @@ ControlPublisher::ControlPublisher(Participant& participant) : impl_(std::make_u
 
 ControlPublisher::~ControlPublisher() = default;
 
-int ControlPublisher::matchedReaders() const {
-  dds::PublicationMatchedStatus s;
-  impl_->writer->get_publication_matched_status(s);
-  return s.current_count;
-}
-
 void ControlPublisher::publish(const RunControl& c) {
   msg::RunControl& m = impl_->sample;
   m.run(c.run);
@@ -461,14 +451,9 @@ void ControlPublisher::publish(const RunControl& c) {
   writeWithRetry(impl_->writer, m, "run control");
 }
 
-dds::DataReaderQos controlReaderQos(dds::Subscriber* subscriber) {
-  dds::DataReaderQos qos = durableReaderQos(subscriber);
-  qos.history().depth = 16;  // one topic instance for every writer: a stranger's sample must not displace the learner's
-  return qos;
-}
-
 struct ControlSubscriber::Impl {
-  explicit Impl(Participant& p) : in(p, &Participant::Impl::control, controlReaderQos(p.impl().subscriber), "control") {}
+  // 16: control is one topic instance for every writer (it has no key).
+  explicit Impl(Participant& p) : in(p, &Participant::Impl::control, durableReaderQos(p.impl().subscriber, 16), "control") {}
   WaitingReader in;
   msg::RunControl sample;
   long malformed = 0;

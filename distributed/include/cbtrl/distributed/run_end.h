@@ -49,10 +49,10 @@ std::string drainActors(transport::TransitionSubscriber& transitions, transport:
 /// was told to stop (its peers are being stopped too, or have died).
 std::chrono::seconds drainLimit();
 
-/// The weights, run control (`control` null: not read) and statistics a process
-/// dropped, for its report: counts and the table per sender; `malformed_control`
-/// counts control samples the transport could not read.
-nlohmann::ordered_json rejectedMessages(const Rejections& weights, const Rejections* control, const Rejections& stats,
+/// The weights, run control and statistics a process dropped, for its report:
+/// counts and the table per sender (a null kind is one the process does not
+/// read); `malformed_control` counts control samples the transport could not read.
+nlohmann::ordered_json rejectedMessages(const Rejections& weights, const Rejections* control, const Rejections* stats,
                                         long malformed_control);
 
 /// run_dir/delivery/<consumer>.json: complete, what is missing, duplicates, the

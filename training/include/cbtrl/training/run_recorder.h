@@ -31,6 +31,16 @@ struct EpisodeTotals {
   long violations = 0;
   /// Incomplete episodes (cut at a stage's end) add their violations only.
   static EpisodeTotals of(const std::vector<actors::EpisodeRecord>& episodes);
+  EpisodeTotals& operator+=(const EpisodeTotals& o) {
+    episodes += o.episodes, successes += o.successes, mask_fallbacks += o.mask_fallbacks;
+    return_sum += o.return_sum, violations += o.violations;
+    return *this;
+  }
+  /// What was added since `earlier` (the distributed learner's per-row share of the actors' running totals).
+  EpisodeTotals operator-(const EpisodeTotals& earlier) const {
+    return {episodes - earlier.episodes, successes - earlier.successes, mask_fallbacks - earlier.mask_fallbacks,
+            return_sum - earlier.return_sum, violations - earlier.violations};
+  }
 };
 
 /// One collect of a stage (or one received batch).

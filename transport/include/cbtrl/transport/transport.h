@@ -155,8 +155,6 @@ class ControlPublisher {
   explicit ControlPublisher(Participant& participant);
   ~ControlPublisher();
   void publish(const RunControl& control);
-  /// Readers of control matched now (the trainer's, each actor's, the launcher's).
-  int matchedReaders() const;
 
  private:
   struct Impl;
