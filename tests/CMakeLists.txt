@@ -23,7 +23,7 @@ target_compile_definitions(test_cli PRIVATE CBTRL_CLI="$<TARGET_FILE:cbtrl>")
 
 cbtrl_add_test(test_nn SOURCES nn/test_mlp.cpp nn/test_snapshot.cpp DEPS cbtrl::nn)
 cbtrl_add_test(test_rl
-  SOURCES rl/test_masked_categorical.cpp rl/test_policy_head.cpp rl/test_ppo.cpp rl/test_dqn.cpp rl/test_feasibility.cpp
+  SOURCES rl/test_masked_categorical.cpp rl/test_policy_head.cpp rl/test_ppo.cpp rl/test_dqn.cpp rl/test_feasibility.cpp rl/test_exploration.cpp
   DEPS cbtrl::rl)
 cbtrl_add_test(test_envs SOURCES envs/test_goal_reach_2d.cpp envs/test_goal_reach_2d_feasibility.cpp envs/test_warehouse.cpp
   DEPS cbtrl::env_goal_reach_2d cbtrl::env_warehouse cbtrl::env_registry)

@@ -169,7 +169,7 @@ void ActorLoop::decide(Slot& s) const {
   if (!policies_[static_cast<std::size_t>(s.controller)]) {
     throw std::logic_error("ActorLoop: no policy for controller '" + controllers_[static_cast<std::size_t>(s.controller)] + "'");
   }
-  s.greedy = config_.greedy || s.controller != learning_controller_;
+  s.greedy = config_.greedy || (learning_controller_ >= 0 && s.controller != learning_controller_);
 }
 
 void ActorLoop::maskSlots(std::span<Slot* const> slots) {

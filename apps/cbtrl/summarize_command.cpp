@@ -15,6 +15,7 @@
 #include <ostream>
 #include <sstream>
 #include <tuple>
+#include <initializer_list>
 #include <vector>
 
 namespace cbtrl::apps {
@@ -94,6 +95,22 @@ std::vector<fs::path> runsOf(const fs::path& method_dir, const char* file) {
   return runs;
 }
 
+// The method directories of DIR: the known ones in `known` order, then any other
+// directory holding runs (a variant such as cbtrl_ppo), by name.
+std::vector<std::string> methodsIn(const fs::path& dir, std::initializer_list<const char*> known) {
+  std::vector<std::string> methods(known.begin(), known.end());
+  std::vector<std::string> others;
+  if (fs::is_directory(dir)) {
+    for (const auto& e : fs::directory_iterator(dir)) {
+      const std::string name = e.path().filename().string();
+      if (e.is_directory() && std::find(methods.begin(), methods.end(), name) == methods.end()) others.push_back(name);
+    }
+  }
+  std::sort(others.begin(), others.end());
+  methods.insert(methods.end(), others.begin(), others.end());
+  return methods;
+}
+
 // The paper's Table I over seeds: rows BTRL, BTRL w. pc, BT-Penalty, BT-Penalty w.
 // pc, CBTRL (mean +- sd over seeds), then each controller alone in its set-up.
 void warehouseTable(const fs::path& dir, std::ostream& out) {
@@ -122,7 +139,7 @@ void warehouseTable(const fs::path& dir, std::ostream& out) {
       r.pct[c].add(v.at("episodes_pct").get<double>() / 100);
     }
   };
-  for (const std::string method : {"btrl", "bt_penalty", "cbtrl"}) {
+  for (const std::string& method : methodsIn(dir, {"btrl", "bt_penalty", "cbtrl"})) {
     for (const auto& s : runsOf(dir / method, "eval.json")) {
       add(method, readJson(s / "eval.json"));
       if (fs::exists(s / "eval_with_pc.json")) add(method + " w. pc", readJson(s / "eval_with_pc.json"));
@@ -167,7 +184,7 @@ void warehouseTable(const fs::path& dir, std::ostream& out) {
   out << "Each controller alone in its set-up after its stage (and, for one trained again later, at the end of the run).\n\n";
   out << "| controller (stage) |";
   std::vector<std::string> methods;
-  for (const std::string m : {"btrl", "bt_penalty", "cbtrl"}) {
+  for (const std::string& m : methodsIn(dir, {"btrl", "bt_penalty", "cbtrl"})) {
     if (stages.count(m)) methods.push_back(m);
   }
   for (const auto& m : methods) out << ' ' << m << ": alone in its set-up % | " << m << ": violations in training | "
@@ -193,7 +210,7 @@ void warehouseTable(const fs::path& dir, std::ostream& out) {
 }
 
 bool isWarehouse(const fs::path& dir) {
-  for (const std::string method : {"btrl", "bt_penalty", "cbtrl"}) {
+  for (const std::string& method : methodsIn(dir, {"btrl", "bt_penalty", "cbtrl"})) {
     const fs::path m = dir / method;
     if (!fs::is_directory(m)) continue;
     for (const auto& e : fs::directory_iterator(m)) {
@@ -215,7 +232,7 @@ int runSummarize(const std::string& dir, std::ostream& out, std::ostream& err, c
   try {
     if (!figures.empty()) {
       std::vector<std::pair<std::string, std::vector<fs::path>>> runs;
-      for (const std::string method : {"btrl", "bt_penalty", "cbtrl", "standard"}) {
+      for (const std::string& method : methodsIn(dir, {"btrl", "bt_penalty", "cbtrl", "standard"})) {
         auto seeds = runsOf(fs::path(dir) / method, "metrics.csv");
         if (!seeds.empty()) runs.push_back({method, std::move(seeds)});
       }
@@ -232,7 +249,7 @@ int runSummarize(const std::string& dir, std::ostream& out, std::ostream& err, c
     }
     std::map<std::string, Row> rows;
     std::vector<std::string> order;
-    for (const std::string method : {"cbtrl", "btrl", "bt_penalty", "standard"}) {
+    for (const std::string& method : methodsIn(dir, {"cbtrl", "btrl", "bt_penalty", "standard"})) {
       for (const auto& s : runsOf(fs::path(dir) / method, "train_summary.json")) {
         const json summary = readJson(s / "train_summary.json");
         Row& r = rows[method];
@@ -241,7 +258,7 @@ int runSummarize(const std::string& dir, std::ostream& out, std::ostream& err, c
         const json eval = readJson(s / "eval.json");
         addEval(r, eval);
         const auto& controllers = summary.at("controllers");
-        const std::string last = method == "standard" ? "Standard" : "Goal";
+        const std::string last = summary.value("method", method) == "standard" ? "Standard" : "Goal";
         if (controllers.contains(last)) {
           const auto& c = controllers.at(last);
           r.train_viol.add(c.at("violations").get<double>());

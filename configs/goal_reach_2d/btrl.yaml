@@ -4,7 +4,7 @@
 method: btrl
 env: goal_reach_2d
 tree: trees/goal_reach_2d.xml
-algorithm: dqn                 # the paper's choice for the 2D task; ppo works too (docs/results/goal_reach_2d)
+algorithm: dqn                 # the paper's choice for the 2D task; ppo is implemented too (its limits here: docs/results/goal_reach_2d)
 seed: 1
 num_envs: 8
 rollout_steps: 64

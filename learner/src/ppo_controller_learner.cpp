@@ -5,6 +5,7 @@
 #include "cbtrl/learner/controller_learner.h"
 #include "cbtrl/rl/gae.h"
 #include "cbtrl/rl/running_stats.h"
+#include "cbtrl/rl/schedule.h"
 
 namespace cbtrl::learner {
 
@@ -32,13 +33,20 @@ class PpoControllerLearner final : public ControllerLearner {
         policy_(learner_.model()),
         actions_(actions) {
     resetPending();
+    setActingProgress(0);
   }
 
   const rl::Policy& policy() const override { return policy_; }
   std::uint64_t version() const override { return version_; }
 
+  void setActingProgress(float progress) override {
+    learner_.model().setExploration(rl::linearSchedule(settings_.exploration_initial, settings_.exploration_final, progress,
+                                                       settings_.exploration_fraction));
+  }
+
   LearnerStats learn(const rl::TransitionBatch& batch, float progress) override {
     LearnerStats stats;
+    setActingProgress(progress);
     // This controller's steps, per environment in time order (a batch interleaves them).
     std::vector<std::vector<int>> per_env;
     for (int i = 0; i < batch.size(); ++i) {

@@ -1,13 +1,15 @@
 // The one stage loop both schedules drive (cbtrl train feeds it the batches it
 // collects, the distributed learner those it receives): budget and staleness
 // accounting, the evaluation cadence, keep_best through the schedule's hook, and
-// what it records. Driven here by an ActorLoop in this process, no DDS.
+// what it records; and evaluations greedy or sampled. Driven here by an ActorLoop
+// in this process, no DDS.
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
+#include "cbtrl/training/evaluation.h"
 #include "cbtrl/training/run_recorder.h"
 #include "cbtrl/training/run_setup.h"
 #include "cbtrl/training/stage_loop.h"
@@ -149,4 +151,33 @@ TEST(StageLoop, StaleTransitionsDoNotCountAndTheKeptPolicyGoesBackThroughTheSche
   EXPECT_EQ(s.kept_success, offered_best);
   EXPECT_GE(s.kept_at_steps, 256);
   fs::remove_all(dir);
+}
+
+// evaluation.deterministic: greedy evaluations act with each controller's most
+// probable action; sampled ones (false) draw from the policies, so the same
+// untrained policies walk other paths. Both repeat for their seed.
+TEST(Evaluation, GreedyByDefaultAndSampledWhenNotDeterministic) {
+  training::EvalOptions options;
+  options.episodes = 4;
+  options.record_trajectories = 4;
+  auto paths = [&](training::RunContext& run) {
+    std::vector<std::vector<double>> out;
+    for (const auto& e : training::evaluate(run, options).trajectories) out.push_back(e.trajectory);
+    return out;
+  };
+  auto greedy_run = training::makeRunContext(shortConfig());
+  ASSERT_TRUE(greedy_run->config.eval_deterministic);
+  const auto greedy = paths(*greedy_run);
+  ASSERT_EQ(greedy.size(), 4u);
+  ASSERT_FALSE(greedy.front().empty());
+  EXPECT_EQ(paths(*greedy_run), greedy);
+  auto sampled_run = training::makeRunContext(shortConfig({"evaluation.deterministic=false"}));
+  const auto sampled = paths(*sampled_run);
+  EXPECT_EQ(paths(*sampled_run), sampled) << "seeded: a sampled evaluation repeats too";
+  ASSERT_EQ(sampled.size(), greedy.size());
+  for (std::size_t k = 0; k < greedy.size(); ++k) {
+    ASSERT_FALSE(sampled[k].empty());
+    EXPECT_EQ(sampled[k][0], greedy[k][0]) << "episode " << k << " starts where it starts";
+    EXPECT_NE(sampled[k], greedy[k]) << "episode " << k << ": the samples walk another path";
+  }
 }

@@ -54,7 +54,7 @@ EvalResult evaluate(RunContext& run, const EvalOptions& options) {
   actors::ActorConfig ac;
   ac.num_envs = std::min(config.eval_envs, std::max(1, options.episodes));
   ac.setup = options.setup.empty() ? config.eval_setup : options.setup;
-  ac.greedy = true;
+  ac.greedy = config.eval_deterministic;
   ac.seed = options.seed;
   ac.record_trajectories = options.record_trajectories;
   ac.progress_constraints = options.with_pc && run.feasibility != nullptr;

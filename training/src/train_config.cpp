@@ -335,6 +335,9 @@ TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& so
   ppo.get("anneal_learning_rate", c.ppo.anneal_learning_rate);
   ppo.get("max_policy_lag", c.ppo.max_policy_lag, Range{0, 1e6});
   ppo.get("normalise_rewards", c.ppo.normalise_rewards);
+  ppo.get("exploration_initial", c.ppo.exploration_initial, kProbability);
+  ppo.get("exploration_final", c.ppo.exploration_final, kProbability);
+  ppo.get("exploration_fraction", c.ppo.exploration_fraction, kProbability);
   ppo.finish();
   requirePositive(ppo, "batch_transitions", c.ppo.batch_transitions);
   requirePositive(ppo, "minibatch_size", c.ppo.ppo.minibatch_size);
@@ -397,6 +400,7 @@ TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& so
   e.get("success_target", c.success_target, kProbability);
   e.get("stop_at_target", c.stop_at_target);
   e.get("keep_best", c.keep_best);
+  e.get("deterministic", c.eval_deterministic);
   e.finish();
   requirePositive(e, "episodes", c.eval_episodes);
   requirePositive(e, "every", c.eval_every);
@@ -466,7 +470,9 @@ std::string toYaml(const TrainConfig& c) {
       << YAML::Key << "batch_transitions"
       << YAML::Value << p.batch_transitions << YAML::Key << "anneal_learning_rate" << YAML::Value
       << p.anneal_learning_rate << YAML::Key << "max_policy_lag" << YAML::Value << p.max_policy_lag << YAML::Key
-      << "normalise_rewards" << YAML::Value << p.normalise_rewards << YAML::EndMap;
+      << "normalise_rewards" << YAML::Value << p.normalise_rewards << YAML::Key << "exploration_initial" << YAML::Value
+      << p.exploration_initial << YAML::Key << "exploration_final" << YAML::Value << p.exploration_final << YAML::Key
+      << "exploration_fraction" << YAML::Value << p.exploration_fraction << YAML::EndMap;
   const auto& d = c.dqn.dqn;
   out << YAML::Key << "dqn" << YAML::Value << YAML::BeginMap << YAML::Key << "hidden" << YAML::Value << YAML::Flow
       << d.hidden << YAML::Key << "learning_rate" << YAML::Value << d.learning_rate << YAML::Key << "gamma"
@@ -501,7 +507,7 @@ std::string toYaml(const TrainConfig& c) {
       << c.eval_episodes << YAML::Key << "setup" << YAML::Value << c.eval_setup << YAML::Key << "every" << YAML::Value << c.eval_every << YAML::Key << "final_episodes"
       << YAML::Value << c.final_eval_episodes << YAML::Key << "envs" << YAML::Value << c.eval_envs << YAML::Key << "setup_episodes" << YAML::Value << c.setup_eval_episodes << YAML::Key << "success_target" << YAML::Value << c.success_target
       << YAML::Key << "stop_at_target" << YAML::Value << c.stop_at_target << YAML::Key << "keep_best" << YAML::Value
-      << c.keep_best << YAML::EndMap;
+      << c.keep_best << YAML::Key << "deterministic" << YAML::Value << c.eval_deterministic << YAML::EndMap;
   out << YAML::EndMap;
   return std::string(out.c_str()) + "\n";
 }

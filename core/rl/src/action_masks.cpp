@@ -74,4 +74,29 @@ ActionMasks ActionMasks::gather(std::span<const int> samples) const {
   return out;
 }
 
+int allowedCount(std::span<const std::uint64_t> mask, int actions) {
+  if (mask.empty()) return actions;
+  int n = 0;
+  for (const auto w : mask) n += std::popcount(w);
+  return n;
+}
+
+int uniformAllowedAction(std::span<const std::uint64_t> mask, int actions, std::mt19937_64& rng) {
+  const int n = allowedCount(mask, actions);
+  if (n == 0) throw std::invalid_argument("uniformAllowedAction: the mask allows no action");
+  int k = std::uniform_int_distribution<int>(0, n - 1)(rng);
+  if (mask.empty()) return k;
+  for (std::size_t w = 0; w < mask.size(); ++w) {
+    const int bits = std::popcount(mask[w]);
+    if (k >= bits) {
+      k -= bits;
+      continue;
+    }
+    std::uint64_t word = mask[w];
+    for (; k > 0; --k) word &= word - 1;  // drop the k lowest set bits
+    return static_cast<int>(w * 64) + std::countr_zero(word);
+  }
+  throw std::logic_error("uniformAllowedAction: unreachable");
+}
+
 }  // namespace cbtrl::rl

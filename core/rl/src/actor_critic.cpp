@@ -1,5 +1,6 @@
 #include "cbtrl/rl/actor_critic.h"
 
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
@@ -15,7 +16,18 @@ ActorCritic::ActorCritic(const ActorCriticSpec& spec, std::uint64_t seed)
       head_(makePolicyHead(spec.actions, spec.action_factors)) {}
 
 ActorCritic::ActorCritic(const ActorCritic& other)
-    : spec_(other.spec_), policy_(other.policy_), value_(other.value_), head_(other.head_->clone()) {}
+    : spec_(other.spec_),
+      policy_(other.policy_),
+      value_(other.value_),
+      head_(other.head_->clone()),
+      exploration_(other.exploration_) {}
+
+void ActorCritic::setExploration(float epsilon) {
+  if (!(epsilon >= 0 && epsilon <= 1)) {
+    throw std::invalid_argument("ActorCritic::setExploration: epsilon " + std::to_string(epsilon) + " is not in [0, 1]");
+  }
+  exploration_ = epsilon;
+}
 
 ActionChoice ActorCritic::act(std::span<const float> observation, std::span<const std::uint64_t> mask,
                               std::mt19937_64& rng, bool greedy) const {
@@ -42,9 +54,20 @@ void ActorCritic::actBatch(const nn::ConstMatrixRef& observations, std::span<con
   const nn::Matrix& outputs = policy_.forward(observations, policy_cache_);
   const nn::Matrix& values = value_.forward(observations, value_cache_);
   const auto rows = static_cast<std::size_t>(outputs.rows());
+  const bool explore = !greedy && exploration_ > 0;
   for (std::size_t j = 0; j < n; ++j) {
-    const HeadChoice c =
-        head_->choose(std::span<const float>(outputs.col(static_cast<Eigen::Index>(j)).data(), rows), masks[j], *rngs[j], greedy);
+    const std::span<const float> logits(outputs.col(static_cast<Eigen::Index>(j)).data(), rows);
+    HeadChoice c;
+    if (explore && std::uniform_real_distribution<float>(0.0f, 1.0f)(*rngs[j]) < exploration_) {
+      c.action = uniformAllowedAction(masks[j], spec_.actions, *rngs[j]);
+      c.log_prob = head_->evaluate(logits, masks[j], c.action).log_prob;
+    } else {
+      c = head_->choose(logits, masks[j], *rngs[j], greedy);
+    }
+    if (explore) {
+      const double uniform = 1.0 / allowedCount(masks[j], spec_.actions);
+      c.log_prob = static_cast<float>(std::log((1.0 - exploration_) * std::exp(double{c.log_prob}) + exploration_ * uniform));
+    }
     out[j] = {c.action, c.log_prob, values(0, static_cast<Eigen::Index>(j))};
   }
 }

@@ -48,17 +48,8 @@ int DqnLearner::act(std::span<const float> observation, std::span<const std::uin
                                 " values, expected " + std::to_string(observations_));
   }
   if (std::uniform_real_distribution<float>(0.0f, 1.0f)(rng) < epsilon) {
-    // Uniform over the allowed actions only.
-    int allowed = actions_;
-    if (!mask.empty()) {
-      allowed = 0;
-      for (const auto w : mask) allowed += std::popcount(w);
-    }
-    if (allowed == 0) throw std::invalid_argument("DqnLearner::act: the mask allows no action");
-    int k = std::uniform_int_distribution<int>(0, allowed - 1)(rng);
-    for (int a = 0; a < actions_; ++a) {
-      if (allowedIn(mask, a) && k-- == 0) return a;
-    }
+    if (allowedCount(mask, actions_) == 0) throw std::invalid_argument("DqnLearner::act: the mask allows no action");
+    return uniformAllowedAction(mask, actions_, rng);
   }
   const Eigen::Map<const nn::Matrix> x(observation.data(), observations_, 1);
   const int a = argmaxAllowed(online_.forward(x, act_cache_).col(0), mask);

@@ -42,18 +42,8 @@ ActionChoice QPolicy::act(std::span<const float> observation, std::span<const st
   const auto allowed = [&](int a) { return mask.empty() || ((mask[a >> 6] >> (a & 63)) & 1U); };
   ActionChoice c;
   if (!greedy && std::uniform_real_distribution<float>(0.0f, 1.0f)(rng) < epsilon_) {
-    int n = actions;
-    if (!mask.empty()) {
-      n = 0;
-      for (const auto w : mask) n += std::popcount(w);
-    }
-    int k = std::uniform_int_distribution<int>(0, n - 1)(rng);
-    for (int a = 0; a < actions; ++a) {
-      if (allowed(a) && k-- == 0) {
-        c.action = a;
-        return c;
-      }
-    }
+    c.action = uniformAllowedAction(mask, actions, rng);
+    return c;
   }
   const Eigen::Map<const nn::Matrix> x(observation.data(), static_cast<Eigen::Index>(observation.size()), 1);
   const nn::Matrix& q = q_.forward(x, cache_);

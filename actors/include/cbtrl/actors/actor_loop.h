@@ -45,6 +45,7 @@ struct ActorConfig {
   };
   std::vector<FlatSetup> rehearsals;
   /// The controller whose actions are sampled; all others act greedily (frozen).
+  /// Empty: none is learning, and every controller samples unless `greedy`.
   std::string learning_controller;
   /// Controller ID -> reward channel of the environment; default: the same name.
   std::map<std::string, std::string> reward_channels;

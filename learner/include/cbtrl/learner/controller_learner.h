@@ -37,6 +37,10 @@ struct PpoLearnerSettings {
   /// (Gymnasium's NormalizeReward, Stable-Baselines3's VecNormalize): returns of
   /// order 1 whatever the reward's scale (the warehouse's are 1e-3 a step).
   bool normalise_rewards = false;
+  /// Behaviour exploration (ActorCritic::setExploration): epsilon goes linearly
+  /// from exploration_initial to exploration_final over the first
+  /// exploration_fraction of the stage, as DQN's. 0: act from pi alone.
+  float exploration_initial = 0, exploration_final = 0, exploration_fraction = 0.5f;
 };
 
 struct DqnLearnerSettings {

@@ -88,6 +88,9 @@ struct TrainConfig {
   /// End each evaluated stage with its best policy by the periodic evaluations
   /// instead of its last (training/best_policy.h).
   bool keep_best = false;
+  /// Evaluations act with each controller's most probable action (Stable-Baselines3's
+  /// evaluate_policy(deterministic=True)); false: they sample, as in training.
+  bool eval_deterministic = true;
 };
 
 /// A stage's name in summaries and plots: its controller, or "controller/node" for a

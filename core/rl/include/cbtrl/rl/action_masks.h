@@ -4,6 +4,7 @@
 // masks travel on the wire.
 
 #include <cstdint>
+#include <random>
 #include <span>
 #include <vector>
 
@@ -46,5 +47,12 @@ class ActionMasks {
   int words_ = 0;
   std::vector<std::uint64_t> bits_;
 };
+
+/// Actions a packed mask allows (`mask` empty: all `actions`).
+int allowedCount(std::span<const std::uint64_t> mask, int actions);
+
+/// An action drawn uniformly from those the mask allows (`mask` empty: all), with
+/// one draw of `rng`; throws std::invalid_argument when the mask allows none.
+int uniformAllowedAction(std::span<const std::uint64_t> mask, int actions, std::mt19937_64& rng);
 
 }  // namespace cbtrl::rl

@@ -53,11 +53,19 @@ class ActorCritic {
   void actBatch(const nn::ConstMatrixRef& observations, std::span<const std::span<const std::uint64_t>> masks,
                 std::span<std::mt19937_64* const> rngs, bool greedy, std::span<ActionChoice> out) const;
 
+  /// Behaviour exploration: a sampled (not greedy) action is, with probability
+  /// epsilon, uniform over the allowed actions instead of drawn from pi, and its
+  /// log_prob is that of the mixture (1 - epsilon) pi + epsilon uniform, so that
+  /// PPO's ratio pi / mu corrects for it. 0 (the default) acts from pi alone.
+  void setExploration(float epsilon);
+  float exploration() const { return exploration_; }
+
  private:
   ActorCriticSpec spec_;
   nn::Mlp policy_;
   nn::Mlp value_;
   std::unique_ptr<PolicyHead> head_;                 // scratch inside: used by one thread
+  float exploration_ = 0;
   mutable nn::MlpCache policy_cache_, value_cache_;  // inference scratch
 };
 
