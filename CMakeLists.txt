@@ -16,6 +16,8 @@ endif()
 option(CBTRL_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(CBTRL_BUILD_BENCH "Build the Google Benchmark binaries" ON)
 option(CBTRL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+set(CBTRL_FUZZ_ENGINE "replay" CACHE STRING
+    "Fuzz targets: replay (a driver the test suite runs over seeds and mutations) or libfuzzer (Clang; scripts/fuzz.sh)")
 set(CBTRL_ARCH "auto" CACHE STRING
     "Target ISA for -march: auto (the best x86-64 level this build host runs), portable (compiler default), or a -march value such as x86-64-v3")
 
@@ -52,4 +54,7 @@ if(CBTRL_BUILD_TESTS)
 endif()
 if(CBTRL_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(CBTRL_BUILD_TRANSPORT)
+  add_subdirectory(fuzz)  # after enable_testing(): its short runs are tests
 endif()

@@ -47,6 +47,15 @@ if(CBTRL_SANITIZE)
                          -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_link_options(cbtrl_options INTERFACE -fsanitize=address,undefined)
 endif()
+if(CBTRL_FUZZ_ENGINE STREQUAL "libfuzzer")
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "CBTRL_FUZZ_ENGINE=libfuzzer needs Clang (CXX=clang++; scripts/fuzz.sh)")
+  endif()
+  # Coverage for libFuzzer in every library of ours; the targets link the engine.
+  target_compile_options(cbtrl_options INTERFACE -fsanitize=fuzzer-no-link)
+elseif(NOT CBTRL_FUZZ_ENGINE STREQUAL "replay")
+  message(FATAL_ERROR "CBTRL_FUZZ_ENGINE is '${CBTRL_FUZZ_ENGINE}': replay or libfuzzer")
+endif()
 
 # cbtrl_add_library(NAME SOURCES... DEPS...): one module = one target with a
 # public include/ directory and private sources.

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
 # Installs every Debian 12 package cbtrl needs. Idempotent; silent when all is present.
+# Usage: bash scripts/install-deps.sh [fuzz]   (fuzz: also Clang and libFuzzer, for scripts/fuzz.sh)
 set -euo pipefail
 
 packages=(
@@ -11,6 +12,9 @@ packages=(
   libpng-dev
   openssl                      # scripts/make-certs.sh (DDS Security)
 )
+if [[ "${1:-}" == fuzz ]]; then
+  packages+=(clang libclang-rt-14-dev)  # libFuzzer and the sanitizers' runtimes
+fi
 
 missing=()
 for p in "${packages[@]}"; do

@@ -145,6 +145,34 @@ TEST(TransitionCheck, AMalformedBatchIsNamedAndNeverSent) {
   EXPECT_EQ(publisher.published(), 0u);
 }
 
+// The bytes of a sample as DDS carries them: what one side encodes the other
+// decodes; bytes that are no sample are a TransportError, not an exception of the
+// CDR decoder (a wrong encapsulation byte threw BadParamException out of the
+// reader's take(): found by fuzz_transition_sample).
+TEST(TransitionSample, EncodesAndDecodesAndBytesThatAreNoSampleAreANamedError) {
+  const rl::TransitionBatch b = makeBatch(10, 2);
+  const std::vector<std::uint8_t> bytes = transport::encodeTransitionSample(b, "actor-3", 41, 2);
+  const transport::ReceivedTransitions r = transport::decodeTransitionSample(bytes);
+  EXPECT_EQ(r.actor, "actor-3");
+  EXPECT_EQ(r.sequence, 41u);
+  EXPECT_EQ(r.stage, 2u);
+  EXPECT_EQ(r.batch.obs, b.obs);
+  EXPECT_EQ(r.batch.mask, b.mask);
+  EXPECT_EQ(r.batch.estimator_version, b.estimator_version);
+
+  std::vector<std::uint8_t> bad_encapsulation = bytes;
+  bad_encapsulation[0] = 7;  // the encapsulation's first byte must be 0
+  EXPECT_THROW(transport::decodeTransitionSample(bad_encapsulation), transport::TransportError);
+  const std::vector<std::uint8_t> cut(bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(bytes.size() / 2));
+  EXPECT_THROW(transport::decodeTransitionSample(cut), transport::TransportError);
+  EXPECT_THROW(transport::decodeTransitionSample({}), transport::TransportError);
+
+  rl::TransitionBatch short_mask = b;
+  short_mask.mask.pop_back();
+  EXPECT_THROW(transport::encodeTransitionSample(short_mask, "actor-3", 43, 2), transport::TransportError)
+      << "an actor never sends a batch whose arrays disagree";
+}
+
 TEST(DdsLoopback, TheShippedXmlProfileLoadsAndCarriesWeights) {
   transport::TransportOptions o = testOptions(150);
   o.profiles_file = std::string(CBTRL_SOURCE_DIR) + "/deploy/fastdds/local_profiles.xml";

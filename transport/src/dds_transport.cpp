@@ -84,6 +84,22 @@ void addSecurity(dds::DomainParticipantQos& qos, const std::string& dir, const s
   props.emplace_back("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
 }
 
+// A message type whose decoder never throws. fastddsgen's deserialize catches
+// only a short buffer; any other bad payload from the network (a wrong
+// encapsulation byte: found by fuzz_transition_sample) threw out of the reader's
+// take() and ended the process. Returning false makes Fast DDS drop the sample.
+template <class Base>
+class CheckedType final : public Base {
+ public:
+  bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) override {
+    try {
+      return Base::deserialize(payload, data);
+    } catch (const std::exception&) {  // fastcdr's exceptions, or an allocation refused
+      return false;
+    }
+  }
+};
+
 template <class Seq, class Vec>
 void copyIn(Seq& dst, const Vec& src) {
   dst.assign(src.begin(), src.end());
@@ -145,10 +161,10 @@ Participant::Participant(const TransportOptions& options) : impl_(std::make_uniq
     if (!t) throw TransportError(std::string("cannot create the topic ") + name);
     return t;
   };
-  impl_->transitions = topic(kTransitionsTopic, new msg::TransitionBatchPubSubType());
-  impl_->weights = topic(kWeightsTopic, new msg::NetworkWeightsPubSubType());
-  impl_->control = topic(kControlTopic, new msg::RunControlPubSubType());
-  impl_->stats = topic(kStatsTopic, new msg::ProcessStatsPubSubType());
+  impl_->transitions = topic(kTransitionsTopic, new CheckedType<msg::TransitionBatchPubSubType>());
+  impl_->weights = topic(kWeightsTopic, new CheckedType<msg::NetworkWeightsPubSubType>());
+  impl_->control = topic(kControlTopic, new CheckedType<msg::RunControlPubSubType>());
+  impl_->stats = topic(kStatsTopic, new CheckedType<msg::ProcessStatsPubSubType>());
   dds::PublisherQos publisher_qos = impl_->participant->get_default_publisher_qos();
   dds::SubscriberQos subscriber_qos = impl_->participant->get_default_subscriber_qos();
   if (!options.partition.empty()) {
@@ -245,6 +261,88 @@ struct WaitingReader {
 
 // ---- transitions ---------------------------------------------------------------
 
+namespace {
+
+void toMessage(const rl::TransitionBatch& b, const std::string& actor, std::uint64_t sequence, std::uint32_t stage,
+               msg::TransitionBatch& m) {
+  m.actor(actor);
+  m.batch_seq(sequence);
+  m.stage(stage);
+  m.observations(static_cast<std::uint32_t>(b.observations));
+  m.mask_words(static_cast<std::uint32_t>(b.mask_words));
+  copyIn(m.env(), b.env);
+  copyIn(m.episode(), b.episode);
+  copyIn(m.node(), b.node);
+  copyIn(m.obs(), b.obs);
+  copyIn(m.next_obs(), b.next_obs);
+  copyIn(m.action(), b.action);
+  copyIn(m.reward(), b.reward);
+  copyIn(m.flags(), b.flags);
+  copyIn(m.mask(), b.mask);
+  copyIn(m.next_mask(), b.next_mask);
+  copyIn(m.log_prob(), b.log_prob);
+  copyIn(m.state_value(), b.value);
+  copyIn(m.conditions(), b.conditions);
+  copyIn(m.next_conditions(), b.next_conditions);
+  copyIn(m.policy_version(), b.policy_version);
+  copyIn(m.estimator_version(), b.estimator_version);
+}
+
+ReceivedTransitions fromMessage(const msg::TransitionBatch& m) {
+  ReceivedTransitions r;
+  r.actor = m.actor();
+  r.sequence = m.batch_seq();
+  r.stage = m.stage();
+  rl::TransitionBatch& b = r.batch;
+  b.observations = static_cast<int>(m.observations());
+  b.mask_words = static_cast<int>(m.mask_words());
+  copyIn(b.env, m.env());
+  copyIn(b.episode, m.episode());
+  copyIn(b.node, m.node());
+  copyIn(b.obs, m.obs());
+  copyIn(b.next_obs, m.next_obs());
+  copyIn(b.action, m.action());
+  copyIn(b.reward, m.reward());
+  copyIn(b.flags, m.flags());
+  copyIn(b.mask, m.mask());
+  copyIn(b.next_mask, m.next_mask());
+  copyIn(b.log_prob, m.log_prob());
+  copyIn(b.value, m.state_value());
+  copyIn(b.conditions, m.conditions());
+  copyIn(b.next_conditions, m.next_conditions());
+  copyIn(b.policy_version, m.policy_version());
+  copyIn(b.estimator_version, m.estimator_version());
+  // Not checked here: every consumer puts each sample through its BatchGate
+  // (TransitionBatch::problem), which drops a malformed one, names its sender and
+  // counts it; a throw here would lose the samples taken with it.
+  return r;
+}
+
+}  // namespace
+
+std::vector<std::uint8_t> encodeTransitionSample(const rl::TransitionBatch& batch, const std::string& actor,
+                                                 std::uint64_t sequence, std::uint32_t stage) {
+  checkTransitionBatch(batch, "actor " + actor + " batch " + std::to_string(sequence));
+  msg::TransitionBatch m;
+  toMessage(batch, actor, sequence, stage, m);
+  msg::TransitionBatchPubSubType type;
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(type.getSerializedSizeProvider(&m)());
+  if (!type.serialize(&m, &payload)) throw TransportError("a TransitionBatch sample that does not serialize");
+  return {payload.data, payload.data + payload.length};
+}
+
+ReceivedTransitions decodeTransitionSample(std::span<const std::uint8_t> serialized) {
+  CheckedType<msg::TransitionBatchPubSubType> type;
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<std::uint32_t>(serialized.size()));
+  std::copy(serialized.begin(), serialized.end(), payload.data);
+  payload.length = static_cast<std::uint32_t>(serialized.size());
+  msg::TransitionBatch m;
+  if (!type.deserialize(&payload, &m)) {
+    throw TransportError("a TransitionBatch sample of " + std::to_string(serialized.size()) + " bytes that does not deserialize");
+  }
+  return fromMessage(m);
+}
+
 struct TransitionPublisher::Impl {
   dds::DataWriter* writer = nullptr;
   std::string actor;
@@ -274,27 +372,7 @@ TransitionPublisher::~TransitionPublisher() = default;
 void TransitionPublisher::publish(const rl::TransitionBatch& b, std::uint32_t stage) {
   checkTransitionBatch(b, "actor " + impl_->actor + " batch " + std::to_string(impl_->next));
   msg::TransitionBatch& m = impl_->sample;
-  m.actor(impl_->actor);
-  m.batch_seq(impl_->next);
-  m.stage(stage);
-  m.observations(static_cast<std::uint32_t>(b.observations));
-  m.mask_words(static_cast<std::uint32_t>(b.mask_words));
-  copyIn(m.env(), b.env);
-  copyIn(m.episode(), b.episode);
-  copyIn(m.node(), b.node);
-  copyIn(m.obs(), b.obs);
-  copyIn(m.next_obs(), b.next_obs);
-  copyIn(m.action(), b.action);
-  copyIn(m.reward(), b.reward);
-  copyIn(m.flags(), b.flags);
-  copyIn(m.mask(), b.mask);
-  copyIn(m.next_mask(), b.next_mask);
-  copyIn(m.log_prob(), b.log_prob);
-  copyIn(m.state_value(), b.value);
-  copyIn(m.conditions(), b.conditions);
-  copyIn(m.next_conditions(), b.next_conditions);
-  copyIn(m.policy_version(), b.policy_version);
-  copyIn(m.estimator_version(), b.estimator_version);
+  toMessage(b, impl_->actor, impl_->next, stage, m);
   writeWithRetry(impl_->writer, m, "actor " + impl_->actor + ": transitions");
   ++impl_->next;
 }
@@ -335,34 +413,7 @@ TransitionSubscriber::~TransitionSubscriber() = default;
 
 std::vector<ReceivedTransitions> TransitionSubscriber::take(std::chrono::milliseconds wait) {
   std::vector<ReceivedTransitions> out;
-  impl_->in.takeAll(impl_->sample, wait, [&](const msg::TransitionBatch& m) {
-    ReceivedTransitions r;
-    r.actor = m.actor();
-    r.sequence = m.batch_seq();
-    r.stage = m.stage();
-    rl::TransitionBatch& b = r.batch;
-    b.observations = static_cast<int>(m.observations());
-    b.mask_words = static_cast<int>(m.mask_words());
-    copyIn(b.env, m.env());
-    copyIn(b.episode, m.episode());
-    copyIn(b.node, m.node());
-    copyIn(b.obs, m.obs());
-    copyIn(b.next_obs, m.next_obs());
-    copyIn(b.action, m.action());
-    copyIn(b.reward, m.reward());
-    copyIn(b.flags, m.flags());
-    copyIn(b.mask, m.mask());
-    copyIn(b.next_mask, m.next_mask());
-    copyIn(b.log_prob, m.log_prob());
-    copyIn(b.value, m.state_value());
-    copyIn(b.conditions, m.conditions());
-    copyIn(b.next_conditions, m.next_conditions());
-    copyIn(b.policy_version, m.policy_version());
-    copyIn(b.estimator_version, m.estimator_version());
-    // A malformed sample is an error naming its sender, never silently used.
-    checkTransitionBatch(b, "received batch " + std::to_string(r.sequence) + " from actor " + r.actor);
-    out.push_back(std::move(r));
-  });
+  impl_->in.takeAll(impl_->sample, wait, [&](const msg::TransitionBatch& m) { out.push_back(fromMessage(m)); });
   return out;
 }
 

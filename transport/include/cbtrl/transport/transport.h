@@ -9,6 +9,7 @@
 #include <memory>
 #include <optional>
 #include <stdexcept>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -76,6 +77,14 @@ struct ReceivedTransitions {
   rl::TransitionBatch batch;
 };
 
+/// One TransitionBatch sample as DDS carries it (CDR with its encapsulation, the
+/// bytes a DataWriter sends and a DataReader deserialises), for tests and fuzzing.
+std::vector<std::uint8_t> encodeTransitionSample(const rl::TransitionBatch& batch, const std::string& actor,
+                                                 std::uint64_t sequence, std::uint32_t stage);
+/// The reader's side, as TransitionSubscriber::take decodes: throws TransportError
+/// on bytes that are no TransitionBatch sample; the arrays are not checked (see take).
+ReceivedTransitions decodeTransitionSample(std::span<const std::uint8_t> serialized);
+
 /// Reliable, KEEP_ALL (no silent loss); a full history blocks, then retries.
 class TransitionPublisher {
  public:
@@ -98,7 +107,10 @@ class TransitionSubscriber {
  public:
   explicit TransitionSubscriber(Participant& participant);
   ~TransitionSubscriber();
-  /// Waits up to `wait` for data, then takes everything available.
+  /// Waits up to `wait` for data, then takes everything available, as sent: the
+  /// arrays are not checked here (the consumer's BatchGate does, and drops and
+  /// counts a malformed batch under its sender's name). Bytes that are no
+  /// TransitionBatch never get here: the reader drops them.
   std::vector<ReceivedTransitions> take(std::chrono::milliseconds wait);
   int matchedWriters() const;
 
