@@ -25,6 +25,7 @@ constexpr char kMagic[8] = {'C', 'B', 'T', 'R', 'L', 'T', 'L', '1'};
 constexpr std::uint32_t kFormatVersion = 2;
 constexpr std::uint64_t kMaxRecordBytes = std::uint64_t{1} << 31;  // a bad length is not an allocation
 constexpr std::size_t kRecordHeader = 12;                          // u64 length + u32 CRC
+constexpr std::uint64_t kMaxExpandedMaskWords = std::uint64_t{1} << 27;  // 1 GiB of mask words in memory
 
 // Little-endian encoding of a record's payload.
 class Writer {
@@ -102,9 +103,14 @@ class Reader {
     if (w == 0 ? total != 0 || !index.empty() : total != index.size() * w || distinct.size() % w != 0) {
       fail("a mask table that does not match its rows");
     }
+    // Checked before anything is allocated: a few bytes of index must not expand
+    // into gigabytes (an actor's batch of 2048 warehouse steps is 1.6 MB of masks).
+    if (total > kMaxExpandedMaskWords) fail("a mask table that expands past 1 GiB");
+    for (const std::uint32_t row : index) {
+      if (static_cast<std::size_t>(row) * w >= distinct.size()) fail("a mask index past its table");
+    }
     v.resize(total);
     for (std::size_t r = 0; r < index.size(); ++r) {
-      if (static_cast<std::size_t>(index[r]) * w >= distinct.size() && w > 0) fail("a mask index past its table");
       std::copy_n(distinct.begin() + static_cast<std::ptrdiff_t>(index[r] * w), w, v.begin() + static_cast<std::ptrdiff_t>(r * w));
     }
   }

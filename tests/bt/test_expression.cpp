@@ -65,11 +65,22 @@ TEST(Expression, LiteralsAndDoubleNegation) {
   EXPECT_FALSE(e.evaluate(0));
 }
 
-TEST(Expression, ToStringIsFullyParenthesised) {
+TEST(Expression, ToStringParsesBackToTheSameProgram) {
   Names n;
-  const Expression e = n.parse("a || b && !c");
   const std::vector<std::string> names = {"a", "b", "c"};
-  EXPECT_EQ(e.toString(names), "(a || (b && !c))");
+  EXPECT_EQ(n.parse("a || b && !c").toString(names), "a || b && !c");
+  EXPECT_EQ(n.parse("(a || b) && !(c && a)").toString(names), "(a || b) && !(c && a)");
+  EXPECT_EQ(n.parse("a && (b && c)").toString(names), "a && (b && c)") << "a right operand keeps its parentheses";
+  EXPECT_EQ(n.parse("((a)) || (b)").toString(names), "a || b");
+  // A chain of 300 terms is flat (it once printed 300 levels deep, past the
+  // parser's nesting bound of 256).
+  std::string chain = "a";
+  for (int i = 0; i < 299; ++i) chain += i % 2 ? " || b" : " || c";
+  const Expression e = n.parse(chain);
+  EXPECT_EQ(e.toString(names), chain);
+  const Expression again = n.parse(e.toString(names));
+  ASSERT_EQ(again.program().size(), e.program().size());
+  for (std::size_t i = 0; i < e.program().size(); ++i) EXPECT_EQ(again.program()[i].kind, e.program()[i].kind);
 }
 
 TEST(Expression, ErrorsNameTheColumn) {

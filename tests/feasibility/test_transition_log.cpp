@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "cbtrl/feasibility/transition_log.h"
+#include "cbtrl/nn/parameter_snapshot.h"
 
 using namespace cbtrl;
 namespace fs = std::filesystem;
@@ -209,4 +210,41 @@ TEST_F(TransitionLogTest, RepeatedMasksAreStoredOnceABatchAndReadBackRowByRow) {
   EXPECT_EQ(got[0].batch.next_mask, b.next_mask);
   // Two masks of 512 rows are 2 x 401 KB raw; stored as 2 distinct rows each plus an index a row.
   EXPECT_LT(fs::file_size(path), 512u * (2 * 4 * 4 + 200));
+}
+
+// A record with a valid length and CRC (a CRC is no defence against a crafted
+// file) whose few bytes of mask index would expand into gigabytes of masks: refused
+// before anything is allocated, naming the file.
+TEST_F(TransitionLogTest, AMaskTableThatWouldExpandPastItsBoundIsRefusedBeforeItIsAllocated) {
+  std::vector<std::uint8_t> payload;
+  auto put = [&](auto v) {
+    const auto* p = reinterpret_cast<const std::uint8_t*>(&v);
+    payload.insert(payload.end(), p, p + sizeof(v));
+  };
+  put(std::uint64_t{1});
+  payload.push_back('a');                       // actor "a"
+  put(std::uint64_t{0});                        // sequence
+  put(std::uint32_t{0});                        // stage
+  put(std::int32_t{4});                         // observations
+  put(std::int32_t{1 << 26});                   // mask words: 2^26 a row
+  for (int i = 0; i < 8; ++i) put(std::uint64_t{0});  // env ... flags: empty
+  put(std::uint64_t{4} << 26);                  // 2^28 mask words in all (2 GiB) ...
+  put(std::uint64_t{0});                        // ... from no distinct row
+  put(std::uint64_t{4});                        // and 4 index entries
+  for (int i = 0; i < 4; ++i) put(std::uint32_t{0});
+  std::vector<std::uint8_t> file = {'C', 'B', 'T', 'R', 'L', 'T', 'L', '1', 2, 0, 0, 0};
+  const std::uint64_t length = payload.size();
+  const std::uint32_t crc = nn::crc32(payload);
+  for (int i = 0; i < 8; ++i) file.push_back(static_cast<std::uint8_t>(length >> (8 * i)));
+  for (int i = 0; i < 4; ++i) file.push_back(static_cast<std::uint8_t>(crc >> (8 * i)));
+  file.insert(file.end(), payload.begin(), payload.end());
+  const fs::path path = dir_ / "crafted.log";
+  std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(file.data()), static_cast<std::streamsize>(file.size()));
+  try {
+    feasibility::readTransitionLog(path, [](feasibility::LoggedBatch&&) { FAIL() << "nothing is replayed"; });
+    FAIL() << "the crafted record was accepted";
+  } catch (const feasibility::TransitionLogError& e) {
+    EXPECT_NE(std::string(e.what()).find("expands past 1 GiB"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("crafted.log"), std::string::npos) << e.what();
+  }
 }

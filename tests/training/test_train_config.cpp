@@ -64,6 +64,10 @@ TEST(TrainConfig, MistakesNameTheFileAndTheKey) {
   EXPECT_NE(errorOf(std::string(kMinimal) + "feasibility: {gamma_end: 1.5}\n").find("feasibility.gamma_end must be in (0, 1), not 1.5"),
             std::string::npos);
   EXPECT_NE(errorOf(std::string(kMinimal) + "algorithm: sac\n").find("algorithm 'sac'"), std::string::npos);
+  // A key that is a map (found by fuzz_train_config: yaml-cpp's "bad conversion", no file named).
+  EXPECT_NE(errorOf(std::string(kMinimal) + "? save_dataset: true\n").find("cfg.yaml:7: a key is not a name"), std::string::npos)
+      << errorOf(std::string(kMinimal) + "? save_dataset: true\n");
+  EXPECT_NE(errorOf(std::string(kMinimal) + "ppo: {? [1, 2]: 3}\n").find("ppo has a key that is not a name"), std::string::npos);
   EXPECT_NE(errorOf(std::string(kMinimal) + "feasibility: {expectile: 1}\n").find("feasibility.expectile must be in (0, 1)"),
             std::string::npos);
   EXPECT_NE(errorOf(std::string(kMinimal) + "feasibility: {boundary_fraction: 0.5, hard_fraction: 0.75}\n")

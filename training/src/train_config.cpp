@@ -165,6 +165,9 @@ class MapReader {
     if (node_ && node_.IsMap()) {
       std::set<std::string> keys;
       for (const auto& kv : node_) {
+        // A key that is itself a map or a list ("? {a: 1}: x") is no setting's name;
+        // as<std::string>() would throw yaml-cpp's bad conversion without the file.
+        if (!kv.first.IsScalar()) fail(path_.empty() ? "a key" : path_ + " has a key that", kv.first, "is not a name");
         const auto key = kv.first.as<std::string>();
         if (!keys.insert(key).second) fail(name(key.c_str()), kv.first, "is given twice");
       }
@@ -303,6 +306,7 @@ TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& so
   if (const YAML::Node scripted = r.raw("scripted")) {
     if (!scripted.IsMap()) throw std::runtime_error(source + ": scripted must map controller IDs to action indices");
     for (const auto& kv : scripted) {
+      if (!kv.first.IsScalar()) throw std::runtime_error(source + ": scripted has a key that is not a controller ID");
       const std::string id = kv.first.as<std::string>();
       try {
         c.scripted[id] = kv.second.as<int>();

@@ -151,12 +151,30 @@ bool Expression::evaluate(Valuation valuation) const {
   return stack[0] != 0;
 }
 
+// Parentheses only where the parser needs them, so that the text parses back to
+// the same program: a left-leaning chain "a || b || c" prints flat (fully
+// parenthesised, 300 terms nested past the parser's depth bound; found by
+// fuzz_expression), a right operand of the same operator keeps its parentheses.
 std::string Expression::toString(std::span<const std::string> names) const {
-  return fold<std::string>(
-      "true", "false", [&](int v) { return names[v]; },
-      [](const std::string& a) { return "!" + a; },
-      [](const std::string& a, const std::string& b) { return "(" + a + " && " + b + ")"; },
-      [](const std::string& a, const std::string& b) { return "(" + a + " || " + b + ")"; });
+  struct Text {
+    std::string s;
+    int precedence;  // 0 ||, 1 &&, 2 ! and atoms
+  };
+  const auto wrap = [](const Text& t, bool parenthesise) {
+    if (!parenthesise) return t.s;
+    std::string out;  // appended, not "(" + s + ")": gcc 12 warns falsely (-Wrestrict) on that
+    out.reserve(t.s.size() + 2);
+    out += '(';
+    out += t.s;
+    out += ')';
+    return out;
+  };
+  return fold<Text>(
+             {"true", 2}, {"false", 2}, [&](int v) { return Text{names[v], 2}; },
+             [&](const Text& a) { return Text{std::string(1, '!').append(wrap(a, a.precedence < 2)), 2}; },
+             [&](const Text& a, const Text& b) { return Text{wrap(a, a.precedence < 1) + " && " + wrap(b, b.precedence <= 1), 1}; },
+             [&](const Text& a, const Text& b) { return Text{wrap(a, false) + " || " + wrap(b, b.precedence <= 0), 0}; })
+      .s;
 }
 
 }  // namespace cbtrl::bt

@@ -39,7 +39,8 @@ class Expression {
   template <class V, class VarFn, class NotFn, class AndFn, class OrFn>
   V fold(V truth, V falsity, VarFn var, NotFn negate, AndFn conj, OrFn disj) const;
 
-  /// Fully parenthesised source form using the given condition names.
+  /// Source form using the given condition names, parenthesised only where
+  /// needed: it parses back to the same program.
   std::string toString(std::span<const std::string> names) const;
 
  private:
