@@ -68,6 +68,12 @@ TEST(TrainConfig, MistakesNameTheFileAndTheKey) {
   EXPECT_NE(errorOf(std::string(kMinimal) + "? save_dataset: true\n").find("cfg.yaml:7: a key is not a name"), std::string::npos)
       << errorOf(std::string(kMinimal) + "? save_dataset: true\n");
   EXPECT_NE(errorOf(std::string(kMinimal) + "ppo: {? [1, 2]: 3}\n").find("ppo has a key that is not a name"), std::string::npos);
+  // Bytes that are not UTF-8 (found by fuzz_train_config: written back replaced, so the
+  // run's config.yaml read as another config); well-formed UTF-8 in a comment is fine.
+  EXPECT_NE(errorOf(std::string(kMinimal) + "env: \"goal\xff\"\n").find("cfg.yaml:7: not UTF-8 text"), std::string::npos);
+  EXPECT_NE(errorOf(std::string(kMinimal) + "# \xe2\x82\n").find("cfg.yaml:7: not UTF-8"), std::string::npos) << "cut short";
+  EXPECT_NE(errorOf(std::string(kMinimal) + "# \xc0\xaf\n").find("not UTF-8"), std::string::npos) << "overlong";
+  EXPECT_EQ(errorOf(std::string(kMinimal) + "# π_2 ≥ 95% — ok\n").find("UTF-8"), std::string::npos);
   EXPECT_NE(errorOf(std::string(kMinimal) + "feasibility: {expectile: 1}\n").find("feasibility.expectile must be in (0, 1)"),
             std::string::npos);
   EXPECT_NE(errorOf(std::string(kMinimal) + "feasibility: {boundary_fraction: 0.5, hard_fraction: 0.75}\n")

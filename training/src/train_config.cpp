@@ -244,7 +244,38 @@ void requirePositive(const MapReader& r, const char* key, T value) {
 
 }  // namespace
 
+namespace {
+
+// Line (1-based) of the first byte that is not part of well-formed UTF-8, or 0.
+// YAML is UTF-8 text; yaml-cpp takes other bytes in, and writes them back
+// replaced, so that a config holding them read back as another (fuzz_train_config).
+int firstNonUtf8Line(std::string_view text) {
+  int line = 1;
+  for (std::size_t i = 0; i < text.size();) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    if (c == '\n') ++line;
+    const int extra = c < 0x80 ? 0 : (c >> 5) == 0x6 ? 1 : (c >> 4) == 0xE ? 2 : (c >> 3) == 0x1E ? 3 : -1;
+    if (extra < 0 || (extra > 0 && i + static_cast<std::size_t>(extra) >= text.size())) return line;
+    std::uint32_t code = extra == 0 ? c : c & (0x3F >> extra);
+    for (int k = 1; k <= extra; ++k) {
+      const auto d = static_cast<unsigned char>(text[i + static_cast<std::size_t>(k)]);
+      if ((d >> 6) != 0x2) return line;
+      code = (code << 6) | (d & 0x3F);
+    }
+    // Overlong forms, surrogates and code points past U+10FFFF are not UTF-8.
+    static constexpr std::uint32_t kMin[] = {0, 0x80, 0x800, 0x10000};
+    if (code < kMin[extra] || (code >= 0xD800 && code <= 0xDFFF) || code > 0x10FFFF) return line;
+    i += 1 + static_cast<std::size_t>(extra);
+  }
+  return 0;
+}
+
+}  // namespace
+
 TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& source, const std::vector<std::string>& overrides) {
+  if (const int line = firstNonUtf8Line(yaml_text)) {
+    throw std::runtime_error(source + ":" + std::to_string(line) + ": not UTF-8 text (YAML files are UTF-8)");
+  }
   YAML::Node root;
   try {
     root = YAML::Load(yaml_text);
