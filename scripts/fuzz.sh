@@ -6,8 +6,8 @@
 # (ctest -R '^Fuzz\.': seeds and seeded mutations, no libFuzzer).
 # Usage: bash scripts/fuzz.sh [RUNS=1000000] [TARGET...]
 #   FUZZ_OUT=runs/fuzz: corpora (kept and grown across runs), findings and logs,
-#   and the table FUZZ_OUT.md. A finding is a file in FUZZ_OUT/<target>/findings/;
-#   replay it with build-fuzz/fuzz/<target> FILE.
+#   and the table FUZZ_OUT.md. A finding is a file in FUZZ_OUT/<target>/findings/
+#   (emptied when the target runs again); replay it with build-fuzz/fuzz/<target> FILE.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 runs=${1:-1000000}
@@ -42,6 +42,7 @@ mkdir -p "$out"
 printf '| target | executions | seconds | exec/s | corpus | findings |\n|---|---|---|---|---|---|\n' > "$out.md.tmp"
 for t in "${targets[@]}"; do
   corpus="$out/$t/corpus"
+  rm -rf "$out/$t/findings"  # this run's findings only (the corpus is kept)
   mkdir -p "$corpus" "$out/$t/findings"
   start=$(date +%s)
   # The corpus directory grows across runs; the seeds are read, never written.

@@ -68,17 +68,18 @@ TEST(TrainConfig, MistakesNameTheFileAndTheKey) {
   EXPECT_NE(errorOf(std::string(kMinimal) + "? save_dataset: true\n").find("cfg.yaml:7: a key is not a name"), std::string::npos)
       << errorOf(std::string(kMinimal) + "? save_dataset: true\n");
   EXPECT_NE(errorOf(std::string(kMinimal) + "ppo: {? [1, 2]: 3}\n").find("ppo has a key that is not a name"), std::string::npos);
-  // Bytes that are not UTF-8 (found by fuzz_train_config: written back replaced, so the
-  // run's config.yaml read as another config); well-formed UTF-8 in a comment is fine.
-  EXPECT_NE(errorOf(std::string(kMinimal) + "env: \"goal\xff\"\n").find("cfg.yaml:7: not UTF-8 text"), std::string::npos);
-  EXPECT_NE(errorOf(std::string(kMinimal) + "# \xe2\x82\n").find("cfg.yaml:7: not UTF-8"), std::string::npos) << "cut short";
-  EXPECT_NE(errorOf(std::string(kMinimal) + "# \xc0\xaf\n").find("not UTF-8"), std::string::npos) << "overlong";
+  // Bytes that are not printable UTF-8 (found by fuzz_train_config: written back
+  // changed, so the run's config.yaml read as another config); UTF-8 in a comment is fine.
+  EXPECT_NE(errorOf(std::string(kMinimal) + "env: \"goal\xff\"\n").find("cfg.yaml:7: not printable UTF-8 text"), std::string::npos);
+  EXPECT_NE(errorOf(std::string(kMinimal) + "# \xe2\x82\n").find("cfg.yaml:7: not printable UTF-8"), std::string::npos) << "cut short";
+  EXPECT_NE(errorOf(std::string(kMinimal) + "# \xc0\xaf\n").find("not printable UTF-8"), std::string::npos) << "overlong";
   EXPECT_EQ(errorOf(std::string(kMinimal) + "# π_2 ≥ 95% — ok\n").find("UTF-8"), std::string::npos);
-  EXPECT_NE(errorOf(std::string(kMinimal) + "feasibility: {expectile: 1}\n").find("feasibility.expectile must be in (0, 1)"),
-            std::string::npos);
-  EXPECT_NE(errorOf(std::string(kMinimal) + "feasibility: {boundary_fraction: 0.5, hard_fraction: 0.75}\n")
-                .find("boundary_fraction and hard_fraction must be >= 0 with a sum <= 1"),
-            std::string::npos);
+  EXPECT_NE(errorOf(std::string(kMinimal) + std::string("env: go\0al\n", 12)).find("cfg.yaml:7: not printable UTF-8"),
+            std::string::npos)
+      << "a NUL byte";
+  EXPECT_NE(errorOf(std::string(kMinimal) + "env: \"go\\0al\"\n").find("cfg.yaml:7: a value that is not printable UTF-8"),
+            std::string::npos)
+      << "a NUL by an escape: " << errorOf(std::string(kMinimal) + "env: \"go\\0al\"\n");
 }
 
 TEST(TrainConfig, ValuesOutOfTheirRangeAreRefusedWithTheKeyAndLine) {

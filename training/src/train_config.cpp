@@ -246,14 +246,17 @@ void requirePositive(const MapReader& r, const char* key, T value) {
 
 namespace {
 
-// Line (1-based) of the first byte that is not part of well-formed UTF-8, or 0.
-// YAML is UTF-8 text; yaml-cpp takes other bytes in, and writes them back
-// replaced, so that a config holding them read back as another (fuzz_train_config).
-int firstNonUtf8Line(std::string_view text) {
+// Line (1-based) of the first byte that is not part of well-formed UTF-8, or is
+// a control character other than tab, line feed and carriage return; 0 if none.
+// A YAML stream is printable UTF-8; yaml-cpp takes other bytes in and writes them
+// back changed, so that a config holding them read back as another config
+// (fuzz_train_config: a 0xff byte, a NUL).
+int firstNonTextLine(std::string_view text) {
   int line = 1;
   for (std::size_t i = 0; i < text.size();) {
     const auto c = static_cast<unsigned char>(text[i]);
     if (c == '\n') ++line;
+    if ((c < 0x20 && c != '\t' && c != '\n' && c != '\r') || c == 0x7F) return line;
     const int extra = c < 0x80 ? 0 : (c >> 5) == 0x6 ? 1 : (c >> 4) == 0xE ? 2 : (c >> 3) == 0x1E ? 3 : -1;
     if (extra < 0 || (extra > 0 && i + static_cast<std::size_t>(extra) >= text.size())) return line;
     std::uint32_t code = extra == 0 ? c : c & (0x3F >> extra);
@@ -270,11 +273,35 @@ int firstNonUtf8Line(std::string_view text) {
   return 0;
 }
 
+// The same for every scalar after parsing: a double-quoted escape ("\0", "\x01")
+// puts a control character into a value.
+void requireUtf8Scalars(const YAML::Node& root, const std::string& source) {
+  std::vector<YAML::Node> todo = {root};  // a stack, not recursion: documents may nest deeply
+  while (!todo.empty()) {
+    const YAML::Node n = todo.back();
+    todo.pop_back();
+    if (n.IsScalar()) {
+      if (firstNonTextLine(n.Scalar())) {
+        throw std::runtime_error(source + ":" + std::to_string(n.Mark().line + 1) +
+                                 ": a value that is not printable UTF-8 text (a control character?)");
+      }
+    } else if (n.IsSequence()) {
+      for (const auto& e : n) todo.push_back(e);
+    } else if (n.IsMap()) {
+      for (const auto& kv : n) {
+        todo.push_back(kv.first);
+        todo.push_back(kv.second);
+      }
+    }
+  }
+}
+
 }  // namespace
 
 TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& source, const std::vector<std::string>& overrides) {
-  if (const int line = firstNonUtf8Line(yaml_text)) {
-    throw std::runtime_error(source + ":" + std::to_string(line) + ": not UTF-8 text (YAML files are UTF-8)");
+  if (const int line = firstNonTextLine(yaml_text)) {
+    throw std::runtime_error(source + ":" + std::to_string(line) +
+                             ": not printable UTF-8 text (YAML files are UTF-8, without control characters)");
   }
   YAML::Node root;
   try {
@@ -284,6 +311,7 @@ TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& so
   }
   Overrides set;
   for (const auto& o : overrides) set.keys.push_back(applyOverride(root, o, source));
+  requireUtf8Scalars(root, source);
   TrainConfig c;
   c.source = source;
   MapReader r(root, "", source, &set);
