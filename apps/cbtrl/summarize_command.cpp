@@ -9,13 +9,13 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <initializer_list>
 #include <algorithm>
 #include <map>
 #include <set>
 #include <ostream>
 #include <sstream>
 #include <tuple>
-#include <initializer_list>
 #include <vector>
 
 namespace cbtrl::apps {

@@ -39,7 +39,7 @@ TEST(UniformAllowedAction, DrawsEveryAllowedActionEquallyOftenAndNoOther) {
     }
     chi2 += std::pow(counts[static_cast<std::size_t>(a)] - expected, 2) / expected;
   }
-  EXPECT_LT(chi2, 100.0);  // 44 degrees of freedom: the 99.99% quantile is about 90
+  EXPECT_LT(chi2, 100.0);  // 44 allowed actions, 43 degrees of freedom: the 99.99% quantile is about 85
 }
 
 TEST(UniformAllowedAction, AnEmptyMaskMeansEveryActionAndAClosedOneIsAnError) {

@@ -242,10 +242,6 @@ void requirePositive(const MapReader& r, const char* key, T value) {
   if (!(value > 0)) throw std::runtime_error(r.source() + ": " + r.name(key) + " must be positive");
 }
 
-}  // namespace
-
-namespace {
-
 // Line (1-based) of the first byte that is not part of well-formed UTF-8, or is
 // a control character other than tab, line feed and carriage return; 0 if none.
 // A YAML stream is printable UTF-8; yaml-cpp takes other bytes in and writes them
@@ -275,7 +271,7 @@ int firstNonTextLine(std::string_view text) {
 
 // The same for every scalar after parsing: a double-quoted escape ("\0", "\x01")
 // puts a control character into a value.
-void requireUtf8Scalars(const YAML::Node& root, const std::string& source) {
+void requirePrintableScalars(const YAML::Node& root, const std::string& source) {
   std::vector<YAML::Node> todo = {root};  // a stack, not recursion: documents may nest deeply
   while (!todo.empty()) {
     const YAML::Node n = todo.back();
@@ -311,7 +307,7 @@ TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& so
   }
   Overrides set;
   for (const auto& o : overrides) set.keys.push_back(applyOverride(root, o, source));
-  requireUtf8Scalars(root, source);
+  requirePrintableScalars(root, source);
   TrainConfig c;
   c.source = source;
   MapReader r(root, "", source, &set);

@@ -173,7 +173,7 @@ std::string Expression::toString(std::span<const std::string> names) const {
              {"true", 2}, {"false", 2}, [&](int v) { return Text{names[v], 2}; },
              [&](const Text& a) { return Text{std::string(1, '!').append(wrap(a, a.precedence < 2)), 2}; },
              [&](const Text& a, const Text& b) { return Text{wrap(a, a.precedence < 1) + " && " + wrap(b, b.precedence <= 1), 1}; },
-             [&](const Text& a, const Text& b) { return Text{wrap(a, false) + " || " + wrap(b, b.precedence <= 0), 0}; })
+             [&](const Text& a, const Text& b) { return Text{a.s + " || " + wrap(b, b.precedence <= 0), 0}; })
       .s;
 }
 

@@ -48,8 +48,7 @@ int DqnLearner::act(std::span<const float> observation, std::span<const std::uin
                                 " values, expected " + std::to_string(observations_));
   }
   if (std::uniform_real_distribution<float>(0.0f, 1.0f)(rng) < epsilon) {
-    if (allowedCount(mask, actions_) == 0) throw std::invalid_argument("DqnLearner::act: the mask allows no action");
-    return uniformAllowedAction(mask, actions_, rng);
+    return uniformAllowedAction(mask, actions_, rng);  // throws on a mask that allows nothing
   }
   const Eigen::Map<const nn::Matrix> x(observation.data(), observations_, 1);
   const int a = argmaxAllowed(online_.forward(x, act_cache_).col(0), mask);
