@@ -1,9 +1,9 @@
 # The binaries. Only this layer picks concrete environments and transports.
 
 add_library(cbtrl_commands STATIC cbtrl/analyze_command.cpp cbtrl/valuation_parser.cpp cbtrl/train_command.cpp
-            cbtrl/env_commands.cpp cbtrl/summarize_command.cpp cbtrl/check_estimator_command.cpp)
+            cbtrl/env_commands.cpp cbtrl/summarize_command.cpp cbtrl/check_estimator_command.cpp cbtrl/view_command.cpp)
 target_include_directories(cbtrl_commands PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(cbtrl_commands PUBLIC cbtrl::analysis cbtrl::btxml cbtrl::training nlohmann_json::nlohmann_json
+target_link_libraries(cbtrl_commands PUBLIC cbtrl::analysis cbtrl::btxml cbtrl::training cbtrl::view nlohmann_json::nlohmann_json
                       PRIVATE cbtrl::io cbtrl::options)
 
 if(CBTRL_BUILD_TRANSPORT)  # `cbtrl launch` needs the distributed processes

@@ -10,6 +10,8 @@ packages=(
   libtinyxml2-dev libyaml-cpp-dev libcli11-dev libspdlog-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libpng-dev
+  libcpp-httplib-dev           # the live view's HTTP server (cbtrl view, --serve)
+  chromium                     # the live view's page test (headless); skipped with a message without it
   openssl                      # scripts/make-certs.sh (DDS Security)
 )
 if [[ "${1:-}" == fuzz ]]; then

@@ -1,4 +1,6 @@
 find_package(GTest REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CPP_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)  # the live view's tests are HTTP clients
 include(GoogleTest)
 
 # cbtrl_add_test(NAME SOURCES... DEPS...): one GoogleTest binary per topic.
@@ -40,9 +42,11 @@ endif()
 cbtrl_add_test(test_feasibility SOURCES feasibility/test_transition_log.cpp feasibility/test_feasibility_trainer.cpp
   DEPS cbtrl::feasibility cbtrl::btxml)
 if(CBTRL_BUILD_TRANSPORT)
-  cbtrl_add_test(test_distributed SOURCES distributed/test_launch.cpp distributed/test_delivery_ledger.cpp distributed/test_batch_gate.cpp distributed/test_message_checks.cpp distributed/test_security.cpp
-    DEPS cbtrl::distributed)
+  cbtrl_add_test(test_distributed SOURCES distributed/test_launch.cpp distributed/test_delivery_ledger.cpp distributed/test_batch_gate.cpp distributed/test_message_checks.cpp distributed/test_security.cpp distributed/test_live_view.cpp distributed/test_live_status.cpp
+    DEPS cbtrl::distributed PkgConfig::CPP_HTTPLIB)
   add_dependencies(test_distributed cbtrl)
   target_compile_definitions(test_distributed PRIVATE CBTRL_CLI="$<TARGET_FILE:cbtrl>")
 endif()
+cbtrl_add_test(test_view SOURCES view/test_run_view.cpp view/test_page_in_chromium.cpp
+  DEPS cbtrl::view cbtrl::training PkgConfig::CPP_HTTPLIB)
 cbtrl_add_test(test_io SOURCES io/test_bounded_file.cpp DEPS cbtrl::io)

@@ -42,6 +42,11 @@ int runLaunch(const LaunchCommandOptions& options, const char* argv0, std::ostre
     o.feasibility_restarts = options.feasibility_restarts;
     o.bin_dir = ownDirectory(argv0);
     o.progress = !options.quiet;
+    // The launch refuses a run directory that holds files; the view's is created empty.
+    if (options.serve.port && std::filesystem::exists(o.run_dir) && !std::filesystem::is_empty(o.run_dir)) {
+      return distributed::launch(o);  // says what is there
+    }
+    const auto live_view = startLiveView(options.serve, o.run_dir.string(), "cbtrl launch", err);
     const int code = distributed::launch(o);
     if (code == 0) {
       std::ifstream in(o.run_dir / "eval.md");

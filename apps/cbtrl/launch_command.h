@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "cbtrl/view_command.h"
+
 namespace cbtrl::apps {
 
 struct LaunchCommandOptions {
@@ -18,9 +20,10 @@ struct LaunchCommandOptions {
   std::string out_dir;  ///< default: runs/<env>/<method>-seed<N>-distributed
   std::string profiles;
   std::string security;  ///< DDS Security directory (scripts/make-certs.sh)
-  int stall_seconds = 300;
-  int feasibility_restarts = 0;  ///< restarts of a feasibility trainer that dies  ///< the learner's limit on a stage without transitions (0: none)
+  int stall_seconds = 300;  ///< the learner's limit on a stage without transitions (0: none)
+  int feasibility_restarts = 0;  ///< restarts of a feasibility trainer that dies
   bool quiet = false;
+  ServeRequest serve;  ///< --serve PORT: the live view while the run goes
 };
 int runLaunch(const LaunchCommandOptions& options, const char* argv0, std::ostream& out, std::ostream& err);
 

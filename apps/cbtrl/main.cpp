@@ -11,6 +11,16 @@
 #endif
 #include "cbtrl/summarize_command.h"
 #include "cbtrl/train_command.h"
+#include "cbtrl/view_command.h"
+
+namespace {
+// --serve PORT and --bind ADDR, as `cbtrl train`, `cbtrl launch` and `cbtrl view` take them.
+void addServeOptions(CLI::App* cmd, std::optional<int>& port, std::string& bind, const char* what) {
+  cmd->add_option("--serve", port, std::string("Serve the live view ") + what + " on this port (0: any free port; the URL is printed)")
+      ->check(CLI::Range(0, 65535));
+  cmd->add_option("--bind", bind, "Address the live view listens on (default 127.0.0.1, this host only)");
+}
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"cbtrl: behaviour-tree controllers learned with progress constraints"};
@@ -34,6 +44,7 @@ int main(int argc, char** argv) {
   train_cmd->add_option("--seed", train_seed, "Override the config's seed");
   train_cmd->add_option("--out", train.out_dir, "Run directory (default runs/<env>/<method>-seed<N>)");
   train_cmd->add_flag("--quiet", train.quiet, "No progress line");
+  addServeOptions(train_cmd, train.serve.port, train.serve.bind, "while the run trains");
 
 #ifdef CBTRL_WITH_DISTRIBUTED
   cbtrl::apps::LaunchCommandOptions launch;
@@ -64,6 +75,7 @@ int main(int argc, char** argv) {
                          "certificates join, topics are encrypted, each role writes only its topics (docs/security.md)")
       ->check(CLI::ExistingDirectory);
   launch_cmd->add_flag("--quiet", launch.quiet, "No progress lines");
+  addServeOptions(launch_cmd, launch.serve.port, launch.serve.bind, "while the run trains");
 
 #endif
 
@@ -100,6 +112,11 @@ int main(int argc, char** argv) {
   rollout_cmd->add_option("--tree", rollout.tree, "Tree for the active column (default trees/<env>.xml)");
   rollout_cmd->add_option("--reward", rollout.reward, "Reward channel (default Goal)");
 
+  cbtrl::apps::ViewOptions view;
+  auto* view_cmd = app.add_subcommand("view", "Serve the live view of a run directory, running or finished, until Ctrl-C");
+  view_cmd->add_option("run", view.run_dir, "Run directory")->required()->check(CLI::ExistingDirectory);
+  addServeOptions(view_cmd, view.serve.port, view.serve.bind, "(default port 8765)");
+
   std::string summary_dir;
   auto* summary_cmd = app.add_subcommand("summarize", "Table of runs DIR/<method>/seed*/ (mean ± sd over seeds)");
   summary_cmd->add_option("dir", summary_dir, "Directory of runs")->required()->check(CLI::ExistingDirectory);
@@ -125,6 +142,7 @@ int main(int argc, char** argv) {
   if (eval_cmd->parsed()) return cbtrl::apps::runEval(eval, std::cout, std::cerr);
   if (check_cmd->parsed()) return cbtrl::apps::runCheckEstimator(check, std::cout, std::cerr);
   if (info_cmd->parsed()) return cbtrl::apps::runEnvInfo(info_env, info_json, std::cout, std::cerr);
+  if (view_cmd->parsed()) return cbtrl::apps::runView(view, std::cout, std::cerr);
   if (summary_cmd->parsed()) return cbtrl::apps::runSummarize(summary_dir, std::cout, std::cerr, summary_figures);
   if (rollout_cmd->parsed()) return cbtrl::apps::runRollout(rollout, std::cout, std::cerr);
   return 1;

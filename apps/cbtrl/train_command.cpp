@@ -55,6 +55,7 @@ int runTrain(const TrainOptions& options, std::ostream& out, std::ostream& err) 
                                 ? "runs/" + config.env + "/" + training::toString(config.method) + "-seed" +
                                       std::to_string(config.seed)
                                 : options.out_dir;
+    const auto live_view = startLiveView(options.serve, dir, "cbtrl train", err);
     ProgressLine progress(err, options.quiet);
     training::Trainer trainer(config, dir, [&](const training::Progress& p) { progress(p); });
     const training::TrainSummary s = trainer.run();

@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "cbtrl/view_command.h"
+
 namespace cbtrl::apps {
 
 struct TrainOptions {
@@ -14,6 +16,7 @@ struct TrainOptions {
   std::optional<std::uint64_t> seed;
   std::string out_dir;  ///< default: runs/<env>/<method>-seed<N>
   bool quiet = false;
+  ServeRequest serve;  ///< --serve PORT: the live view while the run goes
 };
 int runTrain(const TrainOptions& options, std::ostream& out, std::ostream& err);
 

@@ -171,6 +171,13 @@ int runActor(const ProcessOptions& o) {
     learning_steps_at_version += own;
     own_steps_in_stage += own;
     stats.env_steps += static_cast<std::uint64_t>(batch.size());
+    // Where each slot's tree is and how often each node acts: the live view's tree.
+    stats.node_steps.resize(run.analysis->progression().size() + 1, 0);
+    stats.active_nodes.resize(static_cast<std::size_t>(actor->environments()), 0);
+    for (int i = 0; i < batch.size(); ++i) {
+      ++stats.node_steps[static_cast<std::size_t>(batch.node[i])];
+      stats.active_nodes[batch.env[i]] = batch.node[i];
+    }
     stats.stage = acting_stage;
     stats.policy_version = policy_version;
     stats.estimator_version = batch.size() ? batch.estimator_version.back() : 0;

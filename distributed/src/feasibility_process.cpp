@@ -182,6 +182,8 @@ int runFeasibility(const ProcessOptions& o) {
   stats.process = "feasibility";
   stats.run = o.run_id;
   auto last_sync = Clock::now();
+  const auto started = Clock::now();
+  const auto dataset_at_start = trainer.datasetSize();  // a restarted trainer's own rate counts its own arrivals
   while (!stopRequested()) {
     if (auto c = newestValidControl(control_in.take(0ms), o.run_id, config, bad_control)) {
       if (!control) std::cout << "feasibility: run control received (stage " << c->stage << ")" << std::endl;
@@ -261,6 +263,9 @@ int runFeasibility(const ProcessOptions& o) {
       stats.stage = control->stage;
       stats.env_steps = static_cast<std::uint64_t>(trainer.datasetSize());
       stats.estimator_version = constrained.empty() ? 0 : trainer.version(constrained.front());
+      stats.steps_per_second = static_cast<double>(trainer.datasetSize() - dataset_at_start) /
+                               std::max(1e-9, std::chrono::duration<double>(Clock::now() - started).count());
+      stats.queue_depth = static_cast<std::uint64_t>(std::max<long>(0, owed_updates));
       stats_out.publish(stats);
       last_sync = Clock::now();
     }

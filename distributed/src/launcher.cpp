@@ -23,10 +23,14 @@
 
 #include <nlohmann/json.hpp>
 
+#include "cbtrl/analysis/convergence.h"
+#include "cbtrl/btxml/xml_loader.h"
+#include "cbtrl/distributed/live_status.h"
 #include "cbtrl/distributed/message_checks.h"
 #include "cbtrl/distributed/process.h"
 #include "cbtrl/distributed/run_end.h"
 #include "cbtrl/training/run_files.h"
+#include "cbtrl/training/run_setup.h"
 #include "cbtrl/training/violation_log.h"
 #include "cbtrl/training/train_config.h"
 #include "cbtrl/transport/transport.h"
@@ -173,6 +177,8 @@ int domainFor(const std::filesystem::path& run_dir) {
 int launch(const LaunchOptions& o) {
   const training::TrainConfig config = training::loadTrainConfig(o.config_path, o.overrides);
   const bool has_feasibility = config.method != training::Method::Standard;
+  const int nodes = static_cast<int>(
+      analysis::ConvergenceAnalysis(btxml::loadTreeFile(training::resolvePath(config.tree, config.source))).progression().size());
   if (o.actors < 1) throw std::runtime_error("cbtrl launch: --actors must be at least 1");
   if (std::filesystem::exists(o.run_dir) && !std::filesystem::is_empty(o.run_dir)) {
     throw std::runtime_error(o.run_dir.string() + " already holds files (" +
@@ -292,12 +298,22 @@ int launch(const LaunchOptions& o) {
     }
   };
 
+  const auto started = Clock::now();
   RunShape shown;  // what statistics must fit to be shown (their consumers report the rest)
   shown.stages = static_cast<int>(config.stages.size());
+  shown.nodes = nodes;
+  shown.environments = config.num_envs;
+  LiveStatus live(o.run_dir, nodes);
+  auto last_live = Clock::now() - 1s;
+  auto writeLive = [&] {
+    std::vector<ProcessState> states;
+    for (const auto& c : children) states.push_back({c.name, c.pid, c.running});
+    live.write(stats, states, std::chrono::duration<double>(Clock::now() - started).count());
+    last_live = Clock::now();
+  };
   std::string failure;
   bool learner_done = false;
   bool restarted_after_a_signal = false;  // its predecessor's shared memory is left to clean up
-  const auto started = Clock::now();
   auto last_line = Clock::now();
   const auto learner_end_grace = 60s;
   Clock::time_point learner_end{};
@@ -348,6 +364,7 @@ int launch(const LaunchOptions& o) {
       failure = "the learner finished, but some processes did not end within " + std::to_string(learner_end_grace.count()) + " s";
       break;
     }
+    if (Clock::now() - last_live > 1s) writeLive();
     if (o.progress && Clock::now() - last_line > 1s) {
       std::cerr << "[" << static_cast<long>(std::chrono::duration<double>(Clock::now() - started).count()) << " s] "
                 << progressLine(stats, config, o.actors) << std::endl;
@@ -356,6 +373,10 @@ int launch(const LaunchOptions& o) {
   }
   if (anyRunning()) stopAll(15s);
   reap(true);
+  for (auto& s : stats_in.take(0ms)) {
+    if (statsProblem(s, shown).empty()) stats[s.process] = std::move(s);  // the final reports
+  }
+  writeLive();
   for (const auto& c : children) {
     if (WIFSIGNALED(c.status)) killed = true;
   }

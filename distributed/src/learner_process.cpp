@@ -148,6 +148,7 @@ int runLearner(const ProcessOptions& o) {
         stats.eval_success = loop.lastEvaluation();
         stats.violations = static_cast<std::uint64_t>(ss.violations);
         stats.steps_per_second = static_cast<double>(total_env_steps) / std::max(1e-9, recorder.elapsedSeconds());
+        stats.queue_depth = received.size();
         stats_out.publish(stats);
         control_out.publish(stage_control);
         last_stats = Clock::now();

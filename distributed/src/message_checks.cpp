@@ -48,6 +48,18 @@ std::string statsProblem(const transport::ProcessStats& s, const RunShape& shape
   if (s.violations_by_stage.size() > static_cast<std::size_t>(shape.stages)) {
     return "violations of " + std::to_string(s.violations_by_stage.size()) + " stages in a run with " + std::to_string(shape.stages);
   }
+  // The live view draws these per node and per slot: they must name the run's nodes and slots.
+  if (shape.environments > 0 && s.active_nodes.size() > static_cast<std::size_t>(shape.environments)) {
+    return "active nodes of " + std::to_string(s.active_nodes.size()) + " environment slots, an actor runs " + std::to_string(shape.environments);
+  }
+  for (const std::int32_t node : s.active_nodes) {
+    if (node < 0 || node > shape.nodes) {
+      return "active node " + std::to_string(node) + " in a tree of " + std::to_string(shape.nodes) + " action nodes";
+    }
+  }
+  if (s.node_steps.size() > static_cast<std::size_t>(shape.nodes) + 1) {
+    return "steps of " + std::to_string(s.node_steps.size()) + " nodes in a tree of " + std::to_string(shape.nodes) + " action nodes";
+  }
   return {};
 }
 

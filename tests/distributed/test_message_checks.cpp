@@ -95,8 +95,12 @@ TEST(MessageChecks, RunControlMustNameAStageItsControllerAndTrainedControllers) 
 TEST(MessageChecks, StatisticsMustFitTheRunAndBeFinite) {
   RunShape shape;
   shape.stages = 2;
+  shape.nodes = 2;
+  shape.environments = 3;
   transport::ProcessStats s;
   s.process = "actor-0";
+  s.active_nodes = {0, 2, 1};
+  s.node_steps = {5, 10, 20};
   s.stage = 1;
   s.episodes = 10;
   s.successes = 4;
@@ -114,4 +118,14 @@ TEST(MessageChecks, StatisticsMustFitTheRunAndBeFinite) {
   s.violations_by_stage.pop_back();
   s.stage = 2;
   EXPECT_EQ(statsProblem(s, shape), "stage 2 of a run with 2");
+  s.stage = 1;
+  s.active_nodes = {0, 3, 1};
+  EXPECT_EQ(statsProblem(s, shape), "active node 3 in a tree of 2 action nodes");
+  s.active_nodes = {0, -1, 1};
+  EXPECT_EQ(statsProblem(s, shape), "active node -1 in a tree of 2 action nodes");
+  s.active_nodes = {0, 1, 1, 1};
+  EXPECT_EQ(statsProblem(s, shape), "active nodes of 4 environment slots, an actor runs 3");
+  s.active_nodes = {1};
+  s.node_steps.push_back(1);
+  EXPECT_EQ(statsProblem(s, shape), "steps of 4 nodes in a tree of 2 action nodes");
 }

@@ -567,6 +567,9 @@ void StatsPublisher::publish(const ProcessStats& s) {
   m.episode_return_sum(s.episode_return_sum);
   m.mask_fallbacks(s.mask_fallbacks);
   m.violations_by_stage(s.violations_by_stage);
+  m.active_nodes(s.active_nodes);
+  m.node_steps(s.node_steps);
+  m.queue_depth(s.queue_depth);
   writeWithRetry(impl_->writer, m, "statistics of " + s.process);
 }
 
@@ -602,6 +605,9 @@ std::vector<ProcessStats> StatsSubscriber::take(std::chrono::milliseconds wait) 
     s.episode_return_sum = m.episode_return_sum();
     s.mask_fallbacks = m.mask_fallbacks();
     s.violations_by_stage = m.violations_by_stage();
+    s.active_nodes = m.active_nodes();
+    s.node_steps = m.node_steps();
+    s.queue_depth = m.queue_depth();
     out.push_back(std::move(s));
   });
   return out;

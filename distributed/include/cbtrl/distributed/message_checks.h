@@ -23,8 +23,9 @@ std::string controlProblem(const transport::RunControl& control, const training:
 std::optional<transport::RunControl> newestValidControl(std::vector<transport::RunControl>&& received, const std::string& run_id,
                                                         const training::TrainConfig& config, Rejections& rejected);
 
-/// A stage of the run, finite numbers, no more successes than episodes, and
-/// per-stage violations for no more stages than the run has.
+/// A stage of the run, finite numbers, no more successes than episodes,
+/// per-stage violations for no more stages than the run has, and active nodes
+/// and node step counts of the run's action nodes (0..shape.nodes) and slots.
 std::string statsProblem(const transport::ProcessStats& stats, const RunShape& shape);
 
 }  // namespace cbtrl::distributed

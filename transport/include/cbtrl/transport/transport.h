@@ -206,6 +206,12 @@ struct ProcessStats {
   /// Actors: the violations of the episodes finished in each stage so far, indexed
   /// by stage; unlike `violations` never reset, so the final message has them all.
   std::vector<std::uint64_t> violations_by_stage;
+  /// Actors: the progression index (1-based, 0: none) that acted last in each
+  /// environment slot, and how many steps each index 0..n has acted in this run.
+  std::vector<std::int32_t> active_nodes;
+  std::vector<std::uint64_t> node_steps;
+  /// Learner: batches received and not yet learned from; feasibility trainer: estimator updates owed.
+  std::uint64_t queue_depth = 0;
 };
 
 /// Reliable, TRANSIENT_LOCAL, KEEP_LAST 1 per process.

@@ -1,0 +1,44 @@
+#pragma once
+// RUN/live/processes.json: what the local launcher last heard from each process
+// (its ProcessStats) and whether the process runs, rewritten about once a second
+// for the live view (cbtrl view, cbtrl launch --serve), which reads only files.
+
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "cbtrl/transport/transport.h"
+
+namespace cbtrl::distributed {
+
+struct ProcessState {
+  std::string name;  ///< "learner", "feasibility", "actor-0", ...
+  int pid = -1;
+  bool running = false;
+};
+
+class LiveStatus {
+ public:
+  /// `nodes`: the tree's action nodes (node_steps has nodes + 1 entries, 0: none).
+  LiveStatus(std::filesystem::path run_dir, int nodes);
+
+  /// The status at `seconds` since the launch: per process its statistics, the
+  /// lag of its policy and estimator behind the learner's and the trainer's, and
+  /// the steps each node acted since the previous call.
+  nlohmann::ordered_json update(const std::map<std::string, transport::ProcessStats>& stats,
+                                const std::vector<ProcessState>& processes, double seconds);
+  /// update(), written atomically to RUN/live/processes.json.
+  void write(const std::map<std::string, transport::ProcessStats>& stats, const std::vector<ProcessState>& processes,
+             double seconds);
+
+ private:
+  std::filesystem::path path_;
+  int nodes_;
+  double last_seconds_ = 0;
+  std::map<std::string, std::vector<std::uint64_t>> last_node_steps_;
+};
+
+}  // namespace cbtrl::distributed

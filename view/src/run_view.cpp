@@ -1,0 +1,349 @@
+#include "cbtrl/view/run_view.h"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <sstream>
+
+#include "cbtrl/analysis/convergence.h"
+#include "cbtrl/envs/goal_reach_2d.h"
+#include "cbtrl/io/bounded_file.h"
+#include "cbtrl/rl/feasibility_mask.h"
+#include "cbtrl/training/run_files.h"
+#include "cbtrl/training/run_setup.h"
+#include "cbtrl/training/train_config.h"
+
+namespace cbtrl::view {
+
+namespace {
+
+using Json = nlohmann::ordered_json;
+namespace fs = std::filesystem;
+using GR = envs::GoalReach2dConstants;
+
+constexpr std::uintmax_t kMaxJsonBytes = 64u << 20;      // a run's summaries and live status
+constexpr std::uintmax_t kMaxMetricsBytes = 512u << 20;  // metrics.csv of a long run
+constexpr std::uintmax_t kMaxViolationsBytes = 512u << 20;
+
+std::optional<Json> readJsonIfThere(const fs::path& path) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) return std::nullopt;
+  const std::string text = io::readRegularFile(path, kMaxJsonBytes, "a run file");
+  try {
+    return Json::parse(text);
+  } catch (const nlohmann::json::exception& e) {
+    throw std::runtime_error(path.string() + ": not JSON (" + e.what() + ")");
+  }
+}
+
+// One CSV line into fields; a field in double quotes may hold commas and "" for a quote.
+std::vector<std::string> csvFields(std::string_view line) {
+  std::vector<std::string> out;
+  std::string field;
+  bool quoted = false;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') field += '"', ++i;
+      else if (c == '"') quoted = false;
+      else field += c;
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      out.push_back(std::move(field));
+      field.clear();
+    } else if (c != '\r') {
+      field += c;
+    }
+  }
+  out.push_back(std::move(field));
+  return out;
+}
+
+// A number, null for an empty field, the text otherwise (the controller column).
+Json csvValue(const std::string& field) {
+  if (field.empty()) return nullptr;
+  long long whole = 0;
+  if (const auto [end, ec] = std::from_chars(field.data(), field.data() + field.size(), whole);
+      ec == std::errc() && end == field.data() + field.size()) {
+    return whole;
+  }
+  double v = 0;
+  const auto [end, ec] = std::from_chars(field.data(), field.data() + field.size(), v);
+  if (ec == std::errc() && end == field.data() + field.size()) return std::isfinite(v) ? Json(v) : Json(nullptr);
+  return field;
+}
+
+// Four decimals are what a map or a mask cell shows; the JSON stays small.
+double rounded(float v) { return std::round(static_cast<double>(v) * 1e4) / 1e4; }
+
+fs::file_time_type modified(const fs::path& p) {
+  std::error_code ec;
+  const auto t = fs::last_write_time(p, ec);
+  return ec ? fs::file_time_type::min() : t;
+}
+
+}  // namespace
+
+struct RunView::Loaded {
+  training::TrainConfig config;
+  std::unique_ptr<training::RunContext> run;
+  struct EstimatorFile {
+    fs::path path;
+    fs::file_time_type time{};
+    std::uintmax_t size = 0;
+    std::uint64_t version = 0;
+  };
+  std::map<int, EstimatorFile> estimators;  // which checkpoint each node's estimator holds
+};
+
+RunView::RunView(fs::path run_dir) : dir_(std::move(run_dir)) {
+  if (!fs::is_directory(dir_)) throw std::runtime_error(dir_.string() + ": not a run directory");
+}
+
+RunView::~RunView() = default;
+
+RunView::Loaded& RunView::loaded() {
+  if (loaded_) return *loaded_;
+  const fs::path config_path = dir_ / "config.yaml";
+  if (!fs::exists(config_path)) throw RequestError(config_path.string() + " is not written yet: the run has not started");
+  auto l = std::make_unique<Loaded>();
+  l->config = training::loadTrainConfig(config_path);
+  l->run = training::makeRunContext(l->config);
+  loaded_ = std::move(l);
+  return *loaded_;
+}
+
+Json RunView::run() {
+  std::lock_guard lock(mutex_);
+  Json j;
+  j["directory"] = fs::absolute(dir_).lexically_normal().string();
+  if (!fs::exists(dir_ / "config.yaml")) {
+    j["config"] = false;
+    return j;
+  }
+  Loaded& l = loaded();
+  const training::TrainConfig& c = l.config;
+  j["config"] = true;
+  j["env"] = c.env;
+  j["method"] = training::toString(c.method);
+  j["algorithm"] = c.algorithm;
+  j["seed"] = c.seed;
+  j["tree"] = l.run->config.tree;
+  j["mask_threshold"] = c.feasibility.threshold;
+  Json stages = Json::array();
+  for (std::size_t s = 0; s < c.stages.size(); ++s) {
+    stages.push_back({{"stage", s},
+                      {"name", training::stageName(c, s)},
+                      {"controller", c.stages[s].controller},
+                      {"setup", c.stages[s].setup},
+                      {"steps", c.stages[s].steps},
+                      {"constrained_nodes", training::constrainedNodes(*l.run, s)}});
+  }
+  j["stages"] = std::move(stages);
+  if (auto s = readJsonIfThere(dir_ / "train_summary.json")) j["train_summary"] = std::move(*s);
+  if (auto e = readJsonIfThere(dir_ / "eval.json")) {
+    e->erase("trajectories");  // the page draws the table, not the recorded paths
+    j["eval"] = std::move(*e);
+  }
+  j["finished"] = fs::exists(dir_ / "train_summary.json");
+  return j;
+}
+
+Json RunView::tree() {
+  std::lock_guard lock(mutex_);
+  const analysis::ConvergenceAnalysis& a = *loaded().run->analysis;
+  const bt::Tree& t = a.tree();
+  std::map<int, const analysis::ActionNode*> action_at;  // tree node index -> progression entry
+  for (const auto& n : a.progression()) action_at[n.node] = &n;
+  Json nodes = Json::array();
+  for (std::size_t i = 0; i < t.nodes().size(); ++i) {
+    const bt::Node& n = t.nodes()[i];
+    Json j;
+    j["index"] = i;
+    j["kind"] = std::string(bt::toString(n.kind));
+    j["name"] = n.name;
+    if (!n.id.empty()) j["id"] = n.id;
+    j["children"] = n.children;
+    if (const auto found = action_at.find(static_cast<int>(i)); found != action_at.end()) {
+      const analysis::ActionNode& an = *found->second;
+      j["progression_index"] = an.index;
+      j["controller"] = an.controller;
+      j["influence_region"] = a.format(an.influence);
+      j["operating_region"] = a.format(an.operating);
+      j["convergence_set"] = a.format(an.convergence);
+    }
+    nodes.push_back(std::move(j));
+  }
+  Json j;
+  j["name"] = t.name();
+  j["conditions"] = t.conditions();
+  j["goal_region"] = a.format(a.goalRegion());
+  j["progression"] = a.progressionNames();
+  j["nodes"] = std::move(nodes);
+  return j;
+}
+
+Json RunView::metrics() {
+  std::lock_guard lock(mutex_);
+  const fs::path path = dir_ / "metrics.csv";
+  std::error_code ec;
+  const auto size = fs::file_size(path, ec);
+  if (ec) return Json{{"columns", Json::array()}, {"rows", Json::array()}, {"note", path.string() + " is not written yet"}};
+  const auto time = modified(path);
+  if (size == metrics_cache_.size && time == metrics_cache_.time) return metrics_cache_.json;
+  const std::string text = io::readRegularFile(path, kMaxMetricsBytes, "metrics");
+  std::istringstream in(text);
+  std::string line;
+  Json j;
+  j["columns"] = Json::array();
+  j["rows"] = Json::array();
+  if (std::getline(in, line)) j["columns"] = csvFields(line);
+  const std::size_t width = j["columns"].size();
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    auto fields = csvFields(line);
+    if (fields.size() != width) continue;  // a row being written (the writer flushes whole rows)
+    Json row = Json::array();
+    for (const auto& f : fields) row.push_back(csvValue(f));
+    j["rows"].push_back(std::move(row));
+  }
+  // Each constraint's violations, from violations.csv (one row per violation, by node name).
+  const fs::path violations = dir_ / "violations.csv";
+  if (fs::exists(violations)) {
+    std::istringstream v(io::readRegularFile(violations, kMaxViolationsBytes, "violations"));
+    std::map<std::string, long> by_node;
+    if (std::getline(v, line)) {
+      const auto header = csvFields(line);
+      const auto column = std::find(header.begin(), header.end(), "node");
+      if (column != header.end()) {
+        const std::size_t k = static_cast<std::size_t>(column - header.begin());
+        while (std::getline(v, line)) {
+          const auto fields = csvFields(line);
+          if (fields.size() == header.size()) ++by_node[fields[k]];
+        }
+      }
+    }
+    j["violations_by_node"] = by_node;
+  }
+  metrics_cache_ = {time, size, j};
+  return j;
+}
+
+Json RunView::processes() {
+  std::lock_guard lock(mutex_);
+  if (auto j = readJsonIfThere(dir_ / "live" / "processes.json")) return *j;
+  return Json{{"processes", Json::array()},
+              {"note", "no live/processes.json: the run was not started by cbtrl launch, or has not reported yet"}};
+}
+
+void RunView::loadNewestEstimator(Loaded& l, int node) {
+  if (l.config.env != "goal_reach_2d") {
+    throw RequestError("the feasibility map and mask are drawn for goal_reach_2d; this run is " + l.config.env);
+  }
+  if (!l.run->feasibility || !l.run->feasibility->hasEstimator(node)) {
+    throw RequestError("node " + std::to_string(node) + " has no feasibility estimator in this run");
+  }
+  // The trainer's live checkpoint (cbtrl launch) or the run's (the end of each stage), whichever is newer.
+  const std::string file = "estimator_node" + std::to_string(node) + ".ckpt";
+  fs::path newest;
+  for (const fs::path& p : {dir_ / "feasibility" / file, dir_ / "checkpoints" / file}) {
+    if (fs::exists(p) && (newest.empty() || modified(p) > modified(newest))) newest = p;
+  }
+  if (newest.empty()) throw RequestError("no checkpoint of node " + std::to_string(node) + "'s estimator yet (" + file + ")");
+  Loaded::EstimatorFile& held = l.estimators[node];
+  std::error_code ec;
+  const auto size = fs::file_size(newest, ec);
+  if (held.path == newest && held.time == modified(newest) && held.size == size) return;
+  const auto networks = training::loadNetworks(newest);  // checked: magic, CRC, shape when loaded
+  if (networks.empty()) throw std::runtime_error(newest.string() + ": holds no network");
+  l.run->feasibility->load(node, networks.front());
+  held = {newest, modified(newest), size, networks.front().version};
+}
+
+Json RunView::feasibility(int node, int columns, int rows) {
+  if (columns < 1 || columns > 400 || rows < 1 || rows > 400) {
+    throw RequestError("columns and rows must be 1..400, not " + std::to_string(columns) + " x " + std::to_string(rows));
+  }
+  std::lock_guard lock(mutex_);
+  Loaded& l = loaded();
+  loadNewestEstimator(l, node);
+  const auto& est = l.run->feasibility->estimator(node);
+  const envs::EnvSpec& spec = l.run->spec;
+  std::vector<float> obs(4), q(static_cast<std::size_t>(spec.actions));
+  Json values = Json::array();
+  float lowest = INFINITY, highest = -INFINITY;
+  for (int r = 0; r < rows; ++r) {
+    const double y = (r + 0.5) / rows * GR::kHeight;
+    for (int c = 0; c < columns; ++c) {
+      const double x = (c + 0.5) / columns * GR::kWidth;
+      const double raw[4] = {x, y, 0, 0};
+      for (int i = 0; i < 4; ++i) obs[i] = static_cast<float>((raw[i] - spec.observation_offset[i]) / spec.observation_scale[i]);
+      est.qValues(obs, q);
+      const float v = *std::max_element(q.begin(), q.end());
+      lowest = std::min(lowest, v), highest = std::max(highest, v);
+      values.push_back(rounded(v));
+    }
+  }
+  const Loaded::EstimatorFile& f = l.estimators.at(node);
+  Json j;
+  j["node"] = node;
+  j["version"] = f.version;
+  j["checkpoint"] = fs::relative(f.path, dir_).string();
+  j["threshold"] = l.config.feasibility.threshold;
+  j["columns"] = columns;
+  j["rows"] = rows;
+  j["x"] = {0.0, GR::kWidth};
+  j["y"] = {0.0, GR::kHeight};
+  j["velocity"] = {0.0, 0.0};
+  j["min"] = rounded(lowest);
+  j["max"] = rounded(highest);
+  j["values"] = std::move(values);
+  j["regions"] = {{{"name", "U (lava)"}, {"x", {GR::kUnsafeX0, GR::kUnsafeX1}}, {"y", {GR::kUnsafeY0, GR::kUnsafeY1}}},
+                  {{"name", "L (slope)"}, {"x", {GR::kSlopeX0, GR::kSlopeX1}}, {"y", {GR::kSlopeY0, GR::kSlopeY1}}}};
+  j["goal"] = {{"x", GR::kGoalX}, {"y", GR::kGoalY}, {"radius", GR::kGoalRadius}};
+  return j;
+}
+
+Json RunView::mask(int node, std::span<const double> state) {
+  if (state.size() != 4) throw RequestError("a goal_reach_2d state is x, y, vx, vy: 4 numbers, not " + std::to_string(state.size()));
+  for (const double v : state) {
+    if (!std::isfinite(v)) throw RequestError("a state value is not finite");
+  }
+  if (state[0] < 0 || state[0] > GR::kWidth || state[1] < 0 || state[1] > GR::kHeight) {
+    throw RequestError("the state is off the arena (0..20 x 0..10 m)");
+  }
+  if (std::abs(state[2]) > GR::kMaxSpeed || std::abs(state[3]) > GR::kMaxSpeed) {
+    throw RequestError("a velocity beyond the task's 1.5 m/s");
+  }
+  std::lock_guard lock(mutex_);
+  Loaded& l = loaded();
+  loadNewestEstimator(l, node);
+  const envs::EnvSpec& spec = l.run->spec;
+  std::vector<float> obs(4), q(static_cast<std::size_t>(spec.actions));
+  for (int i = 0; i < 4; ++i) obs[i] = static_cast<float>((state[i] - spec.observation_offset[i]) / spec.observation_scale[i]);
+  l.run->feasibility->estimator(node).qValues(obs, q);
+  std::vector<std::uint64_t> bits((q.size() + 63) / 64);
+  const float threshold = l.config.feasibility.threshold;
+  const rl::MaskOutcome outcome = rl::feasibilityMask(q, threshold, bits);
+  Json actions = Json::array();
+  for (std::size_t a = 0; a < q.size(); ++a) {
+    // Action a accelerates by (a / 5 - 2, a % 5 - 2) (../shared/specs/goal-reach-2d.md).
+    actions.push_back({{"action", a},
+                       {"ax", static_cast<int>(a) / 5 - 2},
+                       {"ay", static_cast<int>(a) % 5 - 2},
+                       {"q", rounded(q[a])},
+                       {"allowed", ((bits[a / 64] >> (a % 64)) & 1U) != 0}});
+  }
+  Json j;
+  j["node"] = node;
+  j["version"] = l.estimators.at(node).version;
+  j["state"] = std::vector<double>(state.begin(), state.end());
+  j["threshold"] = threshold;
+  j["allowed"] = outcome.allowed;
+  j["fallback"] = outcome.fallback;  // nothing reached the threshold: the actor allows the largest Q
+  j["actions"] = std::move(actions);
+  return j;
+}
+
+}  // namespace cbtrl::view
