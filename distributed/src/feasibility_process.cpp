@@ -247,7 +247,7 @@ int runFeasibility(const ProcessOptions& o) {
                 << " set back to the one that masked the best policy (version " << version << ")" << std::endl;
     }
     // The single-process ratio: updates_per_collect updates per batch of new data.
-    owed_updates += static_cast<long>(fresh) * config.feasibility.updates_per_collect;
+    if (!constrained.empty()) owed_updates += static_cast<long>(fresh) * config.feasibility.updates_per_collect;
     if (!constrained.empty() && owed_updates > 0) {
       const int updates = static_cast<int>(std::min<long>(owed_updates, kMaxUpdatesPerRound));
       for (const int node : constrained) {

@@ -307,7 +307,10 @@ int launch(const LaunchOptions& o) {
   auto last_live = Clock::now() - 1s;
   auto writeLive = [&] {
     std::vector<ProcessState> states;
-    for (const auto& c : children) states.push_back({c.name, c.pid, c.running});
+    for (const auto& c : children) {
+      const int code = c.running ? -1 : WIFEXITED(c.status) ? WEXITSTATUS(c.status) : WIFSIGNALED(c.status) ? 128 + WTERMSIG(c.status) : -1;
+      states.push_back({c.name, c.pid, c.running, code});
+    }
     live.write(stats, states, std::chrono::duration<double>(Clock::now() - started).count());
     last_live = Clock::now();
   };
@@ -373,8 +376,8 @@ int launch(const LaunchOptions& o) {
   }
   if (anyRunning()) stopAll(15s);
   reap(true);
-  for (auto& s : stats_in.take(0ms)) {
-    if (statsProblem(s, shown).empty()) stats[s.process] = std::move(s);  // the final reports
+  for (auto& s : stats_in.take(200ms)) {
+    if (statsProblem(s, shown).empty()) stats[s.process] = std::move(s);  // the final reports, if still on their way
   }
   writeLive();
   for (const auto& c : children) {

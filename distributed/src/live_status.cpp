@@ -26,6 +26,7 @@ nlohmann::ordered_json LiveStatus::update(const std::map<std::string, transport:
     j["role"] = p.name == "learner" ? "learner" : p.name == "feasibility" ? "feasibility" : "actor";
     j["pid"] = p.pid;
     j["running"] = p.running;
+    if (!p.running && p.exit_code >= 0) j["exit_code"] = p.exit_code;
     const auto found = stats.find(p.name);
     j["reported"] = found != stats.end();
     if (found != stats.end()) {

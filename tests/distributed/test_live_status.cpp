@@ -36,7 +36,7 @@ TEST(LiveStatus, LagIsHowFarAnActorActsBehindTheNewestNetworksAndNodeStepsCountS
   all["actor-0"].active_nodes = {2, 1};
   all["actor-1"] = stats("actor-1", 0, 4, 2);  // still in the previous stage
   const std::vector<ProcessState> procs = {{"learner", 11, true}, {"feasibility", 12, true}, {"actor-0", 13, true},
-                                           {"actor-1", 14, false}, {"actor-2", 15, true}};
+                                           {"actor-1", 14, false, 137}, {"actor-2", 15, true}};
   auto j = live.update(all, procs, 2.0);
   ASSERT_EQ(j["processes"].size(), 5u);
   EXPECT_EQ(j["processes"][0]["queue_depth"], 3);
@@ -48,6 +48,8 @@ TEST(LiveStatus, LagIsHowFarAnActorActsBehindTheNewestNetworksAndNodeStepsCountS
   EXPECT_FALSE(j["processes"][3].contains("policy_lag")) << "another stage's policy: no lag to speak of";
   EXPECT_EQ(j["processes"][3]["estimator_lag"], 5);
   EXPECT_FALSE(j["processes"][3]["running"].get<bool>());
+  EXPECT_EQ(j["processes"][3]["exit_code"], 137) << "killed by SIGKILL";
+  EXPECT_FALSE(j["processes"][2].contains("exit_code")) << "still running";
   EXPECT_FALSE(j["processes"][4]["reported"].get<bool>()) << "started, not heard from yet";
 
   all["actor-0"].node_steps = {0, 130, 90};

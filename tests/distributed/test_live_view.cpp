@@ -86,12 +86,12 @@ TEST(LiveView, ALaunchServesItsProcessesTreeAndCurvesWhileItRuns) {
   EXPECT_TRUE(saw_tree);
   ASSERT_EQ(launch.get(), 0) << slurp(log);
 
-  // The launcher's last word: the four processes finished and stopped.
+  // The launcher's last word: the four processes ended with exit code 0.
   const Json end = Json::parse(slurp(dir / "live" / "processes.json"));
   ASSERT_EQ(end["processes"].size(), 4u) << end.dump();
   for (const auto& p : end["processes"]) {
     EXPECT_FALSE(p["running"].get<bool>()) << p.dump();
-    EXPECT_TRUE(p["finished"].get<bool>()) << p.dump();
+    EXPECT_EQ(p.value("exit_code", -1), 0) << p.dump();
   }
   EXPECT_FALSE(c.Get("/api/run")) << "the view ends with the launch";
   fs::remove_all(dir);

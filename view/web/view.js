@@ -341,7 +341,8 @@ function drawProcesses(live) {
     const r = html("tr", { "data-process": p.name }, t);
     for (const [k] of cols) {
       if (k === "running") {
-        html("td", { class: p.running ? "running" : "stopped" }, r, p.running ? "running" : p.finished ? "finished" : "stopped");
+        const ended = p.exit_code === undefined ? (p.finished ? "finished" : "stopped") : p.exit_code === 0 ? "finished" : `exit ${p.exit_code}`;
+        html("td", { class: p.running ? "running" : "stopped" }, r, p.running ? "running" : ended);
       } else {
         html("td", { class: k === "name" ? "" : "num" }, r, k === "name" ? p.name : fmt(p[k]));
       }

@@ -18,6 +18,7 @@ struct ProcessState {
   std::string name;  ///< "learner", "feasibility", "actor-0", ...
   int pid = -1;
   bool running = false;
+  int exit_code = -1;  ///< once it ended: its exit code, 128 + the signal that killed it
 };
 
 class LiveStatus {
