@@ -3,7 +3,7 @@
 find_package(fastcdr REQUIRED)
 find_package(fastrtps REQUIRED)
 cbtrl_add_library(cbtrl_transport
-  SOURCES src/transition_check.cpp src/dds_transport.cpp
+  SOURCES src/transition_check.cpp src/dds_transport.cpp src/network_settings.cpp
   PUBLIC_DEPS cbtrl::rl cbtrl::nn
   PRIVATE_DEPS cbtrl::idl)
 add_library(cbtrl::transport ALIAS cbtrl_transport)

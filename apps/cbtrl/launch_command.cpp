@@ -42,6 +42,7 @@ int runLaunch(const LaunchCommandOptions& options, const char* argv0, std::ostre
     o.feasibility_restarts = options.feasibility_restarts;
     o.bin_dir = ownDirectory(argv0);
     o.progress = !options.quiet;
+    o.shared_memory = !options.no_shared_memory;
     // The launch refuses a run directory that holds files; the view's is created empty.
     if (options.serve.port && std::filesystem::exists(o.run_dir) && !std::filesystem::is_empty(o.run_dir)) {
       return distributed::launch(o);  // says what is there

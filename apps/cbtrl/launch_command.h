@@ -23,6 +23,7 @@ struct LaunchCommandOptions {
   int stall_seconds = 300;  ///< the learner's limit on a stage without transitions (0: none)
   int feasibility_restarts = 0;  ///< restarts of a feasibility trainer that dies
   bool quiet = false;
+  bool no_shared_memory = false;  ///< every process on UDP over 127.0.0.1
   ServeRequest serve;  ///< --serve PORT: the live view while the run goes
 };
 int runLaunch(const LaunchCommandOptions& options, const char* argv0, std::ostream& out, std::ostream& err);

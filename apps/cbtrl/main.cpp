@@ -75,6 +75,8 @@ int main(int argc, char** argv) {
                          "certificates join, topics are encrypted, each role writes only its topics (docs/security.md)")
       ->check(CLI::ExistingDirectory);
   launch_cmd->add_flag("--quiet", launch.quiet, "No progress lines");
+  launch_cmd->add_flag("--no-shared-memory", launch.no_shared_memory,
+                       "Every process talks UDP over 127.0.0.1 only: the network path, measured on one host");
   addServeOptions(launch_cmd, launch.serve.port, launch.serve.bind, "while the run trains");
 
 #endif

@@ -194,6 +194,7 @@ int launch(const LaunchOptions& o) {
   for (const auto& s : o.overrides) common.insert(common.end(), {"--set", s});
   if (!o.profiles.empty()) common.insert(common.end(), {"--profiles", o.profiles});
   if (!o.security_dir.empty()) common.insert(common.end(), {"--security", o.security_dir});
+  if (!o.shared_memory) common.push_back("--no-shared-memory");
   std::vector<Child> children;
   auto add = [&](const std::string& name, Role role, std::vector<std::string> extra) {
     Child c;
@@ -243,6 +244,7 @@ int launch(const LaunchOptions& o) {
   t.name = "cbtrl/launcher";
   t.security_dir = o.security_dir;
   t.security_role = "launcher";
+  t.shared_memory = o.shared_memory;
   t.partition = runPartition(run_id);
   // The launcher's own participant, closed before the shared-memory clean-up.
   struct View {

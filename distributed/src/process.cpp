@@ -1,6 +1,7 @@
 #include "cbtrl/distributed/process.h"
 
 #include <csignal>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 
@@ -49,6 +50,10 @@ transport::TransportOptions transportOptions(const ProcessOptions& options) {
   t.partition = runPartition(options.run_id);
   t.shared_memory = options.shared_memory;
   t.security_dir = options.security_dir;
+  t.network = options.network;
+  t.interface_address = options.interface_address;
+  t.discovery_servers = options.discovery_servers;
+  t.discovery_timeout = std::chrono::seconds(options.discovery_timeout_seconds);
   t.security_role = options.role == Role::Actor ? "actor" : options.role == Role::Learner ? "learner" : "feasibility";
   return t;
 }
@@ -85,6 +90,17 @@ int processMain(Role role, int argc, char** argv) {
   bool no_shared_memory = false;
   app.add_flag("--no-shared-memory", no_shared_memory,
                "with the default transport: UDP on 127.0.0.1 only (a process restarted after a kill; docs/reliability.md)");
+  std::string network = "local", discovery;
+  app.add_option("--network", network,
+                 "local: this host only (shared memory + UDP on 127.0.0.1); udp: UDPv4 on --interface, no shared memory, "
+                 "for processes on other hosts (env CBTRL_NETWORK)");
+  app.add_option("--interface", o.interface_address, "network udp: the IPv4 address of the interface to use (default all; env CBTRL_INTERFACE)");
+  app.add_option("--discovery-server", discovery,
+                 "network udp: discover the others through Fast DDS Discovery Servers IP:PORT[;IP:PORT...] instead of "
+                 "multicast (env CBTRL_DISCOVERY_SERVER)");
+  app.add_option("--discovery-timeout", o.discovery_timeout_seconds,
+                 "seconds to wait for a Discovery Server to answer before ending with an error")
+      ->check(CLI::PositiveNumber);
   std::uint64_t seed = 0;
   auto* seed_opt = app.add_option("--seed", seed, "override the config's seed");
   if (role == Role::Actor) {
@@ -106,6 +122,23 @@ int processMain(Role role, int argc, char** argv) {
     return app.exit(e);
   }
   if (*seed_opt) o.seed = seed;
+  // The environment gives what the flags do not (a container's entrypoint, a Kubernetes manifest).
+  const auto fromEnv = [&](const char* flag, const char* var, std::string& value) {
+    if (app.count(flag) == 0 && std::getenv(var)) value = std::getenv(var);
+  };
+  fromEnv("--network", "CBTRL_NETWORK", network);
+  fromEnv("--interface", "CBTRL_INTERFACE", o.interface_address);
+  fromEnv("--discovery-server", "CBTRL_DISCOVERY_SERVER", discovery);
+  try {
+    o.network = transport::parseNetwork(network);
+    if (!discovery.empty()) {
+      o.discovery_servers = transport::parseDiscoveryServers(discovery);
+      if (o.network == transport::Network::Local) o.network = transport::Network::Udp;  // a server is never on shared memory
+    }
+  } catch (const std::exception& e) {
+    std::cerr << name << ": " << e.what() << std::endl;
+    return 2;
+  }
   o.shared_memory = !no_shared_memory;
   o.role = role;
   if (o.id.empty()) o.id = role == Role::Actor ? "actor-" + std::to_string(o.index) : role == Role::Learner ? "learner" : "feasibility";

@@ -22,6 +22,7 @@
 
 #include "cbtrl/transport/transport.h"
 #include "cbtrl_messagesPubSubTypes.h"
+#include "network_settings.h"
 
 namespace cbtrl::transport {
 
@@ -116,6 +117,7 @@ void waitUpTo(dds::WaitSet& waitset, std::chrono::milliseconds wait) {
 }  // namespace
 
 struct Participant::Impl {
+  std::unique_ptr<ServerDiscoveryListener> servers;  // a Discovery Server client's: outlives the participant
   dds::DomainParticipant* participant = nullptr;
   dds::Publisher* publisher = nullptr;
   dds::Subscriber* subscriber = nullptr;
@@ -144,13 +146,21 @@ Participant::Participant(const TransportOptions& options) : impl_(std::make_uniq
   } else {
     qos = localParticipantQos(options.name, options.shared_memory);
   }
+  applyNetworkSettings(qos, options);
   if (!options.security_dir.empty()) addSecurity(qos, options.security_dir, options.security_role);
-  impl_->participant = factory->create_participant(options.domain_id, qos);
+  if (!options.discovery_servers.empty()) impl_->servers = std::make_unique<ServerDiscoveryListener>(options.discovery_servers);
+  impl_->participant = factory->create_participant(options.domain_id, qos, impl_->servers.get(), dds::StatusMask::none());
   if (!impl_->participant) {
     throw TransportError("cannot create a DDS participant on domain " + std::to_string(options.domain_id) +
                          (options.security_dir.empty() ? std::string()
                                                        : " with the security files of role " + options.security_role + " in " +
                                                              options.security_dir + " (made by scripts/make-certs.sh?)"));
+  }
+  if (impl_->servers && !impl_->servers->waitForServer(options.discovery_timeout)) {
+    std::string list;
+    for (const DiscoveryServer& d : options.discovery_servers) list += (list.empty() ? "" : ", ") + d.ip + ":" + std::to_string(d.port);
+    throw TransportError("no Fast DDS Discovery Server answered at " + list + " within " +
+                         std::to_string(options.discovery_timeout.count()) + " s (is it running, and is UDP to it open?)");
   }
   auto topic = [&](const char* name, dds::TopicDataType* type) {
     dds::TypeSupport support(type);

@@ -28,6 +28,7 @@ struct LaunchOptions {
   int feasibility_restarts = 0;
   std::filesystem::path bin_dir;  ///< where cbtrl-actor, cbtrl-learner, cbtrl-feasibility are
   bool progress = true;           ///< one progress line a second on stderr
+  bool shared_memory = true;      ///< false: every process talks UDP on 127.0.0.1 only (the network path, measured on one host)
 };
 
 /// Returns the exit code: 0 when the run finished, 1 when a process failed, 130 when

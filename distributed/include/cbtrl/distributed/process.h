@@ -26,6 +26,12 @@ struct ProcessOptions {
   std::string profiles;  ///< Fast DDS XML profiles; empty: local-only defaults
   bool shared_memory = true;  ///< with the local-only defaults: false is UDP on 127.0.0.1 alone
   std::string security_dir;   ///< DDS Security files (scripts/make-certs.sh); empty: none
+  /// Across hosts (docs/deploy.md): --network udp, --interface IP, --discovery-server
+  /// IP:PORT[;...] (or CBTRL_DISCOVERY_SERVER), --discovery-timeout S.
+  transport::Network network = transport::Network::Local;
+  std::string interface_address;
+  std::vector<transport::DiscoveryServer> discovery_servers;
+  int discovery_timeout_seconds = 30;
   Role role = Role::Actor;
   std::optional<std::uint64_t> seed;
   /// Learner, feasibility trainer: actors to wait for at the end (0: those seen).

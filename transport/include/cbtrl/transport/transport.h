@@ -25,8 +25,35 @@ class TransportError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// Where a participant's traffic goes (docs/deploy.md).
+enum class Network {
+  Local,  ///< this host only: shared memory + UDP on 127.0.0.1 (the default; a local launch)
+  Udp,    ///< UDPv4 on one interface (or all), no shared memory: processes on other hosts
+};
+/// "local" or "udp"; throws TransportError naming the word otherwise.
+Network parseNetwork(const std::string& word);
+
+/// One Fast DDS Discovery Server: its address and its id (its position in the
+/// list, as `fast-discovery-server -i ID` takes it; its GUID prefix follows from it).
+struct DiscoveryServer {
+  std::string ip;
+  int port = 11811;
+  int id = 0;
+};
+/// "IP:PORT[;IP:PORT...]" (',' separates too; PORT defaults to 11811), the form of
+/// ROS_DISCOVERY_SERVER. Throws TransportError naming the entry that does not parse.
+std::vector<DiscoveryServer> parseDiscoveryServers(const std::string& list);
+
 struct TransportOptions {
   int domain_id = 0;
+  Network network = Network::Local;
+  /// Network::Udp: the IPv4 address of the interface to use; empty: every interface.
+  std::string interface_address;
+  /// Discovery through these servers instead of multicast (Network::Udp). The
+  /// participant waits up to discovery_timeout for one of them to answer and
+  /// throws a TransportError naming the addresses if none does.
+  std::vector<DiscoveryServer> discovery_servers;
+  std::chrono::seconds discovery_timeout{30};
   /// Fast DDS XML profiles (deploy/fastdds/*.xml). Empty: the built-in local-only
   /// settings (shared memory + UDP on 127.0.0.1, large buffers).
   std::string profiles_file;
