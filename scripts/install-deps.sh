@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs every Debian 12 package cbtrl needs. Idempotent; silent when all is present.
-# Usage: bash scripts/install-deps.sh [fuzz]   (fuzz: also Clang and libFuzzer, for scripts/fuzz.sh)
+# Usage: bash scripts/install-deps.sh [fuzz|cluster]   (fuzz: Clang and libFuzzer, for scripts/fuzz.sh;
+#        cluster: podman and debootstrap, for scripts/test-cluster.sh)
 set -euo pipefail
 
 packages=(
@@ -14,9 +15,12 @@ packages=(
   chromium                     # the live view's page test (headless); skipped with a message without it
   openssl                      # scripts/make-certs.sh (DDS Security)
 )
-if [[ "${1:-}" == fuzz ]]; then
-  packages+=(clang libclang-rt-14-dev)  # libFuzzer and the sanitizers' runtimes
-fi
+case "${1:-}" in
+  fuzz) packages+=(clang libclang-rt-14-dev) ;;  # libFuzzer and the sanitizers' runtimes
+  cluster) packages+=(podman runc catatonit debootstrap uidmap python3) ;;  # scripts/test-cluster.sh (toolchain.md, "Containers")
+  "") ;;
+  *) echo "install-deps: unknown extra '$1' (fuzz or cluster)" >&2; exit 2 ;;
+esac
 
 missing=()
 for p in "${packages[@]}"; do

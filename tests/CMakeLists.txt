@@ -49,4 +49,6 @@ if(CBTRL_BUILD_TRANSPORT)
 endif()
 cbtrl_add_test(test_view SOURCES view/test_run_view.cpp view/test_page_in_chromium.cpp
   DEPS cbtrl::view cbtrl::training PkgConfig::CPP_HTTPLIB)
+find_package(yaml-cpp REQUIRED)
+cbtrl_add_test(test_deploy SOURCES deploy/test_manifests.cpp DEPS cbtrl::training yaml-cpp)
 cbtrl_add_test(test_io SOURCES io/test_bounded_file.cpp DEPS cbtrl::io)

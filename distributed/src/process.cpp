@@ -1,5 +1,6 @@
 #include "cbtrl/distributed/process.h"
 
+#include <charconv>
 #include <csignal>
 #include <cstdlib>
 #include <filesystem>
@@ -81,8 +82,8 @@ int processMain(Role role, int argc, char** argv) {
   app.add_option("--config", o.config_path, "training config (configs/<env>/<method>.yaml)")->required()->check(CLI::ExistingFile);
   app.add_option("--set", o.overrides, "override a config value: KEY=VALUE (repeatable)")->allow_extra_args(false);
   app.add_option("--run-dir", o.run_dir, "the run directory all processes write into")->required();
-  app.add_option("--domain", o.domain, "DDS domain id (0..232)")->check(CLI::Range(0, 232));
-  app.add_option("--run-id", o.run_id, "run id (default: the run directory's absolute path)");
+  app.add_option("--domain", o.domain, "DDS domain id (0..232; env CBTRL_DOMAIN)")->check(CLI::Range(0, 232));
+  app.add_option("--run-id", o.run_id, "run id, the same for every process of a run (default: the run directory's absolute path; env CBTRL_RUN_ID)");
   app.add_option("--profiles", o.profiles, "Fast DDS XML profiles (default: shared memory + UDP on 127.0.0.1)");
   app.add_option("--security", o.security_dir,
                  "DDS Security: the directory scripts/make-certs.sh made (this role's certificate, key and permissions)")
@@ -106,10 +107,10 @@ int processMain(Role role, int argc, char** argv) {
   if (role == Role::Actor) {
     app.add_option("--id", o.id, "this actor's name, unique in the run (default actor-<index>)");
     app.add_option("--index", o.index, "this actor's index (seeds its environments)")->check(CLI::NonNegativeNumber);
-    app.add_option("--actors", o.actors, "actors in the run: each collects its share of a PPO batch per policy version")
+    app.add_option("--actors", o.actors, "actors in the run: each collects its share of a PPO batch per policy version (env CBTRL_ACTORS)")
         ->check(CLI::NonNegativeNumber);
   } else {
-    app.add_option("--actors", o.actors, "actors to wait for at the end (0: those that reported)")->check(CLI::NonNegativeNumber);
+    app.add_option("--actors", o.actors, "actors to wait for at the end (0: those that reported; env CBTRL_ACTORS)")->check(CLI::NonNegativeNumber);
   }
   if (role == Role::Learner) {
     app.add_option("--stall-timeout", o.stall_seconds,
@@ -129,6 +130,22 @@ int processMain(Role role, int argc, char** argv) {
   fromEnv("--network", "CBTRL_NETWORK", network);
   fromEnv("--interface", "CBTRL_INTERFACE", o.interface_address);
   fromEnv("--discovery-server", "CBTRL_DISCOVERY_SERVER", discovery);
+  fromEnv("--run-id", "CBTRL_RUN_ID", o.run_id);
+  const auto numberFromEnv = [&](const char* flag, const char* var, int& value, int low, int high) {
+    if (app.count(flag) != 0 || !std::getenv(var)) return true;
+    const std::string text = std::getenv(var);
+    int v = 0;
+    const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+    if (ec != std::errc() || end != text.data() + text.size() || v < low || v > high) {
+      std::cerr << name << ": " << var << "=" << text << ": expected a whole number " << low << ".." << high << std::endl;
+      return false;
+    }
+    value = v;
+    return true;
+  };
+  if (!numberFromEnv("--domain", "CBTRL_DOMAIN", o.domain, 0, 232) || !numberFromEnv("--actors", "CBTRL_ACTORS", o.actors, 0, 4096)) {
+    return 2;
+  }
   try {
     o.network = transport::parseNetwork(network);
     if (!discovery.empty()) {

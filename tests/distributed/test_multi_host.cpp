@@ -172,7 +172,7 @@ TEST(MultiHost, AnUnreachableDiscoveryServerIsAnErrorNamingItsAddressAfterABound
   EXPECT_NE(slurp(log).find("no Fast DDS Discovery Server answered at 127.0.0.1:9 within 2 s"), std::string::npos) << slurp(log);
   EXPECT_LT(seconds, 30);
   // A list that does not parse is named before anything starts.
-  for (const std::string bad : {"10.0.0.1:70000", "server.local:11811", ";"}) {
+  for (const std::string bad : {"10.0.0.1:70000", "no-such-host.invalid:11811", "a b:1", ";"}) {
     EXPECT_EQ(sh(bin + "/cbtrl-actor --config " + std::string(CBTRL_SOURCE_DIR) + "/tests/data/cbtrl_short.yaml --run-dir " +
                  dir.string() + " --discovery-server '" + bad + "' > " + log.string() + " 2>&1"),
               2)

@@ -5,7 +5,9 @@
 #include <fastrtps/utils/IPLocator.h>
 
 #include <arpa/inet.h>
+#include <netdb.h>
 
+#include <cctype>
 #include <charconv>
 #include <sstream>
 
@@ -23,6 +25,27 @@ namespace {
 bool isIpv4(const std::string& text) {
   in_addr a{};
   return ::inet_pton(AF_INET, text.c_str(), &a) == 1;
+}
+
+// A host name (a Kubernetes Service, a compose service) as its first IPv4 address; empty if it does not resolve.
+std::string resolveIpv4(const std::string& host) {
+  addrinfo hints{};
+  hints.ai_family = AF_INET;
+  hints.ai_socktype = SOCK_DGRAM;
+  addrinfo* found = nullptr;
+  if (::getaddrinfo(host.c_str(), nullptr, &hints, &found) != 0 || !found) return {};
+  char text[INET_ADDRSTRLEN] = {};
+  ::inet_ntop(AF_INET, &reinterpret_cast<sockaddr_in*>(found->ai_addr)->sin_addr, text, sizeof text);
+  ::freeaddrinfo(found);
+  return text;
+}
+
+bool isHostName(const std::string& text) {
+  if (text.empty() || text.size() > 253) return false;
+  for (const char c : text) {
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '.') return false;
+  }
+  return true;
 }
 }  // namespace
 
@@ -49,7 +72,12 @@ std::vector<DiscoveryServer> parseDiscoveryServers(const std::string& list) {
         throw TransportError("discovery server '" + entry + "': the port must be 1..65535");
       }
     }
-    if (!isIpv4(s.ip)) throw TransportError("discovery server '" + entry + "': expected IPv4:PORT, e.g. 10.0.0.5:11811");
+    if (!isIpv4(s.ip)) {
+      if (!isHostName(s.ip)) throw TransportError("discovery server '" + entry + "': expected HOST:PORT, e.g. 10.0.0.5:11811");
+      const std::string ip = resolveIpv4(s.ip);
+      if (ip.empty()) throw TransportError("discovery server '" + entry + "': the name " + s.ip + " does not resolve to an IPv4 address");
+      s.ip = ip;
+    }
     if (s.id > 255) throw TransportError("discovery server list '" + list + "': at most 256 servers");
     out.push_back(s);
   }

@@ -40,8 +40,9 @@ struct DiscoveryServer {
   int port = 11811;
   int id = 0;
 };
-/// "IP:PORT[;IP:PORT...]" (',' separates too; PORT defaults to 11811), the form of
-/// ROS_DISCOVERY_SERVER. Throws TransportError naming the entry that does not parse.
+/// "HOST:PORT[;HOST:PORT...]" (',' separates too; PORT defaults to 11811), the form
+/// of ROS_DISCOVERY_SERVER; a HOST that is a name is resolved to its IPv4 address
+/// now. Throws TransportError naming the entry that does not parse or resolve.
 std::vector<DiscoveryServer> parseDiscoveryServers(const std::string& list);
 
 struct TransportOptions {
