@@ -369,7 +369,7 @@ int launch(const LaunchOptions& o) {
       failure = "the learner finished, but some processes did not end within " + std::to_string(learner_end_grace.count()) + " s";
       break;
     }
-    if (Clock::now() - last_live > 1s) writeLive();
+    if (Clock::now() - last_live > 250ms) writeLive();  // four times a second: a short run still shows
     if (o.progress && Clock::now() - last_line > 1s) {
       std::cerr << "[" << static_cast<long>(std::chrono::duration<double>(Clock::now() - started).count()) << " s] "
                 << progressLine(stats, config, o.actors) << std::endl;

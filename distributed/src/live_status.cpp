@@ -14,7 +14,16 @@ nlohmann::ordered_json LiveStatus::update(const std::map<std::string, transport:
   using Json = nlohmann::ordered_json;
   const auto learner = stats.find("learner");
   const auto trainer = stats.find("feasibility");
-  const double interval = seconds - last_seconds_;
+  // The base of the interval: the newest earlier snapshot at least a second old.
+  constexpr double kWindow = 1.0;
+  const Snapshot* base = nullptr;
+  for (const Snapshot& h : history_) {
+    if (h.seconds <= seconds - kWindow) base = &h;
+  }
+  if (!base && !history_.empty()) base = &history_.front();
+  const double interval = seconds - (base ? base->seconds : 0.0);
+  static const std::vector<std::uint64_t> kNone;
+  Snapshot now{seconds, {}};
   Json out;
   out["seconds"] = seconds;
   out["interval_seconds"] = interval;
@@ -52,14 +61,15 @@ nlohmann::ordered_json LiveStatus::update(const std::map<std::string, transport:
         j["mask_fallbacks"] = s.mask_fallbacks;
         j["active_nodes"] = s.active_nodes;
         std::vector<std::uint64_t> recent(s.node_steps.size(), 0);
-        const std::vector<std::uint64_t>& before = last_node_steps_[p.name];
+        const auto was_there = base ? base->node_steps.find(p.name) : now.node_steps.end();
+        const std::vector<std::uint64_t>& before = base && was_there != base->node_steps.end() ? was_there->second : kNone;
         for (std::size_t n = 0; n < s.node_steps.size(); ++n) {
           const std::uint64_t was = n < before.size() ? before[n] : 0;
           recent[n] = s.node_steps[n] >= was ? s.node_steps[n] - was : s.node_steps[n];  // a restarted actor counts again
         }
         j["node_steps"] = s.node_steps;
         j["node_steps_interval"] = recent;
-        last_node_steps_[p.name] = s.node_steps;
+        now.node_steps[p.name] = s.node_steps;
       } else if (p.name == "learner") {
         j["controller_steps"] = s.controller_steps;
         j["stage_steps"] = s.stage_steps;
@@ -72,7 +82,9 @@ nlohmann::ordered_json LiveStatus::update(const std::map<std::string, transport:
     list.push_back(std::move(j));
   }
   out["processes"] = std::move(list);
-  last_seconds_ = seconds;
+  // Keep the snapshots a later call may take as its base: those of the last window, and the newest older one.
+  history_.push_back(std::move(now));
+  while (history_.size() > 1 && history_[1].seconds <= seconds - kWindow) history_.erase(history_.begin());
   return out;
 }
 

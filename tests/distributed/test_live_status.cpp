@@ -23,7 +23,7 @@ ProcessStats stats(const std::string& name, std::uint32_t stage, std::uint64_t p
 }
 }  // namespace
 
-TEST(LiveStatus, LagIsHowFarAnActorActsBehindTheNewestNetworksAndNodeStepsCountSinceTheLastWrite) {
+TEST(LiveStatus, LagIsHowFarAnActorActsBehindTheNewestNetworksAndNodeStepsCountOverTheLastSecond) {
   const fs::path dir = fs::temp_directory_path() / ("cbtrl-live-status-" + std::to_string(::getpid()));
   fs::remove_all(dir);
   LiveStatus live(dir, 2);
@@ -58,7 +58,12 @@ TEST(LiveStatus, LagIsHowFarAnActorActsBehindTheNewestNetworksAndNodeStepsCountS
   const auto written = nlohmann::json::parse(in);
   EXPECT_DOUBLE_EQ(written["interval_seconds"].get<double>(), 1.5);
   EXPECT_EQ(written["processes"][2]["node_steps_interval"], nlohmann::json({0, 30, 40}));
-  // A restarted actor counts from 0 again: its new counts are the interval's.
+  // A quarter of a second later the interval still starts at the call of 2 s (the newest at least a second old).
+  all["actor-0"].node_steps = {0, 140, 95};
+  j = live.update(all, procs, 3.75);
+  EXPECT_DOUBLE_EQ(j["interval_seconds"].get<double>(), 1.75);
+  EXPECT_EQ(j["processes"][2]["node_steps_interval"], nlohmann::json({0, 40, 45}));
+  // A restarted actor counts from 0 again: its new counts are the interval's (since the call of 3.5 s).
   all["actor-0"].node_steps = {0, 5, 0};
   j = live.update(all, procs, 4.5);
   EXPECT_EQ(j["processes"][2]["node_steps_interval"], nlohmann::json({0, 5, 0}));

@@ -10,7 +10,6 @@
 #include <filesystem>
 #include <fstream>
 #include <future>
-#include <regex>
 #include <string>
 #include <thread>
 
@@ -36,22 +35,34 @@ TEST(LiveView, ALaunchServesItsProcessesTreeAndCurvesWhileItRuns) {
   const fs::path dir = fs::temp_directory_path() / ("cbtrl-live-" + std::to_string(::getpid()));
   fs::remove_all(dir);
   const fs::path log = dir.string() + ".log";
+  // Long enough to be seen running in a few status files (about 3 s in Release);
+  // the sanitizer build runs some 20 times slower, so a tenth of it lasts longer still.
+#if defined(__SANITIZE_ADDRESS__)
+  const std::string budget = "--set stages[0].steps=4000 --set stages[1].steps=8000 ";
+#else
+  const std::string budget = "--set stages[0].steps=32000 --set stages[1].steps=96000 ";
+#endif
   const std::string cmd = std::string(CBTRL_CLI) + " launch " + CBTRL_SOURCE_DIR +
-                          "/tests/data/cbtrl_short.yaml --actors 2 --domain 217 --serve 0 --set evaluation.final_episodes=10 "
+                          "/tests/data/cbtrl_short.yaml --actors 2 --domain 217 --serve 0 " + budget + "--set ppo.epochs=2 --set evaluation.episodes=2 "
+                          "--set evaluation.final_episodes=5 --set feasibility.pretrain_updates=200 --set feasibility.updates_per_collect=5 "
                           "--out " + dir.string() + " > " + log.string() + " 2>&1";
   auto launch = std::async(std::launch::async, [&] {
     const int status = std::system(cmd.c_str());
     return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
   });
 
-  // The URL the launch prints.
-  const std::regex url("live view of .* at http://127\\.0\\.0\\.1:(\\d+)/");
+  // The URL the launch prints: "cbtrl launch: live view of DIR at http://127.0.0.1:PORT/".
   int port = 0;
   for (auto end = std::chrono::steady_clock::now() + 60s; port == 0 && std::chrono::steady_clock::now() < end;) {
-    std::smatch m;
     const std::string text = slurp(log);
-    if (std::regex_search(text, m, url)) port = std::stoi(m[1]);
-    else std::this_thread::sleep_for(50ms);
+    const std::string marker = " at http://127.0.0.1:";
+    const auto at = text.find("live view of ");
+    const auto url = at == std::string::npos ? std::string::npos : text.find(marker, at);
+    if (url != std::string::npos && text.find('/', url + marker.size()) != std::string::npos) {
+      port = std::atoi(text.c_str() + url + marker.size());
+    } else {
+      std::this_thread::sleep_for(50ms);
+    }
   }
   ASSERT_GT(port, 0) << slurp(log);
   httplib::Client c("127.0.0.1", port);
@@ -72,7 +83,7 @@ TEST(LiveView, ALaunchServesItsProcessesTreeAndCurvesWhileItRuns) {
           EXPECT_TRUE(inside) << p.dump();
           saw_actor_acting = saw_actor_acting || (inside && steps == p["env_steps"].get<long>() && p.contains("policy_lag"));
         }
-        if (p["role"] == "learner" && p["policy_version"].get<long>() >= 1) saw_learner = true;
+        if (p["role"] == "learner" && p["controller_steps"].get<long>() > 0 && p["stage_steps"].get<long>() > 0) saw_learner = true;
       }
     }
     if (auto res = c.Get("/api/metrics"); res && res->status == 200) saw_rows = saw_rows || !Json::parse(res->body)["rows"].empty();

@@ -87,10 +87,13 @@ TEST(MultiHost, ActorsOnOtherHostsReachTheLearnerThroughADiscoveryServerAndACutL
   fs::create_directories(dir / "a");
   const std::string bin = fs::path(CBTRL_CLI).parent_path().string();
   const std::string server = hosts.ip('a') + ":11811";
-  // The Goal stage is long enough (about 10 s here) for a 3 s cut inside it.
+  // Learning is not what this test checks (2 PPO epochs, few estimator updates and evaluation episodes), but the
+  // Goal stage is long enough (about 4 s in Release) for a 3 s cut inside it.
   const std::string common = " --config " + std::string(CBTRL_SOURCE_DIR) + "/tests/data/cbtrl_short.yaml --run-id multihost --domain 7"
                              " --network udp --discovery-server " + server +
-                             " --discovery-timeout 20 --set stages[1].steps=48000 --set evaluation.final_episodes=10";
+                             " --discovery-timeout 20 --set stages[0].steps=8000 --set stages[1].steps=32000 --set ppo.epochs=2"
+                             " --set evaluation.episodes=2 --set evaluation.final_episodes=5 --set feasibility.pretrain_updates=200"
+                             " --set feasibility.updates_per_collect=5";
   std::vector<std::future<int>> roles;
   auto start = [&](char host, const std::string& command, const std::string& log) {
     const std::string line = hosts.on(host, command) + " > " + (dir / (log + ".log")).string() + " 2>&1";

@@ -6,7 +6,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <regex>
 
 #include "../support/run_command.h"
 #include "cbtrl/training/train_config.h"
@@ -39,7 +38,8 @@ TEST(LivePage, ChromiumDrawsTheTreeTheCurvesTheMaskAndTheEvaluationOfAFinishedRu
   fs::remove_all(dir);
   auto config = cbtrl::training::loadTrainConfig(std::string(CBTRL_SOURCE_DIR) + "/tests/data/cbtrl_short.yaml",
                                                  {"stages[0].steps=3072", "stages[1].steps=3072", "evaluation.every=1024",
-                                                  "evaluation.episodes=4", "evaluation.final_episodes=8"});
+                                                  "evaluation.episodes=2", "evaluation.final_episodes=4", "ppo.epochs=2",
+                                                  "feasibility.pretrain_updates=200", "feasibility.updates_per_collect=5"});
   cbtrl::training::Trainer(config, dir).run();
 
   cbtrl::view::ServeOptions o;
@@ -58,12 +58,13 @@ TEST(LivePage, ChromiumDrawsTheTreeTheCurvesTheMaskAndTheEvaluationOfAFinishedRu
   }
   EXPECT_NE(d.find("data-progression-index=\"2\""), std::string::npos);
   EXPECT_NE(d.find("<code>Safe &amp;&amp; !AtGoal</code>"), std::string::npos) << "Omega_2 in the regions table";
-  // The curves: a path per stage with the points of metrics.csv.
-  const std::regex curve("class=\"curve\" d=\"M[^\"]+\" stroke=\"[^\"]+\" data-series=\"([^\"]+)\" data-points=\"(\\d+)\"");
+  // The curves: a path per stage with the points of metrics.csv (each path: class, d, stroke, data-series, data-points).
   int curves = 0;
-  for (auto it = std::sregex_iterator(d.begin(), d.end(), curve); it != std::sregex_iterator(); ++it) {
+  for (auto at = d.find("class=\"curve\" d=\"M"); at != std::string::npos; at = d.find("class=\"curve\" d=\"M", at + 1)) {
     ++curves;
-    EXPECT_GE(std::stoi((*it)[2]), 2) << (*it)[1];
+    const auto points = d.find("data-points=\"", at);
+    ASSERT_NE(points, std::string::npos);
+    EXPECT_GE(std::atoi(d.c_str() + points + 13), 2) << d.substr(at, 200);
   }
   EXPECT_GE(curves, 4) << "return and violations of two stages at least";
   EXPECT_NE(d.find("data-series=\"Goal: C2\""), std::string::npos) << "violations labelled by the stage's constraint";

@@ -1,6 +1,6 @@
 #pragma once
 // RUN/live/processes.json: what the local launcher last heard from each process
-// (its ProcessStats) and whether the process runs, rewritten about once a second
+// (its ProcessStats) and whether the process runs, rewritten four times a second
 // for the live view (cbtrl view, cbtrl launch --serve), which reads only files.
 
 #include <filesystem>
@@ -28,7 +28,9 @@ class LiveStatus {
 
   /// The status at `seconds` since the launch: per process its statistics, the
   /// lag of its policy and estimator behind the learner's and the trainer's, and
-  /// the steps each node acted since the previous call.
+  /// the steps each node acted in the last interval: since the newest earlier call
+  /// at least a second before (statistics arrive twice a second, so a shorter
+  /// interval would often show none), or since the first call.
   nlohmann::ordered_json update(const std::map<std::string, transport::ProcessStats>& stats,
                                 const std::vector<ProcessState>& processes, double seconds);
   /// update(), written atomically to RUN/live/processes.json.
@@ -38,8 +40,11 @@ class LiveStatus {
  private:
   std::filesystem::path path_;
   int nodes_;
-  double last_seconds_ = 0;
-  std::map<std::string, std::vector<std::uint64_t>> last_node_steps_;
+  struct Snapshot {
+    double seconds = 0;
+    std::map<std::string, std::vector<std::uint64_t>> node_steps;  // by process
+  };
+  std::vector<Snapshot> history_;  // the calls of about the last second, oldest first
 };
 
 }  // namespace cbtrl::distributed
