@@ -4,7 +4,10 @@
 #   discovery-server                     fast-discovery-server on CBTRL_SERVER_LISTEN:CBTRL_SERVER_PORT
 #   cbtrl ARGS                           the CLI (analyze, eval, summarize, view, ...)
 # Actors: CBTRL_ACTOR_FROM_HOSTNAME=1 names the actor after its host (a pod of a
-# Deployment) and derives its index, which seeds its environments, from that name.
+# Deployment) and the time it started, and derives its index, which seeds its
+# environments, from that name. A container restarted in its pod is then a new
+# actor: under its old name its batches would start again at sequence number 0
+# and be refused as duplicates (docs/deploy.md).
 set -eu
 role="${1:---help}"
 [ "$#" -gt 0 ] && shift
@@ -31,7 +34,7 @@ case "$role" in
   actor)
     check_run_dir "$@"
     if [ "${CBTRL_ACTOR_FROM_HOSTNAME:-0}" = 1 ]; then
-      name="$(hostname)"
+      name="$(hostname)-$(date +%s)"
       index=$(( $(printf '%s' "$name" | cksum | cut -d' ' -f1) % 1000000 ))
       exec /opt/cbtrl/bin/cbtrl-actor "$@" --id "$name" --index "$index"
     fi
