@@ -47,8 +47,8 @@ if(CBTRL_BUILD_TRANSPORT)
   add_dependencies(test_distributed cbtrl)
   target_compile_definitions(test_distributed PRIVATE CBTRL_CLI="$<TARGET_FILE:cbtrl>")
 endif()
-cbtrl_add_test(test_view SOURCES view/test_run_view.cpp view/test_page_in_chromium.cpp
-  DEPS cbtrl::view cbtrl::training PkgConfig::CPP_HTTPLIB)
 find_package(yaml-cpp REQUIRED)
-cbtrl_add_test(test_deploy SOURCES deploy/test_manifests.cpp DEPS cbtrl::training yaml-cpp)
+# The live view and the deploy manifests: one binary (each link under ASan costs the suite time).
+cbtrl_add_test(test_view SOURCES view/test_run_view.cpp view/test_page_in_chromium.cpp deploy/test_manifests.cpp
+  DEPS cbtrl::view cbtrl::training PkgConfig::CPP_HTTPLIB yaml-cpp)
 cbtrl_add_test(test_io SOURCES io/test_bounded_file.cpp DEPS cbtrl::io)
