@@ -374,15 +374,11 @@ TEST(Launch, BadMessagesFromTheNetworkAreDroppedAndCountedAndTheRunGoesOn) {
   // Cheap estimator training (the gates, not learning, are under test), and a first
   // stage long enough for the stranger to be found and heard before the run ends.
   std::thread launcher([&] { code = run(cmd, log); });
-  // The rogue joins once the run's processes are up, as a stranger would; it is
-  // found at the next announcement of each side (every 0.5 s with the local
-  // settings; at Fast DDS's default of 3 s, 5 of 10 loaded runs ended before some
-  // process had matched it). The run id is the run directory's absolute path.
-  const auto up_by = std::chrono::steady_clock::now() + 60s;
-  while (std::chrono::steady_clock::now() < up_by && slurp(dir / "logs" / "feasibility.log").find("waiting for the learner") == std::string::npos) {
-    std::this_thread::sleep_for(20ms);
-  }
-  std::this_thread::sleep_for(300ms);  // the actors start right after the trainer
+  // The rogue joins as the run's processes start (the run id, and so the
+  // partition, is the run directory's absolute path): each finds it in its first
+  // announcements. Joining once they were up, it was found only at the next
+  // announcement of each side (every 0.5 s here), and under the suite's parallel
+  // load an actor once ended its run before it had matched the stranger.
   cbtrl::transport::TransportOptions t;
   t.domain_id = domain;
   t.name = "rogue";
