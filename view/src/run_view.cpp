@@ -270,21 +270,22 @@ Json RunView::feasibility(int node, int columns, int rows) {
   loadNewestEstimator(l, node);
   const auto& est = l.run->feasibility->estimator(node);
   const envs::EnvSpec& spec = l.run->spec;
-  std::vector<float> obs(4), q(static_cast<std::size_t>(spec.actions));
-  Json values = Json::array();
-  float lowest = INFINITY, highest = -INFINITY;
+  // Every cell centre in one batch (obs x cells, row-major over the grid): one
+  // matrix product a layer instead of a forward pass a cell.
+  nn::Matrix obs(4, columns * rows), q;
   for (int r = 0; r < rows; ++r) {
-    const double y = (r + 0.5) / rows * GR::kHeight;
     for (int c = 0; c < columns; ++c) {
-      const double x = (c + 0.5) / columns * GR::kWidth;
-      const double raw[4] = {x, y, 0, 0};
-      for (int i = 0; i < 4; ++i) obs[i] = static_cast<float>((raw[i] - spec.observation_offset[i]) / spec.observation_scale[i]);
-      est.qValues(obs, q);
-      const float v = *std::max_element(q.begin(), q.end());
-      lowest = std::min(lowest, v), highest = std::max(highest, v);
-      values.push_back(rounded(v));
+      const double raw[4] = {(c + 0.5) / columns * GR::kWidth, (r + 0.5) / rows * GR::kHeight, 0, 0};
+      for (int i = 0; i < 4; ++i) {
+        obs(i, r * columns + c) = static_cast<float>((raw[i] - spec.observation_offset[i]) / spec.observation_scale[i]);
+      }
     }
   }
+  est.qValues(obs, q);
+  const Eigen::RowVectorXf v = q.colwise().maxCoeff();
+  Json values = Json::array();
+  for (Eigen::Index k = 0; k < v.size(); ++k) values.push_back(rounded(v[k]));
+  const float lowest = v.minCoeff(), highest = v.maxCoeff();
   const Loaded::EstimatorFile& f = l.estimators.at(node);
   Json j;
   j["node"] = node;
