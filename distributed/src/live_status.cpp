@@ -22,7 +22,6 @@ nlohmann::ordered_json LiveStatus::update(const std::map<std::string, transport:
   }
   if (!base && !history_.empty()) base = &history_.front();
   const double interval = seconds - (base ? base->seconds : 0.0);
-  static const std::vector<std::uint64_t> kNone;
   Snapshot now{seconds, {}};
   Json out;
   out["seconds"] = seconds;
@@ -61,10 +60,12 @@ nlohmann::ordered_json LiveStatus::update(const std::map<std::string, transport:
         j["mask_fallbacks"] = s.mask_fallbacks;
         j["active_nodes"] = s.active_nodes;
         std::vector<std::uint64_t> recent(s.node_steps.size(), 0);
-        const auto was_there = base ? base->node_steps.find(p.name) : now.node_steps.end();
-        const std::vector<std::uint64_t>& before = base && was_there != base->node_steps.end() ? was_there->second : kNone;
+        const std::vector<std::uint64_t>* before = nullptr;  // its counts at the base, if it had reported by then
+        if (base) {
+          if (const auto found_then = base->node_steps.find(p.name); found_then != base->node_steps.end()) before = &found_then->second;
+        }
         for (std::size_t n = 0; n < s.node_steps.size(); ++n) {
-          const std::uint64_t was = n < before.size() ? before[n] : 0;
+          const std::uint64_t was = before && n < before->size() ? (*before)[n] : 0;
           recent[n] = s.node_steps[n] >= was ? s.node_steps[n] - was : s.node_steps[n];  // a restarted actor counts again
         }
         j["node_steps"] = s.node_steps;

@@ -90,6 +90,17 @@ void CsvWriter::row(const std::vector<std::string>& values) {
   out_.flush();
 }
 
+std::vector<std::string> splitCsvLine(std::string_view line) {
+  if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+  std::vector<std::string> fields;
+  for (std::size_t start = 0;;) {
+    const std::size_t comma = line.find(',', start);
+    fields.emplace_back(line.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start));
+    if (comma == std::string_view::npos) return fields;
+    start = comma + 1;
+  }
+}
+
 std::string formatNumber(double value, int precision) {
   std::ostringstream s;
   s.precision(precision);

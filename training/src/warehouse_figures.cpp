@@ -7,7 +7,6 @@
 #include <cmath>
 #include <fstream>
 #include <map>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -15,6 +14,7 @@
 #include "cbtrl/report/canvas.h"
 #include "cbtrl/report/line_plot.h"
 #include "cbtrl/training/figures.h"
+#include "cbtrl/training/run_files.h"
 
 namespace cbtrl::training {
 
@@ -91,12 +91,7 @@ std::map<std::string, StageRows> readMetrics(const std::filesystem::path& csv) {
   if (!in) throw std::runtime_error(csv.string() + ": cannot be read");
   std::string line;
   std::getline(in, line);
-  std::vector<std::string> header;
-  {
-    std::stringstream cells(line);
-    std::string cell;
-    while (std::getline(cells, cell, ',')) header.push_back(cell);
-  }
+  const std::vector<std::string> header = splitCsvLine(line);
   auto column = [&](const char* name) {
     const auto it = std::find(header.begin(), header.end(), name);
     if (it == header.end()) throw std::runtime_error(csv.string() + ": no column " + name);
@@ -106,12 +101,8 @@ std::map<std::string, StageRows> readMetrics(const std::filesystem::path& csv) {
                     episodes = column("episodes"), success = column("success_rate"), violations = column("violations");
   std::map<std::string, StageRows> out;  // by stage index
   while (std::getline(in, line)) {
-    std::vector<std::string> cells;
-    std::stringstream row(line);
-    std::string cell;
-    while (std::getline(row, cell, ',')) cells.push_back(cell);
-    if (cells.size() < header.size() - 1) continue;
-    cells.resize(header.size());
+    const std::vector<std::string> cells = splitCsvLine(line);
+    if (cells.size() != header.size()) continue;  // a row being written
     StageRows& r = out[cells[stage]];
     (void)controller;
     const double e = cells[episodes].empty() ? 0 : std::stod(cells[episodes]);

@@ -36,30 +36,6 @@ std::optional<Json> readJsonIfThere(const fs::path& path) {
   }
 }
 
-// One CSV line into fields; a field in double quotes may hold commas and "" for a quote.
-std::vector<std::string> csvFields(std::string_view line) {
-  std::vector<std::string> out;
-  std::string field;
-  bool quoted = false;
-  for (std::size_t i = 0; i < line.size(); ++i) {
-    const char c = line[i];
-    if (quoted) {
-      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') field += '"', ++i;
-      else if (c == '"') quoted = false;
-      else field += c;
-    } else if (c == '"') {
-      quoted = true;
-    } else if (c == ',') {
-      out.push_back(std::move(field));
-      field.clear();
-    } else if (c != '\r') {
-      field += c;
-    }
-  }
-  out.push_back(std::move(field));
-  return out;
-}
-
 // A number, null for an empty field, the text otherwise (the controller column).
 Json csvValue(const std::string& field) {
   if (field.empty()) return nullptr;
@@ -72,6 +48,11 @@ Json csvValue(const std::string& field) {
   const auto [end, ec] = std::from_chars(field.data(), field.data() + field.size(), v);
   if (ec == std::errc() && end == field.data() + field.size()) return std::isfinite(v) ? Json(v) : Json(nullptr);
   return field;
+}
+
+// A goal-reach-2d state as the networks see it: (raw - offset) / scale.
+void normalise(const envs::EnvSpec& spec, const double raw[4], float* out) {
+  for (int i = 0; i < 4; ++i) out[i] = static_cast<float>((raw[i] - spec.observation_offset[i]) / spec.observation_scale[i]);
 }
 
 // Four decimals are what a map or a mask cell shows; the JSON stays small.
@@ -198,11 +179,11 @@ Json RunView::metrics() {
   Json j;
   j["columns"] = Json::array();
   j["rows"] = Json::array();
-  if (std::getline(in, line)) j["columns"] = csvFields(line);
+  if (std::getline(in, line)) j["columns"] = training::splitCsvLine(line);
   const std::size_t width = j["columns"].size();
   while (std::getline(in, line)) {
     if (line.empty()) continue;
-    auto fields = csvFields(line);
+    auto fields = training::splitCsvLine(line);
     if (fields.size() != width) continue;  // a row being written (the writer flushes whole rows)
     Json row = Json::array();
     for (const auto& f : fields) row.push_back(csvValue(f));
@@ -214,12 +195,12 @@ Json RunView::metrics() {
     std::istringstream v(io::readRegularFile(violations, kMaxViolationsBytes, "violations"));
     std::map<std::string, long> by_node;
     if (std::getline(v, line)) {
-      const auto header = csvFields(line);
+      const auto header = training::splitCsvLine(line);
       const auto column = std::find(header.begin(), header.end(), "node");
       if (column != header.end()) {
         const std::size_t k = static_cast<std::size_t>(column - header.begin());
         while (std::getline(v, line)) {
-          const auto fields = csvFields(line);
+          const auto fields = training::splitCsvLine(line);
           if (fields.size() == header.size()) ++by_node[fields[k]];
         }
       }
@@ -247,18 +228,21 @@ void RunView::loadNewestEstimator(Loaded& l, int node) {
   // The trainer's live checkpoint (cbtrl launch) or the run's (the end of each stage), whichever is newer.
   const std::string file = "estimator_node" + std::to_string(node) + ".ckpt";
   fs::path newest;
+  fs::file_time_type newest_time{};
   for (const fs::path& p : {dir_ / "feasibility" / file, dir_ / "checkpoints" / file}) {
-    if (fs::exists(p) && (newest.empty() || modified(p) > modified(newest))) newest = p;
+    const auto time = modified(p);  // min() when it is not there
+    if (fs::exists(p) && (newest.empty() || time > newest_time)) newest = p, newest_time = time;
   }
   if (newest.empty()) throw RequestError("no checkpoint of node " + std::to_string(node) + "'s estimator yet (" + file + ")");
   Loaded::EstimatorFile& held = l.estimators[node];
   std::error_code ec;
   const auto size = fs::file_size(newest, ec);
-  if (held.path == newest && held.time == modified(newest) && held.size == size) return;
+  if (held.path == newest && held.time == newest_time && held.size == size) return;
   const auto networks = training::loadNetworks(newest);  // checked: magic, CRC, shape when loaded
   if (networks.empty()) throw std::runtime_error(newest.string() + ": holds no network");
   l.run->feasibility->load(node, networks.front());
-  held = {newest, modified(newest), size, networks.front().version};
+  // The time seen before the load: a file rewritten meanwhile is loaded again next time.
+  held = {newest, newest_time, size, networks.front().version};
 }
 
 Json RunView::feasibility(int node, int columns, int rows) {
@@ -276,9 +260,7 @@ Json RunView::feasibility(int node, int columns, int rows) {
   for (int r = 0; r < rows; ++r) {
     for (int c = 0; c < columns; ++c) {
       const double raw[4] = {(c + 0.5) / columns * GR::kWidth, (r + 0.5) / rows * GR::kHeight, 0, 0};
-      for (int i = 0; i < 4; ++i) {
-        obs(i, r * columns + c) = static_cast<float>((raw[i] - spec.observation_offset[i]) / spec.observation_scale[i]);
-      }
+      normalise(spec, raw, obs.col(r * columns + c).data());
     }
   }
   est.qValues(obs, q);
@@ -322,17 +304,16 @@ Json RunView::mask(int node, std::span<const double> state) {
   loadNewestEstimator(l, node);
   const envs::EnvSpec& spec = l.run->spec;
   std::vector<float> obs(4), q(static_cast<std::size_t>(spec.actions));
-  for (int i = 0; i < 4; ++i) obs[i] = static_cast<float>((state[i] - spec.observation_offset[i]) / spec.observation_scale[i]);
+  normalise(spec, state.data(), obs.data());
   l.run->feasibility->estimator(node).qValues(obs, q);
   std::vector<std::uint64_t> bits((q.size() + 63) / 64);
   const float threshold = l.config.feasibility.threshold;
   const rl::MaskOutcome outcome = rl::feasibilityMask(q, threshold, bits);
   Json actions = Json::array();
   for (std::size_t a = 0; a < q.size(); ++a) {
-    // Action a accelerates by (a / 5 - 2, a % 5 - 2) (../shared/specs/goal-reach-2d.md).
     actions.push_back({{"action", a},
-                       {"ax", static_cast<int>(a) / 5 - 2},
-                       {"ay", static_cast<int>(a) % 5 - 2},
+                       {"ax", static_cast<int>(GR::accelX(static_cast<int>(a)))},
+                       {"ay", static_cast<int>(GR::accelY(static_cast<int>(a)))},
                        {"q", rounded(q[a])},
                        {"allowed", ((bits[a / 64] >> (a % 64)) & 1U) != 0}});
   }

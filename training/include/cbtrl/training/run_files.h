@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "cbtrl/nn/parameter_snapshot.h"
@@ -30,6 +31,10 @@ class CsvWriter {
   std::ofstream out_;
   std::size_t columns_;
 };
+
+/// One line of a CsvWriter file as its fields ("a,,b" is three; a trailing '\r' is
+/// dropped). CsvWriter writes no quotes, so none are read.
+std::vector<std::string> splitCsvLine(std::string_view line);
 
 std::string formatNumber(double value, int precision = 6);
 
