@@ -23,20 +23,50 @@ namespace {
 using Clock = std::chrono::steady_clock;
 using namespace std::chrono_literals;
 
-// Ready to collect in the control's stage: the required policy versions are
-// loaded and, under progress constraints, the learning controller's estimators
-// have been trained for this stage (so that no step is taken unmasked).
-bool readyFor(const transport::RunControl& control, const training::RunContext& run, const NetworkInbox& inbox) {
+// Why this actor cannot collect in the control's stage yet, or "" once it can:
+// the required policy versions are loaded and, under progress constraints, the
+// learning controller's estimators have been trained for this stage (so that no
+// step is taken unmasked).
+std::string notReadyFor(const transport::RunControl& control, const training::RunContext& run, const NetworkInbox& inbox) {
   for (const auto& [controller, version] : control.policy_versions) {
-    if (!inbox.hasPolicy(controller, version)) return false;
+    if (!inbox.hasPolicy(controller, version)) return "no version " + std::to_string(version) + " of policy " + controller + " yet";
   }
   if (run.config.method == training::Method::Cbtrl && run.learners.count(control.learning_controller)) {
     for (const int node : training::constrainedNodes(run, control.stage)) {
-      if (inbox.estimatorStage(node) < static_cast<long>(control.stage)) return false;
+      if (inbox.estimatorStage(node) < static_cast<long>(control.stage)) {
+        return "no estimator of node " + std::to_string(node) + " trained for stage " + std::to_string(control.stage) + " yet";
+      }
     }
   }
-  return true;
+  return {};
 }
+
+// The actor's DDS endpoints, made and dropped together: an actor that rejoins
+// makes them again as a new participant.
+struct ActorEndpoints {
+  transport::Participant participant;
+  transport::TransitionPublisher transitions;
+  transport::WeightsSubscriber weights_in;
+  transport::ControlSubscriber control_in;
+  transport::StatsPublisher stats_out;
+  ActorEndpoints(const transport::TransportOptions& options, const std::string& id, std::uint64_t first_sequence)
+      : participant(options),
+        transitions(participant, id, first_sequence),
+        weights_in(participant),
+        control_in(participant),
+        stats_out(participant) {}
+
+  /// What of the run's other processes these endpoints have not matched, or "":
+  /// `consumers` readers of the transitions and writers of networks (the learner
+  /// and, under progress constraints, the feasibility trainer), and the learner's control.
+  std::string missingPeers(int consumers) const {
+    const std::string of = " of " + std::to_string(consumers);
+    if (const int n = transitions.matchedReaders(); n < consumers) return std::to_string(n) + of + " readers of its transitions";
+    if (const int n = weights_in.matchedWriters(); n < consumers) return std::to_string(n) + of + " writers of networks";
+    if (control_in.matchedWriters() < 1) return "no writer of run control";
+    return {};
+  }
+};
 
 }  // namespace
 
@@ -45,11 +75,10 @@ int runActor(const ProcessOptions& o) {
   auto ctx = training::makeRunContext(config);
   training::RunContext& run = *ctx;
 
-  transport::Participant participant(transportOptions(o));
-  transport::TransitionPublisher transitions(participant, o.id);
-  transport::WeightsSubscriber weights_in(participant);
-  transport::ControlSubscriber control_in(participant);
-  transport::StatsPublisher stats_out(participant);
+  auto endpoints = std::make_unique<ActorEndpoints>(transportOptions(o), o.id, 0);
+  auto peers_complete = Clock::now();  // the last time every peer was matched, or when these endpoints were made
+  long rejoins = 0;
+  long malformed_control_before = 0;  // counted by endpoints this actor has dropped
   Rejections bad_weights(o.id, std::cerr), bad_control(o.id, std::cerr);
   NetworkInbox inbox(run, {}, bad_weights);
 
@@ -89,11 +118,11 @@ int runActor(const ProcessOptions& o) {
   const int consumers = run.feasibility ? 2 : 1;  // the learner and the feasibility trainer
 
   auto publishStats = [&](bool finished) {
-    stats.batches_published = transitions.published();
+    stats.batches_published = endpoints->transitions.published();
     stats.steps_per_second = static_cast<double>(stats.env_steps) /
                              std::max(1e-9, std::chrono::duration<double>(Clock::now() - start).count());
     stats.finished = finished;
-    stats_out.publish(stats);
+    endpoints->stats_out.publish(stats);
     last_stats = Clock::now();
   };
   auto countEpisodes = [&](const std::vector<actors::EpisodeRecord>& episodes) {
@@ -108,21 +137,63 @@ int runActor(const ProcessOptions& o) {
     stats.episode_return_sum += totals.return_sum;
   };
 
+  // A wait is logged every 10 s it lasts, with its reason: a run that stalls says
+  // which actor waits for what (a consumer not matched, a version not received).
+  auto last_collected = Clock::now(), last_wait_note = Clock::now();
+  auto wait = [&](const std::string& why, std::chrono::milliseconds pause) {
+    const auto now = Clock::now();
+    if (now - last_collected > 10s && now - last_wait_note > 10s) {
+      std::cerr << o.id << ": nothing collected for "
+                << std::chrono::duration_cast<std::chrono::seconds>(now - last_collected).count() << " s: " << why << std::endl;
+      last_wait_note = now;
+    }
+    std::this_thread::sleep_for(pause);
+  };
+  // Fast DDS 2.9 under DDS Security can leave a pair of endpoints unmatched for
+  // good (docs/security.md). A peer missing for rejoin_seconds makes the actor join
+  // again as a new participant, authenticated and matched afresh; once it has
+  // published, only while both consumers read its transitions (a restarting
+  // consumer needs the old writer's history) and after they acknowledged them.
+  auto rejoinIfPeersMissing = [&] {
+    const std::string missing = endpoints->missingPeers(consumers);
+    if (missing.empty()) peers_complete = Clock::now();
+    if (missing.empty() || o.rejoin_seconds <= 0 || Clock::now() - peers_complete < std::chrono::seconds(o.rejoin_seconds)) return;
+    if (endpoints->transitions.published() > 0) {
+      if (endpoints->transitions.matchedReaders() < consumers) return;
+      if (!endpoints->transitions.waitForAcknowledgments(5s)) {
+        peers_complete = Clock::now();  // try again later, not at every step
+        return;
+      }
+    }
+    std::cerr << o.id << ": " << missing << " for " << o.rejoin_seconds << " s; joining again as a new participant" << std::endl;
+    const std::uint64_t next_sequence = endpoints->transitions.published();
+    malformed_control_before += endpoints->control_in.malformed();
+    endpoints.reset();  // the old participant leaves before the new one is announced
+    endpoints = std::make_unique<ActorEndpoints>(transportOptions(o), o.id, next_sequence);
+    peers_complete = Clock::now();
+    ++rejoins;
+  };
   while (!stopRequested()) {
-    if (auto c = newestValidControl(control_in.take(actor ? 0ms : 50ms), o.run_id, config, bad_control)) control = std::move(c);
-    for (const auto& w : weights_in.take(0ms)) inbox.apply(w);
+    if (auto c = newestValidControl(endpoints->control_in.take(actor ? 0ms : 50ms), o.run_id, config, bad_control)) control = std::move(c);
+    for (const auto& w : endpoints->weights_in.take(0ms)) inbox.apply(w);
+    rejoinIfPeersMissing();
     if (Clock::now() - last_stats > 500ms) publishStats(false);
-    if (!control) continue;
+    if (!control) {
+      wait("no run control from the learner", 0ms);
+      continue;
+    }
     if (control->stop) break;
     // The transitions topic keeps only each writer's newest 64 batches for late
     // readers (transient-local): a consumer matched after more than that would miss
     // the first ones. Start only when the learner and the trainer are there.
-    if (transitions.matchedReaders() < consumers) {
-      std::this_thread::sleep_for(5ms);
+    if (const int matched = endpoints->transitions.matchedReaders(); matched < consumers) {
+      wait("the transitions have " + std::to_string(matched) + " of " + std::to_string(consumers) +
+               " readers (the learner" + (consumers > 1 ? " and the feasibility trainer)" : ")"),
+           5ms);
       continue;
     }
-    if (!readyFor(*control, run, inbox)) {
-      std::this_thread::sleep_for(5ms);
+    if (const std::string why = notReadyFor(*control, run, inbox); !why.empty()) {
+      wait(why, 5ms);
       continue;
     }
     if (!actor || acting_stage != control->stage) {
@@ -154,7 +225,8 @@ int runActor(const ProcessOptions& o) {
     const long consumed = static_cast<long>(policy_version - std::min(policy_version, stage_start_version));
     if ((share > 0 && learning_steps_at_version >= share) || (per_batch && actors_n * batches_in_stage > consumed + actors_n - 1) ||
         (!constrained.empty() && batches_at_estimator_version >= kBatchesPerEstimatorVersion)) {
-      std::this_thread::sleep_for(1ms);  // wait for the learner's or the feasibility trainer's next version
+      wait("policy version " + std::to_string(policy_version) + " and estimator versions " + std::to_string(estimator_versions) +
+               " used for all this actor may send with them", 1ms);  // the learner's or the feasibility trainer's next version
       continue;
     }
     // The learner's schedules (DQN's epsilon) follow the stage's progress; the
@@ -164,7 +236,8 @@ int runActor(const ProcessOptions& o) {
     actor->setPolicyVersion(policy_version);
     policy_versions_used.insert(policy_version);
     const rl::TransitionBatch batch = actor->collect(config.rollout_steps);
-    transitions.publish(batch, acting_stage);
+    last_collected = Clock::now();
+    endpoints->transitions.publish(batch, acting_stage);
     ++batches_at_estimator_version;
     ++batches_in_stage;
     const long own = learning.ownSteps(batch);
@@ -185,19 +258,20 @@ int runActor(const ProcessOptions& o) {
   }
   if (actor) countEpisodes(actor->takeUnfinishedEpisodes());
   // Everything sent must arrive: wait for the readers' acknowledgments, then report.
-  const bool acknowledged = transitions.waitForAcknowledgments(60s);
+  const bool acknowledged = endpoints->transitions.waitForAcknowledgments(60s);
   publishStats(true);
   nlohmann::ordered_json j;
   j["actor"] = o.id;
-  j["batches_published"] = transitions.published();
+  j["batches_published"] = endpoints->transitions.published();
   j["transitions_published"] = stats.env_steps;  // every step an actor takes is published
   j["acknowledged"] = acknowledged;
   j["env_steps"] = stats.env_steps;
   j["episodes"] = stats.episodes;
   j["networks_loaded"] = inbox.loads();
   j["policy_versions_used"] = policy_versions_used;
+  j["rejoins"] = rejoins;
   j["stopped_by_signal"] = stopRequested();
-  j["rejected_messages"] = rejectedMessages(bad_weights, &bad_control, nullptr, control_in.malformed());
+  j["rejected_messages"] = rejectedMessages(bad_weights, &bad_control, nullptr, malformed_control_before + endpoints->control_in.malformed());
   training::writeFileAtomically(std::filesystem::path(o.run_dir) / "actors" / (o.id + ".json"), j.dump(2) + "\n");
   // Stay long enough for the final statistics to reach the learner (transient-local, reliable).
   std::this_thread::sleep_for(300ms);

@@ -59,6 +59,25 @@ RestartState readRestartState(const std::filesystem::path& path) {
   return st;
 }
 
+// The trainer's DDS endpoints, made and dropped together (a rejoin makes them again).
+struct TrainerEndpoints {
+  transport::Participant participant;
+  transport::TransitionSubscriber transitions;
+  transport::WeightsPublisher weights_out;
+  transport::WeightsSubscriber weights_in;  // for the learner's kept estimators (keep_best)
+  transport::ControlSubscriber control_in;
+  transport::StatsPublisher stats_out;
+  transport::StatsSubscriber stats_in;
+  explicit TrainerEndpoints(const transport::TransportOptions& options)
+      : participant(options),
+        transitions(participant),
+        weights_out(participant),
+        weights_in(participant),
+        control_in(participant),
+        stats_out(participant),
+        stats_in(participant) {}
+};
+
 std::filesystem::path checkpointPath(const std::filesystem::path& dir, int node) {
   return dir / ("estimator_node" + std::to_string(node) + ".ckpt");
 }
@@ -101,13 +120,9 @@ int runFeasibility(const ProcessOptions& o) {
               << " transitions" << std::endl;
   }
 
-  transport::Participant participant(transportOptions(o));
-  transport::TransitionSubscriber transitions(participant);
-  transport::WeightsPublisher weights_out(participant);
-  transport::WeightsSubscriber weights_in(participant);  // for the learner's kept estimators (keep_best)
-  transport::ControlSubscriber control_in(participant);
-  transport::StatsPublisher stats_out(participant);
-  transport::StatsSubscriber stats_in(participant);
+  auto ep = std::make_unique<TrainerEndpoints>(transportOptions(o));
+  auto joined = Clock::now();
+  long malformed_control_before = 0;  // counted by endpoints dropped at a rejoin
   Rejections bad_weights("feasibility", std::cerr), bad_control("feasibility", std::cerr), bad_stats("feasibility", std::cerr);
   ActorRoster roster(shapeOf(run), bad_stats);
   std::cout << "feasibility: on DDS domain " << o.domain << (o.shared_memory ? "" : " (UDP only)")
@@ -164,7 +179,7 @@ int runFeasibility(const ProcessOptions& o) {
     std::filesystem::remove(state_path);  // another run's, or none
   }
   auto publish = [&](int node, std::uint32_t stage) {
-    publishEstimator(weights_out, trainer, node, stage);
+    publishEstimator(ep->weights_out, trainer, node, stage);
     restart.stage = static_cast<long>(stage);
     restart.versions[node] = trainer.version(node);
     restart.held = held;
@@ -185,18 +200,32 @@ int runFeasibility(const ProcessOptions& o) {
   const auto started = Clock::now();
   const auto dataset_at_start = trainer.datasetSize();  // a restarted trainer's own rate counts its own arrivals
   while (!stopRequested()) {
-    if (auto c = newestValidControl(control_in.take(0ms), o.run_id, config, bad_control)) {
+    if (auto c = newestValidControl(ep->control_in.take(0ms), o.run_id, config, bad_control)) {
       if (!control) std::cout << "feasibility: run control received (stage " << c->stage << ")" << std::endl;
       control = std::move(c);
     }
     int fresh = 0;
-    for (auto& r : transitions.take(constrained.empty() ? 50ms : 0ms)) {
+    for (auto& r : ep->transitions.take(constrained.empty() ? 50ms : 0ms)) {
       // Checked before it is logged: a bad batch must never reach the append-only dataset.
       if (!gate.admit(r) || !ledger.record(r.actor, r.sequence)) continue;
       consume(std::move(r));
       ++fresh;
     }
-    if (!control) continue;
+    if (!control) {
+      // Fast DDS 2.9 under DDS Security can leave a pair of endpoints unmatched for
+      // good (docs/security.md): without the learner's control for rejoin_seconds,
+      // join again as a new participant. Nothing is lost: batches not yet received
+      // stay in the actors' writers (they wait for both consumers), those received
+      // are logged, and the ledger refuses the ones delivered again.
+      if (o.rejoin_seconds > 0 && Clock::now() - joined > std::chrono::seconds(o.rejoin_seconds)) {
+        std::cerr << "feasibility: no run control for " << o.rejoin_seconds << " s; joining again as a new participant" << std::endl;
+        malformed_control_before += ep->control_in.malformed();
+        ep.reset();
+        ep = std::make_unique<TrainerEndpoints>(transportOptions(o));
+        joined = Clock::now();
+      }
+      continue;
+    }
     if (control->stop) break;
     if (republish && static_cast<long>(control->stage) == trained_stage) {
       // The actors wait for a newer estimator than theirs before they collect again.
@@ -226,7 +255,7 @@ int runFeasibility(const ProcessOptions& o) {
     }
     // keep_best: the learner sends back the estimator that masked the stage's best
     // policy; it becomes this node's next version, and the last one of the stage.
-    for (const auto& w : weights_in.take(0ms)) {
+    for (const auto& w : ep->weights_in.take(0ms)) {
       const std::optional<int> node = keptEstimatorNode(w);
       if (!node || w.stage != control->stage || held.count(*node)) continue;
       if (!trainer.hasEstimator(*node)) {
@@ -266,19 +295,19 @@ int runFeasibility(const ProcessOptions& o) {
       stats.steps_per_second = static_cast<double>(trainer.datasetSize() - dataset_at_start) /
                                std::max(1e-9, std::chrono::duration<double>(Clock::now() - started).count());
       stats.queue_depth = static_cast<std::uint64_t>(std::max<long>(0, owed_updates));
-      stats_out.publish(stats);
+      ep->stats_out.publish(stats);
       last_sync = Clock::now();
     }
   }
-  const std::string missing = drainActors(transitions, stats_in, gate, ledger, roster, o.actors, consume, drainLimit());
+  const std::string missing = drainActors(ep->transitions, ep->stats_in, gate, ledger, roster, o.actors, consume, drainLimit());
   log.sync();
   for (const int node : trainer.constraints()) training::saveNetworks(checkpointPath(dir, node), {trainer.snapshot(node)});
   writeDeliveryReport(o.run_dir, "feasibility", missing, ledger,
                       {{"dataset_transitions", trainer.datasetSize()}, {"log_records", log.records()},
                        {"rejected_batches", gate.rejected()}, {"rejected", gate.toJson()},
-                       {"rejected_messages", rejectedMessages(bad_weights, &bad_control, &bad_stats, control_in.malformed())}});
+                       {"rejected_messages", rejectedMessages(bad_weights, &bad_control, &bad_stats, malformed_control_before + ep->control_in.malformed())}});
   stats.finished = true;
-  stats_out.publish(stats);
+  ep->stats_out.publish(stats);
   if (stopRequested()) return 130;
   if (!missing.empty()) throw std::runtime_error("the run ended with transitions missing: " + missing);
   return 0;

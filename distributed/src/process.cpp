@@ -112,6 +112,17 @@ int processMain(Role role, int argc, char** argv) {
   } else {
     app.add_option("--actors", o.actors, "actors to wait for at the end (0: those that reported; env CBTRL_ACTORS)")->check(CLI::NonNegativeNumber);
   }
+  if (role == Role::Actor) {
+    app.add_option("--rejoin-after", o.rejoin_seconds,
+                   "seconds a peer may stay unmatched (a reader of its transitions, a writer of networks or control) before "
+                   "the actor joins again as a new participant (0: never)")
+        ->check(CLI::NonNegativeNumber);
+  }
+  if (role == Role::Feasibility) {
+    app.add_option("--rejoin-after", o.rejoin_seconds,
+                   "seconds without the learner's run control before the trainer joins again as a new participant (0: never)")
+        ->check(CLI::NonNegativeNumber);
+  }
   if (role == Role::Learner) {
     app.add_option("--stall-timeout", o.stall_seconds,
                    "seconds a stage may go without transitions before the run ends with an error (0: no limit)")

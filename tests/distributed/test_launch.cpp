@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <future>
 #include <string>
 #include <set>
 #include <thread>
@@ -261,6 +262,49 @@ TEST(Launch, ALearnerThatHearsFromNoActorEndsWithAStallErrorInsteadOfWaitingForE
       << out;
   fs::remove_all(dir);
   fs::remove(log);
+}
+
+TEST(Launch, AnActorAndATrainerThatMissAPeerJoinAgainAsNewParticipantsAndTheRunFinishes) {
+  // The learner starts 5 s after the feasibility trainer and the actor, which
+  // rejoin every 2 s meanwhile (the actor misses a reader of its transitions, the
+  // trainer the run control): the participants made anew must find the learner's
+  // control and weights and deliver every batch exactly once (the recovery from
+  // Fast DDS 2.9's secured pairs that never match, docs/security.md).
+  const fs::path dir = freshDir("rejoin");
+  fs::create_directories(dir);
+  const std::string bin = fs::path(CBTRL_CLI).parent_path().string();
+  const std::string common = " --config " + std::string(CBTRL_SOURCE_DIR) + "/tests/data/cbtrl_short.yaml --run-dir " + dir.string() +
+                             " --run-id rejoin --domain " + std::to_string(testDomain(7)) +
+                             " --actors 1 --set stages[0].steps=4096 --set stages[1].steps=4096 --set feasibility.pretrain_updates=50"
+                             " --set feasibility.updates_per_collect=5 --set evaluation.final_episodes=5";
+  auto role = [&](const std::string& name, const std::string& args) {
+    return std::async(std::launch::async, [=] { return run(bin + "/" + name + common + args, dir / (name + ".log")); });
+  };
+  auto trainer = role("cbtrl-feasibility", " --rejoin-after 2");
+  auto actor = role("cbtrl-actor", " --id actor-0 --rejoin-after 2");
+  std::this_thread::sleep_for(5s);
+  auto learner = role("cbtrl-learner", " --stall-timeout 60");
+  for (auto* f : {&learner, &actor, &trainer}) ASSERT_EQ(f->wait_for(240s), std::future_status::ready);
+  EXPECT_EQ(learner.get(), 0) << slurp(dir / "cbtrl-learner.log");
+  EXPECT_EQ(trainer.get(), 0) << slurp(dir / "cbtrl-feasibility.log");
+  EXPECT_EQ(actor.get(), 0) << slurp(dir / "cbtrl-actor.log");
+  const std::string actor_log = slurp(dir / "cbtrl-actor.log");
+  EXPECT_NE(actor_log.find(" of 2 readers of its transitions for 2 s; joining again as a new participant"), std::string::npos)
+      << actor_log;
+  const std::string trainer_log = slurp(dir / "cbtrl-feasibility.log");
+  EXPECT_NE(trainer_log.find("feasibility: no run control for 2 s; joining again as a new participant"), std::string::npos) << trainer_log;
+  const auto report = readJson(dir / "actors" / "actor-0.json");
+  EXPECT_GE(report["rejoins"].get<long>(), 1);
+  const long published = report["batches_published"].get<long>();
+  EXPECT_GT(published, 0);
+  for (const char* consumer : {"learner", "feasibility"}) {
+    const auto delivery = readJson(dir / "delivery" / (std::string(consumer) + ".json"));
+    EXPECT_TRUE(delivery["complete"].get<bool>()) << delivery.dump();
+    EXPECT_EQ(delivery["actors"]["actor-0"]["received"].get<long>(), published) << consumer;
+    EXPECT_EQ(delivery["actors"]["actor-0"]["duplicates"].get<long>(), 0) << consumer;
+  }
+  EXPECT_TRUE(fs::exists(dir / "eval.json"));
+  fs::remove_all(dir);
 }
 
 TEST(Launch, AFeasibilityTrainerKilledInAStageIsRestartedAndGoesOnWithoutLosingATransition) {

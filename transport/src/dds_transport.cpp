@@ -360,7 +360,9 @@ struct TransitionPublisher::Impl {
   msg::TransitionBatch sample;
 };
 
-TransitionPublisher::TransitionPublisher(Participant& participant, std::string actor) : impl_(std::make_unique<Impl>()) {
+TransitionPublisher::TransitionPublisher(Participant& participant, std::string actor, std::uint64_t first_sequence)
+    : impl_(std::make_unique<Impl>()) {
+  impl_->next = first_sequence;
   dds::DataWriterQos qos = participant.impl().publisher->get_default_datawriter_qos();
   qos.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
   qos.reliability().max_blocking_time = {1, 0};
@@ -427,11 +429,15 @@ std::vector<ReceivedTransitions> TransitionSubscriber::take(std::chrono::millise
   return out;
 }
 
-int TransitionSubscriber::matchedWriters() const {
+namespace {
+int matchedWritersOf(dds::DataReader* reader) {
   dds::SubscriptionMatchedStatus s;
-  impl_->in.reader->get_subscription_matched_status(s);
+  reader->get_subscription_matched_status(s);
   return s.current_count;
 }
+}  // namespace
+
+int TransitionSubscriber::matchedWriters() const { return matchedWritersOf(impl_->in.reader); }
 
 // ---- weights -------------------------------------------------------------------
 
@@ -469,6 +475,8 @@ struct WeightsSubscriber::Impl {
 WeightsSubscriber::WeightsSubscriber(Participant& participant) : impl_(std::make_unique<Impl>(participant)) {}
 
 WeightsSubscriber::~WeightsSubscriber() = default;
+
+int WeightsSubscriber::matchedWriters() const { return matchedWritersOf(impl_->in.reader); }
 
 std::vector<ReceivedWeights> WeightsSubscriber::take(std::chrono::milliseconds wait) {
   std::vector<ReceivedWeights> out;
@@ -525,6 +533,8 @@ ControlSubscriber::ControlSubscriber(Participant& participant) : impl_(std::make
 ControlSubscriber::~ControlSubscriber() = default;
 
 long ControlSubscriber::malformed() const { return impl_->malformed; }
+
+int ControlSubscriber::matchedWriters() const { return matchedWritersOf(impl_->in.reader); }
 
 std::vector<RunControl> ControlSubscriber::take(std::chrono::milliseconds wait) {
   std::vector<RunControl> out;

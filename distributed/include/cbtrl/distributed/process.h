@@ -41,6 +41,13 @@ struct ProcessOptions {
   /// Learner: a stage that receives no transitions for this long ends the run with
   /// an error naming what the actors last reported (0: wait for ever).
   int stall_seconds = 300;
+  /// Actor, feasibility trainer: a peer unmatched for this long (the actor: a reader
+  /// of its transitions, a writer of networks or of control; the trainer: the run
+  /// control) makes the process join again as a new participant (0: never). Under
+  /// DDS Security, Fast DDS 2.9 can leave a pair of endpoints of processes that
+  /// start together unmatched for good (docs/security.md); a new participant is
+  /// authenticated and matched afresh.
+  int rejoin_seconds = 15;
 };
 
 /// Parses the command line of `role` (--help prints the usage) and runs the process.

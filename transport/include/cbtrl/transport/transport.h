@@ -116,7 +116,10 @@ ReceivedTransitions decodeTransitionSample(std::span<const std::uint8_t> seriali
 /// Reliable, KEEP_ALL (no silent loss); a full history blocks, then retries.
 class TransitionPublisher {
  public:
-  TransitionPublisher(Participant& participant, std::string actor);
+  /// Sequence numbers begin at `first_sequence`: an actor that joins again as a
+  /// new participant goes on from its previous writer's (the readers count batches
+  /// by actor and sequence, exactly once).
+  TransitionPublisher(Participant& participant, std::string actor, std::uint64_t first_sequence = 0);
   ~TransitionPublisher();
   /// Sends one batch, collected in `stage`, with the next sequence number.
   void publish(const rl::TransitionBatch& batch, std::uint32_t stage = 0);
@@ -173,6 +176,8 @@ class WeightsSubscriber {
   ~WeightsSubscriber();
   /// Networks received since the last call.
   std::vector<ReceivedWeights> take(std::chrono::milliseconds wait);
+  /// Writers currently matched (the learner, the feasibility trainer).
+  int matchedWriters() const;
 
  private:
   struct Impl;
@@ -211,6 +216,8 @@ class ControlSubscriber {
   /// different lengths) is dropped and counted.
   std::vector<RunControl> take(std::chrono::milliseconds wait);
   long malformed() const;
+  /// Writers currently matched (the learner).
+  int matchedWriters() const;
 
  private:
   struct Impl;
