@@ -42,7 +42,7 @@ endif()
 cbtrl_add_test(test_feasibility SOURCES feasibility/test_transition_log.cpp feasibility/test_feasibility_trainer.cpp
   DEPS cbtrl::feasibility cbtrl::btxml)
 if(CBTRL_BUILD_TRANSPORT)
-  cbtrl_add_test(test_distributed SOURCES distributed/test_launch.cpp distributed/test_delivery_ledger.cpp distributed/test_batch_gate.cpp distributed/test_message_checks.cpp distributed/test_security.cpp distributed/test_live_view.cpp distributed/test_live_status.cpp distributed/test_multi_host.cpp
+  cbtrl_add_test(test_distributed SOURCES distributed/test_launch.cpp distributed/test_delivery_ledger.cpp distributed/test_batch_gate.cpp distributed/test_message_checks.cpp distributed/test_security.cpp distributed/test_live_view.cpp distributed/test_live_status.cpp distributed/test_progress_line.cpp distributed/test_multi_host.cpp
     DEPS cbtrl::distributed PkgConfig::CPP_HTTPLIB)
   add_dependencies(test_distributed cbtrl)
   target_compile_definitions(test_distributed PRIVATE CBTRL_CLI="$<TARGET_FILE:cbtrl>")

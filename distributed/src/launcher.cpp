@@ -28,6 +28,7 @@
 #include "cbtrl/distributed/live_status.h"
 #include "cbtrl/distributed/message_checks.h"
 #include "cbtrl/distributed/process.h"
+#include "cbtrl/distributed/progress_line.h"
 #include "cbtrl/distributed/run_end.h"
 #include "cbtrl/training/run_files.h"
 #include "cbtrl/training/run_setup.h"
@@ -137,33 +138,6 @@ void cleanSharedMemory(int domain) {
 
 volatile std::sig_atomic_t g_interrupted = 0;
 extern "C" void onLauncherSignal(int) { g_interrupted = 1; }
-
-std::string progressLine(const std::map<std::string, transport::ProcessStats>& all, const training::TrainConfig& config,
-                         int actors) {
-  std::ostringstream line;
-  const auto learner = all.find("learner");
-  if (learner != all.end()) {
-    const auto& s = learner->second;
-    const std::size_t stage = std::min<std::size_t>(s.stage, config.stages.size() - 1);
-    line << "stage " << s.stage + 1 << "/" << config.stages.size() << " " << config.stages[stage].controller << " "
-         << s.controller_steps << "/" << s.stage_steps << " steps";
-    if (s.eval_success >= 0) line << "  eval success " << s.eval_success;
-    line << "  violations " << s.violations << "  policy v" << s.policy_version;
-  } else {
-    line << "starting";
-  }
-  const auto feas = all.find("feasibility");
-  if (feas != all.end()) line << "  estimator v" << feas->second.estimator_version << " (" << feas->second.env_steps << " transitions)";
-  double rate = 0;
-  int reporting = 0;
-  for (const auto& [id, s] : all) {
-    if (!isActorName(id)) continue;
-    rate += s.steps_per_second;
-    ++reporting;
-  }
-  line << "  actors " << reporting << "/" << actors << " at " << static_cast<long>(rate) << " env steps/s";
-  return line.str();
-}
 
 }  // namespace
 
@@ -306,6 +280,7 @@ int launch(const LaunchOptions& o) {
   shown.nodes = nodes;
   shown.environments = config.num_envs;
   LiveStatus live(o.run_dir, nodes);
+  ProgressLine progress(config, o.actors);
   auto last_live = Clock::now() - 1s;
   auto writeLive = [&] {
     std::vector<ProcessState> states;
@@ -324,7 +299,9 @@ int launch(const LaunchOptions& o) {
   Clock::time_point learner_end{};
   while (anyRunning()) {
     for (auto& s : stats_in.take(100ms)) {
-      if (statsProblem(s, shown).empty()) stats[s.process] = std::move(s);  // the view shows only what fits the run
+      if (!statsProblem(s, shown).empty()) continue;  // the view shows only what fits the run
+      progress.heard(s.process, std::chrono::duration<double>(Clock::now() - started).count());
+      stats[s.process] = std::move(s);
     }
     for (const auto& c : control_in.take(0ms)) run_stopping = run_stopping || (c.run == run_id && c.stop);
     reap(false);
@@ -372,7 +349,7 @@ int launch(const LaunchOptions& o) {
     if (Clock::now() - last_live > 250ms) writeLive();  // four times a second: a short run still shows
     if (o.progress && Clock::now() - last_line > 1s) {
       std::cerr << "[" << static_cast<long>(std::chrono::duration<double>(Clock::now() - started).count()) << " s] "
-                << progressLine(stats, config, o.actors) << std::endl;
+                << progress.line(stats, std::chrono::duration<double>(Clock::now() - started).count()) << std::endl;
       last_line = Clock::now();
     }
   }
