@@ -58,6 +58,13 @@ ActorLoop::ActorLoop(const EnvFactory& make_env, const analysis::ConvergenceAnal
   for (const auto& o : options) option_nodes.push_back(config_.under_tree ? 0 : flatNode(o.node));
   node_of_action_.assign(analysis_.tree().actions().size(), 0);
   for (const auto& n : analysis_.progression()) node_of_action_[n.action] = n.index;
+  threshold_of_node_.assign(analysis_.progression().size() + 1, config_.mask_threshold);
+  for (const auto& [name, threshold] : config_.node_mask_thresholds) {
+    const auto& nodes = analysis_.progression();
+    const auto it = std::find_if(nodes.begin(), nodes.end(), [&](const auto& n) { return n.name == name; });
+    if (it == nodes.end()) throw std::invalid_argument("ActorLoop: node_mask_thresholds names '" + name + "', which is no action node of the tree");
+    threshold_of_node_[static_cast<std::size_t>(it->index)] = threshold;
+  }
 
   // Every controller that can act, by index, each with its reward channel.
   auto addController = [&](const std::string& c) {
@@ -195,7 +202,7 @@ void ActorLoop::maskSlots(std::span<Slot* const> slots) {
     for (std::size_t j = 0; j < group_.size(); ++j) {
       Slot& s = *group_[j];
       const std::span<const float> q(batch_q_.col(static_cast<Eigen::Index>(j)).data(), static_cast<std::size_t>(spec_.actions));
-      s.fallback = rl::feasibilityMask(q, config_.mask_threshold, s.mask).fallback;
+      s.fallback = rl::feasibilityMask(q, threshold_of_node_[node], s.mask).fallback;
       if (s.fallback) ++s.episode.mask_fallbacks;
     }
   }
@@ -288,7 +295,7 @@ void ActorLoop::advance(Slot& s, rl::TransitionBatch* out) {
     if (config_.record_next_masks && config_.progress_constraints && estimator && !terminated && !cut) {
       next_q_.resize(static_cast<std::size_t>(spec_.actions));
       estimator->qValues(s.next_obs, next_q_);
-      rl::feasibilityMask(next_q_, config_.mask_threshold, s.next_mask);
+      rl::feasibilityMask(next_q_, threshold_of_node_[static_cast<std::size_t>(s.acting_node)], s.next_mask);
     }
     out->next_mask.insert(out->next_mask.end(), s.next_mask.begin(), s.next_mask.end());
     out->log_prob.push_back(s.choice.log_prob);

@@ -103,6 +103,29 @@ TEST(ActorLoop, ProgressConstraintsMaskTheActiveNodesActions) {
   EXPECT_GT(fallbacks, 0);
 }
 
+TEST(ActorLoop, ANodesOwnThresholdReplacesTheConfigsForItsMasks) {
+  Fixture f;
+  f.allowOnly({3, 17});  // Q = +1 for 3 and 17, -1 for the rest
+  actors::ActorConfig c;
+  c.num_envs = 2;
+  c.learning_controller = "Goal";
+  c.progress_constraints = true;
+  c.record_next_masks = true;
+  c.mask_threshold = 0.0f;
+  c.node_mask_thresholds = {{"Goal", -1.5f}};  // below every Q: Goal's mask allows all 25
+  auto loop = f.make(c);
+  const rl::TransitionBatch b = loop->collect(200);
+  int goal_steps = 0;
+  for (int i = 0; i < b.size(); ++i) {
+    if (b.node[i] != 2) continue;
+    ++goal_steps;
+    EXPECT_EQ(b.maskOf(i)[0], (std::uint64_t{1} << 25) - 1) << "step " << i;
+  }
+  EXPECT_GT(goal_steps, 100);
+  c.node_mask_thresholds = {{"Fly", 0.5f}};
+  EXPECT_THROW(f.make(c), std::invalid_argument) << "a threshold for a node the tree lacks";
+}
+
 TEST(ActorLoop, PenaltyAndViolationsOnLeavingTheConvergenceSet) {
   Fixture f;
   actors::ActorConfig c;

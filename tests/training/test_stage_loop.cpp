@@ -181,3 +181,16 @@ TEST(Evaluation, GreedyByDefaultAndSampledWhenNotDeterministic) {
     EXPECT_NE(sampled[k], greedy[k]) << "episode " << k << ": the samples walk another path";
   }
 }
+
+TEST(RunSetup, AThresholdForANodeTheTreeLacksIsAnErrorNamingIt) {
+  try {
+    training::makeRunContext(shortConfig({"feasibility.node_thresholds.Fly=0.5"}));
+    FAIL() << "a node the tree lacks";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("feasibility.node_thresholds.Fly: the tree "), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("has no action node of that name"), std::string::npos) << e.what();
+  }
+  const auto run = training::makeRunContext(shortConfig({"feasibility.node_thresholds.Goal=0.25"}));
+  EXPECT_FLOAT_EQ(training::maskThresholdOf(*run, 2), 0.25f);
+  EXPECT_FLOAT_EQ(training::maskThresholdOf(*run, 1), run->config.feasibility.threshold);
+}

@@ -40,7 +40,9 @@ TEST(TrainConfig, DefaultsAndStages) {
 }
 
 TEST(TrainConfig, ResolvedYamlReadsBackUnchanged) {
-  TrainConfig c = parseTrainConfig(std::string(kMinimal) + "seed: 7\npenalty: 25\nppo: {hidden: [32, 16], epochs: 4}\n",
+  TrainConfig c = parseTrainConfig(std::string(kMinimal) +
+                                       "seed: 7\npenalty: 25\nppo: {hidden: [32, 16], epochs: 4}\nfeasibility: {threshold: 0.5, "
+                                       "node_thresholds: {Goal: 0.25}}\n",
                                    "cfg.yaml");
   const std::string yaml = toYaml(c);
   const TrainConfig back = parseTrainConfig(yaml, "resolved.yaml");
@@ -48,6 +50,8 @@ TEST(TrainConfig, ResolvedYamlReadsBackUnchanged) {
   EXPECT_FLOAT_EQ(back.penalty, 25.0f);
   EXPECT_EQ(back.ppo.hidden, (std::vector<int>{32, 16}));
   EXPECT_EQ(back.ppo.ppo.epochs, 4);
+  EXPECT_FLOAT_EQ(back.feasibility.thresholdOf("Goal"), 0.25f);
+  EXPECT_FLOAT_EQ(back.feasibility.thresholdOf("Safety"), 0.5f) << "a node without its own takes the config's";
   EXPECT_EQ(toYaml(back), yaml);
 }
 
@@ -101,6 +105,9 @@ TEST(TrainConfig, ValuesOutOfTheirRangeAreRefusedWithTheKeyAndLine) {
       {"evaluation: {success_target: 1.2}", "evaluation.success_target must be in [0, 1]"},
       {"ppo: {epochs: 2}\nppo: {epochs: 3}", "cfg.yaml:8: ppo is given twice"},
       {"ppo: {epochs: 2, epochs: 3}", "ppo.epochs is given twice"},
+      {"feasibility: {node_thresholds: {Goal: .nan}}", "cfg.yaml:7: feasibility.node_thresholds.Goal must be in [-1e+06, 1e+06], not .nan"},
+      {"feasibility: {node_thresholds: [0.5]}", "feasibility.node_thresholds must be a map"},
+      {"feasibility: {node_thresholds: {Goal: 0.1, Goal: 0.2}}", "feasibility.node_thresholds.Goal is given twice"},
   };
   for (const auto& c : cases) {
     const std::string error = errorOf(std::string(kMinimal) + c.yaml + "\n");

@@ -88,7 +88,7 @@ EstimatorCheck checkGoalReach2dEstimator(RunContext& run, const EstimatorCheckOp
   }
   const int node = *nodes.begin();
   EstimatorCheck check;
-  check.threshold = run.config.feasibility.threshold;
+  check.threshold = maskThresholdOf(run, node);
   Checker checker(run, node, check.threshold);
 
   // The states the run's own controllers visit: its greedy evaluation under the mask.

@@ -59,6 +59,7 @@ EvalResult evaluate(RunContext& run, const EvalOptions& options) {
   ac.record_trajectories = options.record_trajectories;
   ac.progress_constraints = options.with_pc && run.feasibility != nullptr;
   ac.mask_threshold = config.feasibility.threshold;
+  ac.node_mask_thresholds = config.feasibility.node_thresholds;
   if (options.stage >= 0) {
     const StageConfig& stage = config.stages.at(static_cast<std::size_t>(options.stage));
     ac.setup = options.setup.empty() ? stage.setup : options.setup;

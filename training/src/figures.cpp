@@ -121,7 +121,7 @@ void writeFeasibilityMap(const std::filesystem::path& path, RunContext& run, int
   normalise(sx, sy, svx, svy);
   est.qValues(obs, q);
   std::vector<std::uint64_t> mask((spec.actions + 63) / 64);
-  rl::feasibilityMask(q, run.config.feasibility.threshold, mask);
+  rl::feasibilityMask(q, maskThresholdOf(run, node), mask);
   c.fillCircle(f.px(sx), f.py(sy), 4, kInk);
   c.line(f.px(sx), f.py(sy), f.px(sx), f.py(sy + 0.6), kInk, 2);
   const int gx = 880, gy = 150, cell = 36;
@@ -135,7 +135,7 @@ void writeFeasibilityMap(const std::filesystem::path& path, RunContext& run, int
     c.fillRect(x0, y0, x0 + cell - 3, y0 + cell - 3, allowed ? Color{120, 200, 140} : Color{230, 120, 110});
     c.text(x0 + 4, y0 + 14, report::tickLabel(q[a]).substr(0, 5), kInk);
   }
-  c.text(gx - 10, gy + 5 * cell + 8, "GREEN: ALLOWED (Q >= " + report::tickLabel(run.config.feasibility.threshold) + ")", kInk);
+  c.text(gx - 10, gy + 5 * cell + 8, "GREEN: ALLOWED (Q >= " + report::tickLabel(maskThresholdOf(run, node)) + ")", kInk);
   c.text(gx - 10, gy + 5 * cell + 20, "COLOUR MAP: MAX_U Q, RED < 0 < BLUE", kInk);
   c.writePng(path);
 }

@@ -87,6 +87,13 @@ std::unique_ptr<RunContext> makeRunContext(const TrainConfig& config) {
     }
     ctx->scripted[id] = std::make_unique<rl::FixedActionPolicy>(action);
   }
+  for (const auto& [node, threshold] : config.feasibility.node_thresholds) {
+    const auto& nodes = ctx->analysis->progression();
+    if (std::none_of(nodes.begin(), nodes.end(), [&](const auto& n) { return n.name == node; })) {
+      throw std::runtime_error(config.source + ": feasibility.node_thresholds." + node + ": the tree " + config.tree +
+                               " has no action node of that name");
+    }
+  }
   // Every controller the tree can run needs a policy: one without a stage is an error.
   if (config.method != Method::Standard) {
     for (const auto& n : ctx->analysis->progression()) {
@@ -118,6 +125,7 @@ actors::ActorConfig actorConfigFor(const TrainConfig& config, std::size_t stage_
   for (const auto& s : config.stages) ac.reward_channels[s.controller] = s.reward;
   ac.progress_constraints = config.method == Method::Cbtrl;
   ac.mask_threshold = config.feasibility.threshold;
+  ac.node_mask_thresholds = config.feasibility.node_thresholds;
   ac.penalty = config.method == Method::BtPenalty ? config.penalty : 0.0f;
   ac.record_next_masks = learner::algorithm(config.algorithm).needs_next_masks;
   ac.seed = seed;
@@ -125,6 +133,12 @@ actors::ActorConfig actorConfigFor(const TrainConfig& config, std::size_t stage_
 }
 
 std::uint64_t stageSeed(std::uint64_t seed, std::size_t stage) { return seed * 0x9E3779B97F4A7C15ULL + 131 * (stage + 1); }
+
+float maskThresholdOf(const RunContext& run, int node) {
+  const auto& nodes = run.analysis->progression();
+  if (node < 1 || node > static_cast<int>(nodes.size())) throw std::invalid_argument("maskThresholdOf: no action node " + std::to_string(node));
+  return run.config.feasibility.thresholdOf(nodes[static_cast<std::size_t>(node) - 1].name);
+}
 
 std::vector<int> constrainedNodes(const RunContext& run, std::size_t stage_index) {
   std::vector<int> nodes;

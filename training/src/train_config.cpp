@@ -438,6 +438,15 @@ TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& so
   f.get("pretrain_updates", c.feasibility.pretrain_updates, Range{0, 1e9});
   f.get("updates_per_collect", c.feasibility.updates_per_collect, Range{0, 1e7});
   f.get("threshold", c.feasibility.threshold, Range{-1e6, 1e6});
+  if (const YAML::Node nodes = f.raw("node_thresholds"); nodes && !nodes.IsNull()) {
+    MapReader per_node(nodes, "feasibility.node_thresholds", f.source(), f.overrides());  // a map, each node once
+    for (const auto& kv : nodes) {
+      const std::string node = kv.first.as<std::string>();
+      float value = 0;
+      per_node.get(node.c_str(), value, Range{-1e6, 1e6});
+      c.feasibility.node_thresholds[node] = value;
+    }
+  }
   f.get("save_dataset", c.feasibility.save_dataset);
   f.get("prior_dataset", c.feasibility.prior_dataset);
   f.finish();
@@ -559,7 +568,13 @@ std::string toYaml(const TrainConfig& c) {
       << YAML::Value << f.estimator.ensemble
       << YAML::Key << "pretrain_updates"
       << YAML::Value << f.pretrain_updates << YAML::Key << "updates_per_collect" << YAML::Value
-      << f.updates_per_collect << YAML::Key << "threshold" << YAML::Value << f.threshold << YAML::Key
+      << f.updates_per_collect << YAML::Key << "threshold" << YAML::Value << f.threshold;
+  if (!f.node_thresholds.empty()) {
+    out << YAML::Key << "node_thresholds" << YAML::Value << YAML::BeginMap;
+    for (const auto& [node, value] : f.node_thresholds) out << YAML::Key << node << YAML::Value << value;
+    out << YAML::EndMap;
+  }
+  out << YAML::Key
       << "save_dataset" << YAML::Value << f.save_dataset << YAML::Key << "prior_dataset" << YAML::Value
       << f.prior_dataset << YAML::Key << "concurrent" << YAML::Value << f.concurrent << YAML::EndMap;
   out << YAML::Key << "evaluation" << YAML::Value << YAML::BeginMap << YAML::Key << "episodes" << YAML::Value

@@ -112,6 +112,7 @@ Json RunView::run() {
   j["seed"] = c.seed;
   j["tree"] = l.run->config.tree;
   j["mask_threshold"] = c.feasibility.threshold;
+  if (!c.feasibility.node_thresholds.empty()) j["node_mask_thresholds"] = c.feasibility.node_thresholds;
   Json stages = Json::array();
   for (std::size_t s = 0; s < c.stages.size(); ++s) {
     stages.push_back({{"stage", s},
@@ -273,7 +274,7 @@ Json RunView::feasibility(int node, int columns, int rows) {
   j["node"] = node;
   j["version"] = f.version;
   j["checkpoint"] = fs::relative(f.path, dir_).string();
-  j["threshold"] = l.config.feasibility.threshold;
+  j["threshold"] = training::maskThresholdOf(*l.run, node);
   j["columns"] = columns;
   j["rows"] = rows;
   j["x"] = {0.0, GR::kWidth};
@@ -307,7 +308,7 @@ Json RunView::mask(int node, std::span<const double> state) {
   normalise(spec, state.data(), obs.data());
   l.run->feasibility->estimator(node).qValues(obs, q);
   std::vector<std::uint64_t> bits((q.size() + 63) / 64);
-  const float threshold = l.config.feasibility.threshold;
+  const float threshold = training::maskThresholdOf(*l.run, node);
   const rl::MaskOutcome outcome = rl::feasibilityMask(q, threshold, bits);
   Json actions = Json::array();
   for (std::size_t a = 0; a < q.size(); ++a) {

@@ -51,6 +51,8 @@ struct ActorConfig {
   std::map<std::string, std::string> reward_channels;
   bool progress_constraints = false;  ///< mask with the active node's estimator
   float mask_threshold = 0.0f;
+  /// Per action node (by name) a threshold of its own instead of mask_threshold.
+  std::map<std::string, float> node_mask_thresholds;
   float penalty = 0.0f;               ///< BT-Penalty: subtracted when the learning node leaves its C_i
   bool greedy = false;                ///< every controller acts greedily (evaluation)
   bool record_next_masks = false;     ///< fill TransitionBatch::next_mask (DQN needs it)
@@ -143,6 +145,7 @@ class ActorLoop {
   envs::EnvSpec spec_;
   std::unique_ptr<ConditionMap> conditions_;
   std::vector<int> node_of_action_;        // tree action -> 1-based progression index
+  std::vector<float> threshold_of_node_;   // the mask threshold by progression index
   // Controllers by index, resolved at construction: the tree's, then a flat set-up's own.
   std::vector<std::string> controllers_;
   std::vector<int> controller_of_node_;    // 1-based node -> controller index

@@ -35,6 +35,8 @@ std::uint64_t stageSeed(std::uint64_t seed, std::size_t stage);
 /// RL): the stage's node of a flat set-up that names one, else every node of its
 /// controller. Their estimators are trained, and mask, in that stage.
 std::vector<int> constrainedNodes(const RunContext& run, std::size_t stage);
+/// The mask threshold of the action node at progression index `node` (its own, or the config's).
+float maskThresholdOf(const RunContext& run, int node);
 
 /// Gives an actor the run's policies and estimators.
 void connectActor(actors::ActorLoop& actor, const RunContext& run);

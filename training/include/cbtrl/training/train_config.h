@@ -43,6 +43,15 @@ struct FeasibilitySettings {
   int pretrain_updates = 5000;   ///< before the stage of the node starts (all data so far)
   int updates_per_collect = 50;  ///< while the stage runs, on the growing dataset
   float threshold = 0.0f;        ///< U(x) = {u : Q(x,u) >= threshold}
+  /// Per action node (by name): its own threshold instead of `threshold`. One
+  /// margin does not fit every node: the warehouse's Move needs a wide one to see
+  /// the forklift early, Place's one good release is rare in the data.
+  std::map<std::string, float> node_thresholds;
+  /// The threshold of the node named `node`.
+  float thresholdOf(const std::string& node) const {
+    const auto it = node_thresholds.find(node);
+    return it == node_thresholds.end() ? threshold : it->second;
+  }
   /// Also write every collected batch to RUN/feasibility/transitions.log (the
   /// distributed trainer always does), so that another run can use it as a prior.
   bool save_dataset = false;
