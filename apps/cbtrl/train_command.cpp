@@ -86,6 +86,12 @@ int runEval(const EvalCommandOptions& options, std::ostream& out, std::ostream& 
     auto config = training::loadTrainConfig(dir / "config.yaml");
     auto run = training::makeRunContext(config);
     training::loadCheckpoints(*run, dir);
+    const std::optional<training::Interruption> interrupted = training::readInterruption(dir);
+    if (interrupted) {
+      err << "cbtrl eval: warning: " << dir.string() << " was interrupted in stage " << interrupted->stage << " ("
+          << interrupted->stage_name << ") at " << interrupted->controller_steps << " of " << interrupted->stage_steps
+          << " steps: its checkpoints hold that stage's partial policy\n";
+    }
     training::EvalOptions eo;
     eo.episodes = options.episodes;
     eo.seed = options.seed;
@@ -99,7 +105,14 @@ int runEval(const EvalCommandOptions& options, std::ostream& out, std::ostream& 
     const training::EvalResult r = training::evaluate(*run, eo);
     const std::string md = training::toMarkdown(r);
     out << md;
-    const std::string json = training::toJson(r).dump(2) + "\n";
+    nlohmann::json result = training::toJson(r);
+    if (interrupted) {
+      result["interrupted"] = {{"stage", interrupted->stage},
+                               {"stage_name", interrupted->stage_name},
+                               {"controller_steps", interrupted->controller_steps},
+                               {"stage_steps", interrupted->stage_steps}};
+    }
+    const std::string json = result.dump(2) + "\n";
     // "w. pc" is another evaluation of the same run: it never replaces the plain one.
     const bool extra = options.with_pc && !own_masks;
     const std::string stem = std::string(extra ? "eval_with_pc" : "eval") + (options.setup.empty() ? "" : "_" + options.setup);

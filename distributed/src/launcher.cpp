@@ -34,6 +34,7 @@
 #include "cbtrl/training/run_setup.h"
 #include "cbtrl/training/violation_log.h"
 #include "cbtrl/training/train_config.h"
+#include "cbtrl/training/trainer.h"
 #include "cbtrl/transport/transport.h"
 
 namespace cbtrl::distributed {
@@ -370,7 +371,12 @@ int launch(const LaunchOptions& o) {
     return 1;
   }
   if (g_interrupted) {
-    std::cerr << "cbtrl launch: interrupted; every process stopped (checkpoints of finished stages kept)" << std::endl;
+    const std::optional<training::Interruption> at = training::readInterruption(o.run_dir);
+    std::cerr << "cbtrl launch: interrupted; every process stopped; "
+              << (at ? "the checkpoints hold the partial policy of stage " + std::to_string(at->stage) + " (" + at->stage_name + "), " +
+                           std::to_string(at->controller_steps) + " of " + std::to_string(at->stage_steps) + " steps (interrupted.json)"
+                     : std::string("the checkpoints of the finished stages are kept"))
+              << std::endl;
     return 130;
   }
   // A normal end: each process must have exited 0.

@@ -12,6 +12,7 @@
 #include "cbtrl/distributed/run_end.h"
 #include "cbtrl/training/run_recorder.h"
 #include "cbtrl/training/stage_loop.h"
+#include "cbtrl/training/trainer.h"
 
 namespace cbtrl::distributed {
 
@@ -154,9 +155,14 @@ int runLearner(const ProcessOptions& o) {
         last_stats = Clock::now();
       }
     }
-    loop.end(stage_env_steps, !stopRequested());
+    const bool interrupted = stopRequested() && !loop.finished();
+    const long stopped_at = loop.summary().controller_steps;
+    loop.end(stage_env_steps, !interrupted);
     publishController(weights_out, learner, static_cast<std::uint32_t>(si));
+    // A stopped stage's partial policy is saved as well, and said to be so.
+    if (interrupted) training::writeInterruption(o.run_dir, {si, training::stageName(config, si), stopped_at, stage.steps});
     training::saveCheckpoints(run, o.run_dir);
+    if (interrupted) break;
   }
 
   transport::RunControl stop = controlFor(run, o.run_id, static_cast<std::uint32_t>(std::min(si, config.stages.size() - 1)));
@@ -170,7 +176,13 @@ int runLearner(const ProcessOptions& o) {
                       {{"batches_from_an_earlier_stage", stale_stage_batches}, {"rejected_batches", gate.rejected()}, {"rejected", gate.toJson()},
                        {"rejected_messages", rejectedMessages(bad_weights, nullptr, &bad_stats, 0)}});
   if (stopRequested()) {
-    std::cerr << "learner: stopped by a signal after stage " << si << "; checkpoints kept, no final evaluation" << std::endl;
+    if (const auto at = training::readInterruption(o.run_dir)) {
+      std::cerr << "learner: stopped by a signal in stage " << at->stage << " (" << at->stage_name << ") at " << at->controller_steps
+                << " of " << at->stage_steps << " steps; its checkpoints hold that stage's partial policy (interrupted.json), no final evaluation"
+                << std::endl;
+    } else {
+      std::cerr << "learner: stopped by a signal after stage " << si << "; checkpoints of the finished stages kept, no final evaluation" << std::endl;
+    }
     return 130;
   }
   if (!missing.empty()) throw std::runtime_error("the run ended with transitions missing: " + missing);

@@ -245,6 +245,51 @@ TEST(Launch, AProcessThatDiesIsNamedAndEveryOtherIsStoppedAndNothingIsLeftBehind
   fs::remove(log);
 }
 
+TEST(Launch, CtrlCInAStageStopsEveryProcessAndTheRunSaysItsCheckpointsArePartial) {
+  const fs::path dir = freshDir("interrupt");
+  const int domain = testDomain(8);
+  const fs::path pid_file = dir.string() + ".pid";
+  // exec: the pid written is the launcher's. The Goal stage is far longer than the test waits.
+  const std::string cmd = "sh -c 'echo $$ > " + pid_file.string() + "; exec " + CBTRL_CLI + " launch " + CBTRL_SOURCE_DIR +
+                          "/tests/data/cbtrl_short.yaml --actors 2 --domain " + std::to_string(domain) +
+                          " --set stages[0].steps=4096 --set stages[1].steps=10000000 --set feasibility.pretrain_updates=50 --out " +
+                          dir.string() + "'";
+  const fs::path log = dir.string() + ".log";
+  int code = -1;
+  std::thread launcher([&] { code = run(cmd, log); });
+  bool interrupted = false;
+  for (const auto deadline = std::chrono::steady_clock::now() + 120s; std::chrono::steady_clock::now() < deadline && !interrupted;) {
+    std::this_thread::sleep_for(200ms);
+    if (slurp(dir / "logs" / "learner.log").find("stage 1 (Goal") == std::string::npos) continue;
+    std::this_thread::sleep_for(1s);  // into the stage
+    ::kill(std::stoi(slurp(pid_file)), SIGINT);
+    interrupted = true;
+  }
+  launcher.join();
+  ASSERT_TRUE(interrupted) << "the Goal stage never started: " << slurp(log);
+  EXPECT_EQ(code, 130) << slurp(log);
+  const std::string out = slurp(log);
+  EXPECT_NE(out.find("cbtrl launch: interrupted; every process stopped; the checkpoints hold the partial policy of stage 1 (Goal)"),
+            std::string::npos)
+      << out;
+  const auto at = readJson(dir / "interrupted.json");
+  EXPECT_EQ(at["stage"].get<int>(), 1);
+  EXPECT_EQ(at["stage_name"].get<std::string>(), "Goal");
+  EXPECT_LT(at["controller_steps"].get<long>(), 10000000);
+  EXPECT_EQ(at["stage_steps"].get<long>(), 10000000);
+  const auto left = shmPortSegments(domain);
+  EXPECT_TRUE(left.empty()) << "shared-memory segments left behind, e.g. /dev/shm/" << (left.empty() ? "" : left.front());
+  // Its partial policies evaluate, with a warning, and the evaluation says so.
+  const fs::path eval_log = dir.string() + ".eval.log";
+  EXPECT_EQ(run(std::string(CBTRL_CLI) + " eval " + dir.string() + " --episodes 4", eval_log), 0) << slurp(eval_log);
+  EXPECT_NE(slurp(eval_log).find("was interrupted in stage 1 (Goal) at "), std::string::npos) << slurp(eval_log);
+  EXPECT_EQ(readJson(dir / "eval.json")["interrupted"]["stage"].get<int>(), 1);
+  fs::remove_all(dir);
+  fs::remove(log);
+  fs::remove(eval_log);
+  fs::remove(pid_file);
+}
+
 TEST(Launch, ALearnerThatHearsFromNoActorEndsWithAStallErrorInsteadOfWaitingForEver) {
   // An actor that never comes (a wrong domain, a crashed pod) must not hang the run.
   const fs::path dir = freshDir("stall");

@@ -7,7 +7,10 @@
 #include <mutex>
 #include <optional>
 
+#include <nlohmann/json.hpp>
+
 #include "cbtrl/feasibility/transition_log.h"
+#include "cbtrl/io/bounded_file.h"
 #include "cbtrl/training/background_worker.h"
 #include "cbtrl/training/run_files.h"
 #include "cbtrl/training/run_recorder.h"
@@ -86,6 +89,27 @@ void loadCheckpoints(RunContext& run, const std::filesystem::path& run_dir) {
                                                     std::to_string(nets.size()) + " networks");
       run.feasibility->load(node, nets[0]);
     }
+  }
+}
+
+void writeInterruption(const std::filesystem::path& run_dir, const Interruption& at) {
+  nlohmann::ordered_json j;
+  j["stage"] = at.stage;
+  j["stage_name"] = at.stage_name;
+  j["controller_steps"] = at.controller_steps;
+  j["stage_steps"] = at.stage_steps;
+  writeFileAtomically(run_dir / "interrupted.json", j.dump(2) + "\n");
+}
+
+std::optional<Interruption> readInterruption(const std::filesystem::path& run_dir) {
+  const std::filesystem::path path = run_dir / "interrupted.json";
+  if (!std::filesystem::exists(path)) return std::nullopt;
+  try {
+    const auto j = nlohmann::json::parse(io::readRegularFile(path, 1 << 16, "an interruption record"));
+    return Interruption{j.at("stage").get<std::size_t>(), j.at("stage_name").get<std::string>(), j.at("controller_steps").get<long>(),
+                        j.at("stage_steps").get<long>()};
+  } catch (const std::exception& e) {
+    throw std::runtime_error(path.string() + ": not a run's interruption record: " + e.what());
   }
 }
 

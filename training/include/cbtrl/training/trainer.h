@@ -6,6 +6,7 @@
 // The same actor, learner and feasibility components run in the distributed system.
 
 #include <filesystem>
+#include <optional>
 #include <functional>
 #include <map>
 #include <string>
@@ -77,5 +78,17 @@ void evaluateInSetup(RunContext& run, std::size_t stage, StageSummary& summary);
 void saveCheckpoints(const RunContext& run, const std::filesystem::path& run_dir, bool estimators = true);
 /// Loads them back (the run's config must be the one they were trained with).
 void loadCheckpoints(RunContext& run, const std::filesystem::path& run_dir);
+
+/// Where a run stopped before its end: the checkpoints then hold the stopped
+/// stage's partial policy, which `cbtrl eval` says. RUN/interrupted.json.
+struct Interruption {
+  std::size_t stage = 0;
+  std::string stage_name;
+  long controller_steps = 0;  ///< of the stage's budget, when it stopped
+  long stage_steps = 0;
+};
+void writeInterruption(const std::filesystem::path& run_dir, const Interruption& at);
+/// The run's interruption, if it was interrupted; throws naming the file if it is malformed.
+std::optional<Interruption> readInterruption(const std::filesystem::path& run_dir);
 
 }  // namespace cbtrl::training
