@@ -40,6 +40,7 @@ int runLaunch(const LaunchCommandOptions& options, const char* argv0, std::ostre
     o.security_dir = options.security.empty() ? "" : std::filesystem::absolute(options.security).string();
     o.stall_seconds = options.stall_seconds;
     o.feasibility_restarts = options.feasibility_restarts;
+    o.actor_restarts = options.actor_restarts;
     o.bin_dir = ownDirectory(argv0);
     o.progress = !options.quiet;
     o.shared_memory = !options.no_shared_memory;

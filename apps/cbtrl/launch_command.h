@@ -22,6 +22,7 @@ struct LaunchCommandOptions {
   std::string security;  ///< DDS Security directory (scripts/make-certs.sh)
   int stall_seconds = 300;  ///< the learner's limit on a stage without transitions (0: none)
   int feasibility_restarts = 0;  ///< restarts of a feasibility trainer that dies
+  int actor_restarts = 0;        ///< restarts of each actor that dies (under a new id)
   bool quiet = false;
   bool no_shared_memory = false;  ///< every process on UDP over 127.0.0.1
   ServeRequest serve;  ///< --serve PORT: the live view while the run goes

@@ -66,6 +66,10 @@ int main(int argc, char** argv) {
                          "Start a feasibility trainer that dies again, up to this many times; it goes on from its "
                          "dataset and checkpoints (default 0: its death ends the run)")
       ->check(CLI::NonNegativeNumber);
+  launch_cmd->add_option("--actor-restarts", launch.actor_restarts,
+                         "Start each actor that dies again, up to this many times, as <id>.r<k>: the consumers stop waiting "
+                         "for the dead one, whose unsent batches are lost (default 0: its death ends the run)")
+      ->check(CLI::NonNegativeNumber);
   launch_cmd->add_option("--set", launch.overrides, "Override a config value (repeatable): KEY=VALUE with dotted keys and list indices, e.g. --set ppo.learning_rate=1e-4 --set stages[1].steps=50000; checked like the file's keys and kept in the run's config.yaml")->allow_extra_args(false);
   launch_cmd->add_option("--seed", launch_seed, "Override the config's seed");
   launch_cmd->add_option("--out", launch.out_dir, "Run directory (default runs/<env>/<method>-seed<N>-distributed)");

@@ -23,6 +23,12 @@ namespace {
 using Clock = std::chrono::steady_clock;
 using namespace std::chrono_literals;
 
+std::uint64_t fnv1a(const std::string& text) {
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  for (const unsigned char c : text) h = (h ^ c) * 0x100000001b3ULL;
+  return h;
+}
+
 // Why this actor cannot collect in the control's stage yet, or "" once it can:
 // the required policy versions are loaded and, under progress constraints, the
 // learning controller's estimators have been trained for this stage (so that no
@@ -88,6 +94,8 @@ int runActor(const ProcessOptions& o) {
   transport::ProcessStats stats;
   stats.process = o.id;
   stats.run = o.run_id;
+  stats.supersedes = o.supersedes;
+  if (!o.supersedes.empty() && o.supersedes == o.id) throw std::runtime_error("--supersedes " + o.supersedes + ": an actor cannot replace itself");
   const auto start = Clock::now();
   auto last_stats = Clock::now() - 1s;
   std::set<std::uint64_t> policy_versions_used;
@@ -206,7 +214,9 @@ int runActor(const ProcessOptions& o) {
       constrained = training::constrainedNodes(run, acting_stage);
       stats.episodes = stats.successes = stats.violations = stats.mask_fallbacks = 0;  // per stage
       stats.episode_return_sum = 0;
-      const std::uint64_t seed = training::stageSeed(config.seed, acting_stage) ^ (0xA24BAED4963EE407ULL * (o.index + 1));
+      // A replacement is seeded by its own id too: it must not replay its predecessor's episodes.
+      const std::uint64_t seed = training::stageSeed(config.seed, acting_stage) ^ (0xA24BAED4963EE407ULL * (o.index + 1)) ^
+                                 (o.supersedes.empty() ? 0 : fnv1a(o.id));
       actor = std::make_unique<actors::ActorLoop>(run.make_env, *run.analysis, training::actorConfigFor(config, acting_stage, seed));
       training::connectActor(*actor, run);
     }

@@ -305,7 +305,8 @@ int runFeasibility(const ProcessOptions& o) {
   writeDeliveryReport(o.run_dir, "feasibility", missing, ledger,
                       {{"dataset_transitions", trainer.datasetSize()}, {"log_records", log.records()},
                        {"rejected_batches", gate.rejected()}, {"rejected", gate.toJson()},
-                       {"rejected_messages", rejectedMessages(bad_weights, &bad_control, &bad_stats, malformed_control_before + ep->control_in.malformed())}});
+                       {"rejected_messages", rejectedMessages(bad_weights, &bad_control, &bad_stats, malformed_control_before + ep->control_in.malformed())},
+                       {"superseded", roster.supersededJson(ledger)}});
   stats.finished = true;
   ep->stats_out.publish(stats);
   if (stopRequested()) return 130;

@@ -52,9 +52,23 @@ struct Child {
   int status = 0;
   std::filesystem::path log;
   std::vector<std::string> args;
+  Role role = Role::Actor;
   int restarts_left = 0;
+  std::string base_name;  // actors: the first incarnation's id; a restart is <base>.r<k>
+  int incarnation = 0;
   double cpu_seconds = 0;  // user + system time of every process that ran under this name
 };
+
+// Sets `flag`'s value in an argument list, adding the pair if it is absent.
+void setArgument(std::vector<std::string>& args, const std::string& flag, const std::string& value) {
+  const auto it = std::find(args.begin(), args.end(), flag);
+  if (it != args.end() && it + 1 != args.end()) {
+    *(it + 1) = value;
+  } else {
+    args.push_back(flag);
+    args.push_back(value);
+  }
+}
 
 // fork + exec with the output in the child's log; the child dies with the launcher.
 pid_t spawn(const std::string& path, const std::vector<std::string>& args, const std::filesystem::path& log, bool append = false) {
@@ -174,6 +188,7 @@ int launch(const LaunchOptions& o) {
   auto add = [&](const std::string& name, Role role, std::vector<std::string> extra) {
     Child c;
     c.name = name;
+    c.role = role;
     c.binary = (o.bin_dir / binaryName(role)).string();
     if (!std::filesystem::exists(c.binary)) throw std::runtime_error("cbtrl launch: " + c.binary + " not found (build it first)");
     c.log = o.run_dir / "logs" / (name + ".log");
@@ -197,6 +212,8 @@ int launch(const LaunchOptions& o) {
   }
   for (int i = 0; i < o.actors; ++i) {
     add("actor-" + std::to_string(i), Role::Actor, {"--id", "actor-" + std::to_string(i), "--index", std::to_string(i), "--actors", std::to_string(o.actors)});
+    children.back().restarts_left = o.actor_restarts;
+    children.back().base_name = children.back().name;
   }
   auto writeLaunchFile = [&] {
     nlohmann::ordered_json j;
@@ -323,6 +340,16 @@ int launch(const LaunchOptions& o) {
         // port, which Fast DDS 2.9 does not recover: the new one talks over UDP.
         if (WIFSIGNALED(c.status) && std::find(c.args.begin(), c.args.end(), "--no-shared-memory") == c.args.end()) {
           c.args.push_back("--no-shared-memory");
+        }
+        // An actor comes back under a new id that supersedes the dead one: its
+        // batches are counted apart (sequence numbers from 0 again), and the
+        // consumers stop waiting for its predecessor, whose last batches died with it.
+        if (c.role == Role::Actor) {
+          const std::string dead = c.name;
+          c.name = c.base_name + ".r" + std::to_string(++c.incarnation);
+          setArgument(c.args, "--id", c.name);
+          setArgument(c.args, "--supersedes", dead);
+          std::cerr << "cbtrl launch: " << dead << " comes back as " << c.name << std::endl;
         }
         c.pid = spawn(c.binary, c.args, c.log, true);
         c.running = true;

@@ -174,7 +174,8 @@ int runLearner(const ProcessOptions& o) {
   for (const auto& w : weights_in.take(0ms)) estimators.apply(w);
   writeDeliveryReport(o.run_dir, "learner", missing, ledger,
                       {{"batches_from_an_earlier_stage", stale_stage_batches}, {"rejected_batches", gate.rejected()}, {"rejected", gate.toJson()},
-                       {"rejected_messages", rejectedMessages(bad_weights, nullptr, &bad_stats, 0)}});
+                       {"rejected_messages", rejectedMessages(bad_weights, nullptr, &bad_stats, 0)},
+                       {"superseded", roster.supersededJson(ledger)}});
   if (stopRequested()) {
     if (const auto at = training::readInterruption(o.run_dir)) {
       std::cerr << "learner: stopped by a signal in stage " << at->stage << " (" << at->stage_name << ") at " << at->controller_steps

@@ -1,4 +1,5 @@
 #include "cbtrl/distributed/message_checks.h"
+#include "cbtrl/distributed/run_end.h"
 
 #include <algorithm>
 #include <cmath>
@@ -59,6 +60,9 @@ std::string statsProblem(const transport::ProcessStats& s, const RunShape& shape
   }
   if (s.node_steps.size() > static_cast<std::size_t>(shape.nodes) + 1) {
     return "steps of " + std::to_string(s.node_steps.size()) + " nodes in a tree of " + std::to_string(shape.nodes) + " action nodes";
+  }
+  if (!s.supersedes.empty() && (s.supersedes == s.process || !isActorName(s.supersedes) || s.supersedes.size() > 128)) {
+    return "it supersedes '" + s.supersedes.substr(0, 128) + "', which cannot be another actor";
   }
   return {};
 }

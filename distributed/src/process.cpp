@@ -118,6 +118,10 @@ int processMain(Role role, int argc, char** argv) {
                    "the actor joins again as a new participant (0: never)")
         ->check(CLI::NonNegativeNumber);
   }
+  if (role == Role::Actor) {
+    app.add_option("--supersedes", o.supersedes,
+                   "the id of an actor that died and that this one replaces (its own id must differ); its environments are seeded anew");
+  }
   if (role == Role::Feasibility) {
     app.add_option("--rejoin-after", o.rejoin_seconds,
                    "seconds without the learner's run control before the trainer joins again as a new participant (0: never)")

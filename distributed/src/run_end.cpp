@@ -19,10 +19,29 @@ void ActorRoster::update(transport::StatsSubscriber& in, std::chrono::millisecon
   }
 }
 
+bool ActorRoster::superseded(const std::string& actor) const {
+  for (const auto& [id, s] : actors_) {
+    if (s.supersedes == actor) return true;
+  }
+  return false;
+}
+
 int ActorRoster::finished() const {
   int n = 0;
-  for (const auto& [id, s] : actors_) n += s.finished;
+  for (const auto& [id, s] : actors_) n += s.finished && !superseded(id);
   return n;
+}
+
+nlohmann::json ActorRoster::supersededJson(const DeliveryLedger& ledger) const {
+  nlohmann::json j = nlohmann::json::object();
+  for (const auto& [id, s] : actors_) {
+    if (s.supersedes.empty()) continue;
+    const auto old = actors_.find(s.supersedes);
+    j[s.supersedes] = {{"by", id},
+                       {"published_last_reported", old == actors_.end() ? 0 : old->second.batches_published},
+                       {"received", ledger.received(s.supersedes)}};
+  }
+  return j;
 }
 
 std::string ActorRoster::describe() const {
@@ -32,7 +51,7 @@ std::string ActorRoster::describe() const {
     if (!out.empty()) out += "; ";
     out += id + ": stage " + std::to_string(s.stage) + ", policy version " + std::to_string(s.policy_version) +
            ", estimator version " + std::to_string(s.estimator_version) + ", " + std::to_string(s.batches_published) +
-           " batches published" + (s.finished ? ", finished" : "");
+           " batches published" + (s.finished ? ", finished" : "") + (superseded(id) ? ", superseded" : "");
   }
   return out;
 }
@@ -73,6 +92,7 @@ std::string drainActors(transport::TransitionSubscriber& transitions, transport:
       missing = std::to_string(roster.finished()) + " of " + std::to_string(expected_actors) + " actors finished";
     }
     for (const auto& [id, s] : roster.actors()) {
+      if (roster.superseded(id)) continue;  // it died: what it sent before is kept, the rest died with it
       if (!s.finished) missing += (missing.empty() ? "" : "; ") + id + " has not finished";
       else if (!ledger.complete(id, s.batches_published)) {
         missing += (missing.empty() ? "" : "; ") + id + ": " + std::to_string(ledger.received(id)) + " of " +

@@ -290,6 +290,50 @@ TEST(Launch, CtrlCInAStageStopsEveryProcessAndTheRunSaysItsCheckpointsArePartial
   fs::remove(pid_file);
 }
 
+TEST(Launch, AnActorThatDiesComesBackUnderANewIdAndTheRunFinishesWithEveryDeliveredBatchOnce) {
+  const fs::path dir = freshDir("actor-restart");
+  const int domain = testDomain(9);
+  const std::string cmd = std::string(CBTRL_CLI) + " launch " + CBTRL_SOURCE_DIR + "/tests/data/cbtrl_short.yaml --actors 2 --domain " +
+                          std::to_string(domain) + " --actor-restarts 1 --set evaluation.final_episodes=5 --out " + dir.string();
+  const fs::path log = dir.string() + ".log";
+  int code = -1;
+  std::thread launcher([&] { code = run(cmd, log); });
+  bool killed = false;
+  for (const auto deadline = std::chrono::steady_clock::now() + 120s; std::chrono::steady_clock::now() < deadline && !killed;) {
+    std::this_thread::sleep_for(100ms);
+    if (!fs::exists(dir / "launch.json") || !fs::exists(dir / "metrics.csv")) continue;
+    std::ifstream metrics(dir / "metrics.csv");
+    std::string line;
+    int rows = 0;
+    while (std::getline(metrics, line)) ++rows;
+    if (rows < 3) continue;
+    ::kill(readJson(dir / "launch.json")["processes"]["actor-1"]["pid"].get<pid_t>(), SIGKILL);
+    killed = true;
+  }
+  launcher.join();
+  ASSERT_TRUE(killed) << "the run never started: " << slurp(log);
+  ASSERT_EQ(code, 0) << slurp(log);
+  EXPECT_NE(slurp(log).find("cbtrl launch: actor-1 comes back as actor-1.r1"), std::string::npos) << slurp(log);
+  const auto replacement = readJson(dir / "actors" / "actor-1.r1.json");
+  const long replacement_published = replacement["batches_published"].get<long>();
+  EXPECT_GT(replacement_published, 0);
+  const auto trainer = readJson(dir / "delivery" / "feasibility.json");
+  for (const char* consumer : {"learner", "feasibility"}) {
+    const auto d = readJson(dir / "delivery" / (std::string(consumer) + ".json"));
+    EXPECT_TRUE(d["complete"].get<bool>()) << consumer << ": " << d.dump();
+    EXPECT_EQ(d["duplicates"].get<long>(), 0) << consumer;
+    EXPECT_EQ(d["superseded"]["actor-1"]["by"].get<std::string>(), "actor-1.r1") << consumer << ": " << d.dump();
+    EXPECT_EQ(d["actors"]["actor-1.r1"]["received"].get<long>(), replacement_published) << consumer;
+  }
+  // The trainer's log holds each batch it received once: the dead actor's, the replacement's and actor-0's.
+  long received = 0;
+  for (const auto& [id, a] : trainer["actors"].items()) received += a["received"].get<long>();
+  EXPECT_EQ(trainer["log_records"].get<long>(), received);
+  EXPECT_TRUE(fs::exists(dir / "eval.json"));
+  fs::remove_all(dir);
+  fs::remove(log);
+}
+
 TEST(Launch, ALearnerThatHearsFromNoActorEndsWithAStallErrorInsteadOfWaitingForEver) {
   // An actor that never comes (a wrong domain, a crashed pod) must not hang the run.
   const fs::path dir = freshDir("stall");

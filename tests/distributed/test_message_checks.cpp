@@ -128,4 +128,12 @@ TEST(MessageChecks, StatisticsMustFitTheRunAndBeFinite) {
   s.active_nodes = {1};
   s.node_steps.push_back(1);
   EXPECT_EQ(statsProblem(s, shape), "steps of 4 nodes in a tree of 2 action nodes");
+  s.node_steps.pop_back();
+  // A replacement names another actor: not itself, not the learner (whose end the consumers would stop waiting for).
+  s.supersedes = "actor-1";
+  EXPECT_EQ(statsProblem(s, shape), "");
+  s.supersedes = "actor-0";
+  EXPECT_EQ(statsProblem(s, shape), "it supersedes 'actor-0', which cannot be another actor");
+  s.supersedes = "learner";
+  EXPECT_EQ(statsProblem(s, shape), "it supersedes 'learner', which cannot be another actor");
 }

@@ -590,6 +590,7 @@ void StatsPublisher::publish(const ProcessStats& s) {
   m.active_nodes(s.active_nodes);
   m.node_steps(s.node_steps);
   m.queue_depth(s.queue_depth);
+  m.supersedes(s.supersedes);
   writeWithRetry(impl_->writer, m, "statistics of " + s.process);
 }
 
@@ -628,6 +629,7 @@ std::vector<ProcessStats> StatsSubscriber::take(std::chrono::milliseconds wait) 
     s.active_nodes = m.active_nodes();
     s.node_steps = m.node_steps();
     s.queue_depth = m.queue_depth();
+    s.supersedes = m.supersedes();
     out.push_back(std::move(s));
   });
   return out;

@@ -26,6 +26,9 @@ struct LaunchOptions {
   /// Times a feasibility trainer that dies is started again (it goes on from its
   /// log and checkpoints); 0: its death ends the run, like any other process's.
   int feasibility_restarts = 0;
+  /// Times each actor that dies is started again, under a new id (<id>.r<k>) that
+  /// supersedes the dead one; 0: an actor's death ends the run.
+  int actor_restarts = 0;
   std::filesystem::path bin_dir;  ///< where cbtrl-actor, cbtrl-learner, cbtrl-feasibility are
   bool progress = true;           ///< one progress line a second on stderr
   bool shared_memory = true;      ///< false: every process talks UDP on 127.0.0.1 only (the network path, measured on one host)

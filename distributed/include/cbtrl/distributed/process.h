@@ -48,6 +48,9 @@ struct ProcessOptions {
   /// start together unmatched for good (docs/security.md); a new participant is
   /// authenticated and matched afresh.
   int rejoin_seconds = 15;
+  /// Actor: the id of the actor this one replaces (the launcher's restart of a dead
+  /// actor), told to the consumers so that they stop waiting for it.
+  std::string supersedes;
 };
 
 /// Parses the command line of `role` (--help prints the usage) and runs the process.

@@ -23,7 +23,14 @@ class ActorRoster {
   ActorRoster(RunShape shape, Rejections& rejections) : shape_(shape), rejections_(rejections) {}
   void update(transport::StatsSubscriber& in, std::chrono::milliseconds wait);
   const std::map<std::string, transport::ProcessStats>& actors() const { return actors_; }
+  /// Whether another actor said it replaces this one (a restart after its death):
+  /// it will never finish, and its last batches may have died with it.
+  bool superseded(const std::string& actor) const;
+  /// Finished actors that no other replaces.
   int finished() const;
+  /// Per superseded actor: its replacement, the batches it last said it had
+  /// published and those `ledger` received of them.
+  nlohmann::json supersededJson(const DeliveryLedger& ledger) const;
   /// What each actor last reported, one line (stage, versions, batches): for errors.
   std::string describe() const;
   /// The episodes and violations of stage `stage` the actors acting in it reported last.
@@ -39,7 +46,7 @@ bool isActorName(const std::string& process);
 
 /// Takes transitions (those the gate admits and the ledger has not seen go to
 /// `consume`; duplicates are counted by the ledger) until at least `expected_actors` actors have finished, every actor
-/// that sent anything has finished, and all their batches arrived. Returns an
+/// that sent anything has finished (or been superseded by a replacement), and all their batches arrived. Returns an
 /// empty string when done, else what is missing after `limit`.
 std::string drainActors(transport::TransitionSubscriber& transitions, transport::StatsSubscriber& stats,
                         BatchGate& gate, DeliveryLedger& ledger, ActorRoster& roster, int expected_actors,

@@ -247,6 +247,9 @@ struct ProcessStats {
   std::vector<std::uint64_t> node_steps;
   /// Learner: batches received and not yet learned from; feasibility trainer: estimator updates owed.
   std::uint64_t queue_depth = 0;
+  /// Actors: the actor this one replaces (it died and was restarted under a new
+  /// id), or empty. Consumers no longer wait for the replaced one to finish.
+  std::string supersedes;
 };
 
 /// Reliable, TRANSIENT_LOCAL, KEEP_LAST 1 per process.
