@@ -1,7 +1,9 @@
 #include "cbtrl/train_command.h"
 
+#include <signal.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <iostream>
@@ -13,6 +15,9 @@
 namespace cbtrl::apps {
 
 namespace {
+
+std::atomic<bool> g_stop = false;
+extern "C" void onTrainSignal(int) { g_stop = true; }
 
 // One progress line: rewritten in place on a terminal, a new line every few
 // seconds otherwise (CI logs, pipes).
@@ -57,9 +62,25 @@ int runTrain(const TrainOptions& options, std::ostream& out, std::ostream& err) 
                                 : options.out_dir;
     const auto live_view = startLiveView(options.serve, dir, "cbtrl train", err);
     ProgressLine progress(err, options.quiet);
-    training::Trainer trainer(config, dir, [&](const training::Progress& p) { progress(p); });
+    // Ctrl-C (or SIGTERM) ends the run after the batch in hand, its checkpoints saved.
+    g_stop = false;
+    struct sigaction sa {};
+    sa.sa_handler = onTrainSignal;
+    sigemptyset(&sa.sa_mask);
+    struct sigaction old_int {}, old_term {};
+    sigaction(SIGINT, &sa, &old_int);
+    sigaction(SIGTERM, &sa, &old_term);
+    training::Trainer trainer(config, dir, [&](const training::Progress& p) { progress(p); }, &g_stop);
     const training::TrainSummary s = trainer.run();
+    sigaction(SIGINT, &old_int, nullptr);
+    sigaction(SIGTERM, &old_term, nullptr);
     progress.finish();
+    if (s.interrupted) {
+      err << "cbtrl train: interrupted in stage " << s.interrupted->stage << " (" << s.interrupted->stage_name << ") at "
+          << s.interrupted->controller_steps << " of " << s.interrupted->stage_steps << " steps; the checkpoints in " << dir
+          << " hold that stage's partial policy (interrupted.json), no final evaluation\n";
+      return 130;
+    }
     out << training::toMarkdown(s.final_eval) << "\n";
     for (const auto& st : s.stages) {
       out << st.controller << ": " << st.controller_steps << " controller steps, " << st.env_steps << " env steps, "

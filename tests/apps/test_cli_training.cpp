@@ -2,6 +2,9 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <chrono>
+#include <thread>
+#include <csignal>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -353,4 +356,38 @@ TEST(CliEnvInfo, DescribesGoalReach2d) {
   EXPECT_EQ(j["conditions"], json::array({"Safe", "AtGoal"}));
   EXPECT_NE(j["action_decoding"].get<std::string>().find("a / 5 - 2"), std::string::npos);
   EXPECT_EQ(runCommand(kCli + " env-info nowhere").exit_code, 1);
+}
+
+TEST_F(CliTraining, CtrlCEndsATrainingAfterTheBatchInHandAndItsCheckpointsSayTheyArePartial) {
+  const fs::path run = dir / "interrupted";
+  const fs::path pid_file = dir / "train.pid", log = dir / "train.log";
+  fs::create_directories(dir);
+  // A Goal stage far longer than the test waits; exec keeps the pid written.
+  const std::string cmd = "sh -c 'echo $$ > " + pid_file.string() + "; exec " + kCli + " train " +
+                          tinyConfig(dir, "cbtrl").string() + " --set stages[1].steps=100000000 --out " + run.string() + "' > " +
+                          log.string() + " 2>&1";
+  int code = -1;
+  std::thread trainer([&] {
+    const int status = std::system(cmd.c_str());
+    code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  });
+  bool interrupted = false;
+  for (int i = 0; i < 600 && !interrupted; ++i) {  // up to 2 minutes
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    if (slurp(log).find("[Goal] steps") == std::string::npos) continue;
+    ::kill(std::stoi(slurp(pid_file)), SIGINT);
+    interrupted = true;
+  }
+  trainer.join();
+  ASSERT_TRUE(interrupted) << "the Goal stage never started: " << slurp(log);
+  EXPECT_EQ(code, 130) << slurp(log);
+  EXPECT_NE(slurp(log).find("cbtrl train: interrupted in stage 1 (Goal) at "), std::string::npos) << slurp(log);
+  const json at = json::parse(slurp(run / "interrupted.json"));
+  EXPECT_EQ(at["stage"].get<int>(), 1);
+  EXPECT_LT(at["controller_steps"].get<long>(), 100000000);
+  EXPECT_FALSE(fs::exists(run / "eval.json")) << "no final evaluation";
+  const auto e = runCommand(kCli + " eval " + run.string() + " --episodes 4");
+  ASSERT_EQ(e.exit_code, 0) << e.err;
+  EXPECT_NE(e.err.find("was interrupted in stage 1 (Goal)"), std::string::npos) << e.err;
+  EXPECT_EQ(json::parse(slurp(run / "eval.json"))["interrupted"]["stage_name"].get<std::string>(), "Goal");
 }

@@ -60,8 +60,8 @@ nlohmann::ordered_json TrainSummary::toJson(const TrainConfig& config) const {
   return j;
 }
 
-Trainer::Trainer(TrainConfig config, std::filesystem::path run_dir, ProgressFn progress)
-    : config_(std::move(config)), run_dir_(std::move(run_dir)), progress_(std::move(progress)) {}
+Trainer::Trainer(TrainConfig config, std::filesystem::path run_dir, ProgressFn progress, const std::atomic<bool>* stop)
+    : config_(std::move(config)), run_dir_(std::move(run_dir)), progress_(std::move(progress)), stop_(stop) {}
 
 void evaluateInSetup(RunContext& run, std::size_t stage, StageSummary& summary) {
   if (run.config.setup_eval_episodes <= 0) return;
@@ -185,7 +185,8 @@ TrainSummary Trainer::run() {
     }
     StageLoop loop(run, recorder, si, hooks);
     long stage_env_steps = 0;
-    while (!loop.finished()) {
+    const auto stopRequested = [&] { return stop_ && stop_->load(); };
+    while (!loop.finished() && !stopRequested()) {
       auto batch = std::make_shared<const rl::TransitionBatch>(actor.collect(config_.rollout_steps));
       stage_env_steps += batch->size();
       dispatch([&, batch, constrained, si] {
@@ -234,8 +235,21 @@ TrainSummary Trainer::run() {
     const std::vector<actors::EpisodeRecord> cut = actor.takeUnfinishedEpisodes();
     recorder.recordViolations(si, total_env_steps + stage_env_steps, cut);
     loop.addEpisodes(EpisodeTotals::of(cut));
-    loop.end(stage_env_steps);
+    const bool interrupted = !loop.finished();  // stopped by a request
+    const long stopped_at = loop.summary().controller_steps;
+    loop.end(stage_env_steps, !interrupted);
     total_env_steps += stage_env_steps;
+    if (interrupted) {
+      settle();
+      const Interruption at{si, stageName(config_, si), stopped_at, stage.steps};
+      writeInterruption(run_dir_, at);
+      saveCheckpoints(run, run_dir_);
+      TrainSummary summary;
+      summary.wall_seconds = secondsSince(start);
+      summary.env_steps = total_env_steps;
+      summary.interrupted = at;
+      return summary;
+    }
     saveCheckpoints(run, run_dir_, masks_in_training);
   }
   settle();

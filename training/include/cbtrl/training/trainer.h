@@ -5,6 +5,7 @@
 // refined on the growing dataset and the actors mask with the newest version.
 // The same actor, learner and feasibility components run in the distributed system.
 
+#include <atomic>
 #include <filesystem>
 #include <optional>
 #include <functional>
@@ -48,37 +49,6 @@ struct StageSummary {
   double setup_success_at_end = -1;
 };
 
-struct TrainSummary {
-  std::vector<StageSummary> stages;
-  double wall_seconds = 0;
-  long env_steps = 0;
-  EvalResult final_eval;
-  PriorDataset prior;  ///< what feasibility.prior_dataset added
-  nlohmann::ordered_json toJson(const TrainConfig& config) const;
-};
-
-class Trainer {
- public:
-  using ProgressFn = std::function<void(const Progress&)>;
-  Trainer(TrainConfig config, std::filesystem::path run_dir, ProgressFn progress = {});
-  /// Runs every stage, writes the run directory, returns the summary.
-  TrainSummary run();
-
- private:
-  TrainConfig config_;
-  std::filesystem::path run_dir_;
-  ProgressFn progress_;
-};
-
-/// After stage `stage`: its controller alone in its set-up
-/// (config.setup_eval_episodes episodes; none if 0), into summary.setup_*.
-void evaluateInSetup(RunContext& run, std::size_t stage, StageSummary& summary);
-
-/// Saves every learner and (with `estimators`) estimator of a run into run_dir/checkpoints.
-void saveCheckpoints(const RunContext& run, const std::filesystem::path& run_dir, bool estimators = true);
-/// Loads them back (the run's config must be the one they were trained with).
-void loadCheckpoints(RunContext& run, const std::filesystem::path& run_dir);
-
 /// Where a run stopped before its end: the checkpoints then hold the stopped
 /// stage's partial policy, which `cbtrl eval` says. RUN/interrupted.json.
 struct Interruption {
@@ -90,5 +60,44 @@ struct Interruption {
 void writeInterruption(const std::filesystem::path& run_dir, const Interruption& at);
 /// The run's interruption, if it was interrupted; throws naming the file if it is malformed.
 std::optional<Interruption> readInterruption(const std::filesystem::path& run_dir);
+
+struct TrainSummary {
+  std::vector<StageSummary> stages;
+  double wall_seconds = 0;
+  long env_steps = 0;
+  EvalResult final_eval;
+  PriorDataset prior;  ///< what feasibility.prior_dataset added
+  /// Stopped by a request before its end: no final evaluation, interrupted.json written.
+  std::optional<Interruption> interrupted;
+  nlohmann::ordered_json toJson(const TrainConfig& config) const;
+};
+
+class Trainer {
+ public:
+  using ProgressFn = std::function<void(const Progress&)>;
+  /// `stop` (may be null), when it turns true, ends the run after the batch in
+  /// hand: the stage's partial policy is saved with the finished stages' and the
+  /// interruption written (RUN/interrupted.json), as the distributed learner does.
+  Trainer(TrainConfig config, std::filesystem::path run_dir, ProgressFn progress = {}, const std::atomic<bool>* stop = nullptr);
+  /// Runs every stage, writes the run directory, returns the summary.
+  TrainSummary run();
+
+ private:
+  TrainConfig config_;
+  std::filesystem::path run_dir_;
+  ProgressFn progress_;
+  const std::atomic<bool>* stop_;
+};
+
+/// After stage `stage`: its controller alone in its set-up
+/// (config.setup_eval_episodes episodes; none if 0), into summary.setup_*.
+void evaluateInSetup(RunContext& run, std::size_t stage, StageSummary& summary);
+
+/// Saves every learner and (with `estimators`) estimator of a run into run_dir/checkpoints.
+void saveCheckpoints(const RunContext& run, const std::filesystem::path& run_dir, bool estimators = true);
+/// Loads them back (the run's config must be the one they were trained with).
+void loadCheckpoints(RunContext& run, const std::filesystem::path& run_dir);
+
+
 
 }  // namespace cbtrl::training
