@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <future>
 #include <string>
 #include <set>
@@ -18,6 +19,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "../support/delivery_checks.h"
 #include "../support/run_metrics.h"
 #include "cbtrl/distributed/launcher.h"
 #include "cbtrl/distributed/process.h"
@@ -108,29 +110,18 @@ TEST(Launch, TrainsAndEveryPublishedBatchReachesTheLearnerAndTheTrainerExactlyOn
 
   const auto learner = readJson(dir / "delivery/learner.json");
   const auto trainer = readJson(dir / "delivery/feasibility.json");
-  EXPECT_TRUE(learner["complete"].get<bool>()) << learner.dump();
-  EXPECT_TRUE(trainer["complete"].get<bool>()) << trainer.dump();
-  EXPECT_EQ(learner["duplicates"].get<long>(), 0);
-  EXPECT_EQ(trainer["duplicates"].get<long>(), 0);
-  long published_total = 0;
-  for (const std::string actor : {"actor-0", "actor-1"}) {
-    const auto a = readJson(dir / "actors" / (actor + ".json"));
-    const long published = a["batches_published"].get<long>();
-    published_total += published;
-    EXPECT_GT(published, 10) << actor;
-    EXPECT_TRUE(a["acknowledged"].get<bool>()) << actor;
+  std::map<std::string, nlohmann::json> actors;
+  for (const std::string actor : {"actor-0", "actor-1"}) actors[actor] = readJson(dir / "actors" / (actor + ".json"));
+  cbtrl::testing::expectEveryBatchOnce(learner, trainer, actors);
+  for (const auto& [actor, a] : actors) {
+    EXPECT_GT(a["batches_published"].get<long>(), 10) << actor;
     for (const auto* consumer : {&learner, &trainer}) {
-      const auto& got = (*consumer)["actors"][actor];
-      EXPECT_EQ(got["received"].get<long>(), published) << actor << " -> " << (*consumer)["consumer"];
-      EXPECT_EQ(got["contiguous"].get<long>(), published) << "sequence numbers 0.." << published - 1;
-      EXPECT_EQ(got["duplicates"].get<long>(), 0);
       // New versions reached every actor: its transitions were acted with them.
-      EXPECT_GE(got["max_policy_version_used"].get<long>(), 4) << actor;
-      EXPECT_GE(got["max_estimator_version_used"].get<long>(), 2) << actor;
+      EXPECT_GE((*consumer)["actors"][actor]["max_policy_version_used"].get<long>(), 4) << actor;
+      EXPECT_GE((*consumer)["actors"][actor]["max_estimator_version_used"].get<long>(), 2) << actor;
     }
     EXPECT_GE(a["policy_versions_used"].size(), 5u) << actor << ": policy versions advance";
   }
-  EXPECT_EQ(trainer["log_records"].get<long>(), published_total) << "every batch is in the on-disk dataset once";
 
   // violations.csv as `cbtrl train` writes it, merged from the actors' own files:
   // one row per violation that train_summary.json counts, each naming its actor.
@@ -384,14 +375,9 @@ TEST(Launch, AnActorAndATrainerThatMissAPeerJoinAgainAsNewParticipantsAndTheRunF
   EXPECT_NE(trainer_log.find("feasibility: no run control for 2 s; joining again as a new participant"), std::string::npos) << trainer_log;
   const auto report = readJson(dir / "actors" / "actor-0.json");
   EXPECT_GE(report["rejoins"].get<long>(), 1);
-  const long published = report["batches_published"].get<long>();
-  EXPECT_GT(published, 0);
-  for (const char* consumer : {"learner", "feasibility"}) {
-    const auto delivery = readJson(dir / "delivery" / (std::string(consumer) + ".json"));
-    EXPECT_TRUE(delivery["complete"].get<bool>()) << delivery.dump();
-    EXPECT_EQ(delivery["actors"]["actor-0"]["received"].get<long>(), published) << consumer;
-    EXPECT_EQ(delivery["actors"]["actor-0"]["duplicates"].get<long>(), 0) << consumer;
-  }
+  EXPECT_GT(report["batches_published"].get<long>(), 0);
+  cbtrl::testing::expectEveryBatchOnce(readJson(dir / "delivery" / "learner.json"), readJson(dir / "delivery" / "feasibility.json"),
+                                       {{"actor-0", report}});
   EXPECT_TRUE(fs::exists(dir / "eval.json"));
   fs::remove_all(dir);
 }

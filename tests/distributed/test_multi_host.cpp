@@ -13,11 +13,14 @@
 #include <filesystem>
 #include <fstream>
 #include <future>
+#include <map>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include <nlohmann/json.hpp>
+
+#include "../support/delivery_checks.h"
 
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
@@ -137,26 +140,14 @@ TEST(MultiHost, ActorsOnOtherHostsReachTheLearnerThroughADiscoveryServerAndACutL
   EXPECT_NE(slurp(dir / "server.log").find("Server is running"), std::string::npos) << slurp(dir / "server.log");
 
   // Every batch each actor published reached the learner and the trainer once, in order, and is on the trainer's disk once.
-  const Json learner = readJson(dir / "a" / "delivery" / "learner.json");
-  const Json trainer = readJson(dir / "a" / "delivery" / "feasibility.json");
-  EXPECT_TRUE(learner["complete"].get<bool>()) << learner.dump();
-  EXPECT_TRUE(trainer["complete"].get<bool>()) << trainer.dump();
-  long published_total = 0;
+  std::map<std::string, Json> actors;
   for (const char h : {'b', 'c'}) {
     const std::string actor = "actor-" + std::to_string(h - 'b');
-    const Json a = readJson(dir / std::string(1, h) / "actors" / (actor + ".json"));
-    const long published = a["batches_published"].get<long>();
-    published_total += published;
-    EXPECT_GT(published, 20) << actor;
-    EXPECT_TRUE(a["acknowledged"].get<bool>()) << actor;
-    for (const Json* consumer : {&learner, &trainer}) {
-      const Json& got = (*consumer)["actors"][actor];
-      EXPECT_EQ(got["received"].get<long>(), published) << actor << " -> " << (*consumer)["consumer"];
-      EXPECT_EQ(got["contiguous"].get<long>(), published) << actor;
-      EXPECT_EQ(got["duplicates"].get<long>(), 0) << actor;
-    }
+    actors[actor] = readJson(dir / std::string(1, h) / "actors" / (actor + ".json"));
+    EXPECT_GT(actors[actor]["batches_published"].get<long>(), 20) << actor;
   }
-  EXPECT_EQ(trainer["log_records"].get<long>(), published_total);
+  cbtrl::testing::expectEveryBatchOnce(readJson(dir / "a" / "delivery" / "learner.json"),
+                                       readJson(dir / "a" / "delivery" / "feasibility.json"), actors);
   EXPECT_TRUE(fs::exists(dir / "a" / "eval.json")) << "the learner's run directory is complete";
   fs::remove_all(dir);
 }
