@@ -285,7 +285,10 @@ TEST(Launch, AnActorThatDiesComesBackUnderANewIdAndTheRunFinishesWithEveryDelive
   const fs::path dir = freshDir("actor-restart");
   const int domain = testDomain(9);
   const std::string cmd = std::string(CBTRL_CLI) + " launch " + CBTRL_SOURCE_DIR + "/tests/data/cbtrl_short.yaml --actors 2 --domain " +
-                          std::to_string(domain) + " --actor-restarts 1 --set evaluation.final_episodes=5 --out " + dir.string();
+                          std::to_string(domain) + " --actor-restarts 1 --set evaluation.final_episodes=5"
+                          // delivery is under test, not learning: little of it (under ASan 22 s alone; 66 s in the suite before)
+                          " --set ppo.epochs=2 --set feasibility.pretrain_updates=200 --set feasibility.updates_per_collect=5"
+                          " --out " + dir.string();
   const fs::path log = dir.string() + ".log";
   int code = -1;
   std::thread launcher([&] { code = run(cmd, log); });
