@@ -76,8 +76,7 @@ int runTrain(const TrainOptions& options, std::ostream& out, std::ostream& err) 
     sigaction(SIGTERM, &old_term, nullptr);
     progress.finish();
     if (s.interrupted) {
-      err << "cbtrl train: interrupted in stage " << s.interrupted->stage << " (" << s.interrupted->stage_name << ") at "
-          << s.interrupted->controller_steps << " of " << s.interrupted->stage_steps << " steps; the checkpoints in " << dir
+      err << "cbtrl train: interrupted in " << s.interrupted->describe() << "; the checkpoints in " << dir
           << " hold that stage's partial policy (interrupted.json), no final evaluation\n";
       return 130;
     }
@@ -109,9 +108,8 @@ int runEval(const EvalCommandOptions& options, std::ostream& out, std::ostream& 
     training::loadCheckpoints(*run, dir);
     const std::optional<training::Interruption> interrupted = training::readInterruption(dir);
     if (interrupted) {
-      err << "cbtrl eval: warning: " << dir.string() << " was interrupted in stage " << interrupted->stage << " ("
-          << interrupted->stage_name << ") at " << interrupted->controller_steps << " of " << interrupted->stage_steps
-          << " steps: its checkpoints hold that stage's partial policy\n";
+      err << "cbtrl eval: warning: " << dir.string() << " was interrupted in " << interrupted->describe()
+          << ": its checkpoints hold that stage's partial policy\n";
     }
     training::EvalOptions eo;
     eo.episodes = options.episodes;
@@ -127,12 +125,7 @@ int runEval(const EvalCommandOptions& options, std::ostream& out, std::ostream& 
     const std::string md = training::toMarkdown(r);
     out << md;
     nlohmann::json result = training::toJson(r);
-    if (interrupted) {
-      result["interrupted"] = {{"stage", interrupted->stage},
-                               {"stage_name", interrupted->stage_name},
-                               {"controller_steps", interrupted->controller_steps},
-                               {"stage_steps", interrupted->stage_steps}};
-    }
+    if (interrupted) result["interrupted"] = interrupted->toJson();
     const std::string json = result.dump(2) + "\n";
     // "w. pc" is another evaluation of the same run: it never replaces the plain one.
     const bool extra = options.with_pc && !own_masks;

@@ -23,12 +23,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 using namespace std::chrono_literals;
 
-std::uint64_t fnv1a(const std::string& text) {
-  std::uint64_t h = 0xcbf29ce484222325ULL;
-  for (const unsigned char c : text) h = (h ^ c) * 0x100000001b3ULL;
-  return h;
-}
-
 // Why this actor cannot collect in the control's stage yet, or "" once it can:
 // the required policy versions are loaded and, under progress constraints, the
 // learning controller's estimators have been trained for this stage (so that no
@@ -162,7 +156,12 @@ int runActor(const ProcessOptions& o) {
   // again as a new participant, authenticated and matched afresh; once it has
   // published, only while both consumers read its transitions (a restarting
   // consumer needs the old writer's history) and after they acknowledged them.
+  // Checked four times a second, not at every pass of the loop: three DDS status
+  // queries each, where a pacing wait passes every millisecond.
+  auto last_peer_check = Clock::now() - 1s;
   auto rejoinIfPeersMissing = [&] {
+    if (Clock::now() - last_peer_check < 250ms) return;
+    last_peer_check = Clock::now();
     const std::string missing = endpoints->missingPeers(consumers);
     if (missing.empty()) peers_complete = Clock::now();
     if (missing.empty() || o.rejoin_seconds <= 0 || Clock::now() - peers_complete < std::chrono::seconds(o.rejoin_seconds)) return;
@@ -216,7 +215,7 @@ int runActor(const ProcessOptions& o) {
       stats.episode_return_sum = 0;
       // A replacement is seeded by its own id too: it must not replay its predecessor's episodes.
       const std::uint64_t seed = training::stageSeed(config.seed, acting_stage) ^ (0xA24BAED4963EE407ULL * (o.index + 1)) ^
-                                 (o.supersedes.empty() ? 0 : fnv1a(o.id));
+                                 (o.supersedes.empty() ? 0 : stableHash(o.id));
       actor = std::make_unique<actors::ActorLoop>(run.make_env, *run.analysis, training::actorConfigFor(config, acting_stage, seed));
       training::connectActor(*actor, run);
     }

@@ -157,10 +157,7 @@ extern "C" void onLauncherSignal(int) { g_interrupted = 1; }
 }  // namespace
 
 int domainFor(const std::filesystem::path& run_dir) {
-  const std::string id = std::filesystem::absolute(run_dir).lexically_normal().string();
-  std::uint64_t h = 0xcbf29ce484222325ULL;  // FNV-1a: stable across builds and hosts
-  for (const unsigned char c : id) h = (h ^ c) * 0x100000001b3ULL;
-  return 1 + static_cast<int>(h % 232);
+  return 1 + static_cast<int>(stableHash(std::filesystem::absolute(run_dir).lexically_normal().string()) % 232);
 }
 
 int launch(const LaunchOptions& o) {
@@ -400,8 +397,7 @@ int launch(const LaunchOptions& o) {
   if (g_interrupted) {
     const std::optional<training::Interruption> at = training::readInterruption(o.run_dir);
     std::cerr << "cbtrl launch: interrupted; every process stopped; "
-              << (at ? "the checkpoints hold the partial policy of stage " + std::to_string(at->stage) + " (" + at->stage_name + "), " +
-                           std::to_string(at->controller_steps) + " of " + std::to_string(at->stage_steps) + " steps (interrupted.json)"
+              << (at ? "the checkpoints hold the partial policy of " + at->describe() + " (interrupted.json)"
                      : std::string("the checkpoints of the finished stages are kept"))
               << std::endl;
     return 130;

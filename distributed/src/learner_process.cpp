@@ -89,6 +89,7 @@ int runLearner(const ProcessOptions& o) {
     handBackKeptEstimators(kept, static_cast<std::uint32_t>(si));
     return true;
   };
+  std::optional<training::Interruption> interrupted;  // a stage stopped by a signal before its end
   for (; si < config.stages.size() && !stopRequested(); ++si) {
     const training::StageConfig& stage = config.stages[si];
     // Published again with the statistics: the control topic has one instance for
@@ -155,12 +156,11 @@ int runLearner(const ProcessOptions& o) {
         last_stats = Clock::now();
       }
     }
-    const bool interrupted = stopRequested() && !loop.finished();
-    const long stopped_at = loop.summary().controller_steps;
+    if (stopRequested() && !loop.finished()) interrupted = training::Interruption{si, training::stageName(config, si), loop.summary().controller_steps, stage.steps};
     loop.end(stage_env_steps, !interrupted);
     publishController(weights_out, learner, static_cast<std::uint32_t>(si));
     // A stopped stage's partial policy is saved as well, and said to be so.
-    if (interrupted) training::writeInterruption(o.run_dir, {si, training::stageName(config, si), stopped_at, stage.steps});
+    if (interrupted) training::writeInterruption(o.run_dir, *interrupted);
     training::saveCheckpoints(run, o.run_dir);
     if (interrupted) break;
   }
@@ -177,10 +177,9 @@ int runLearner(const ProcessOptions& o) {
                        {"rejected_messages", rejectedMessages(bad_weights, nullptr, &bad_stats, 0)},
                        {"superseded", roster.supersededJson(ledger)}});
   if (stopRequested()) {
-    if (const auto at = training::readInterruption(o.run_dir)) {
-      std::cerr << "learner: stopped by a signal in stage " << at->stage << " (" << at->stage_name << ") at " << at->controller_steps
-                << " of " << at->stage_steps << " steps; its checkpoints hold that stage's partial policy (interrupted.json), no final evaluation"
-                << std::endl;
+    if (interrupted) {
+      std::cerr << "learner: stopped by a signal in " << interrupted->describe()
+                << "; its checkpoints hold that stage's partial policy (interrupted.json), no final evaluation" << std::endl;
     } else {
       std::cerr << "learner: stopped by a signal after stage " << si << "; checkpoints of the finished stages kept, no final evaluation" << std::endl;
     }

@@ -43,6 +43,12 @@ training::TrainConfig loadProcessConfig(const ProcessOptions& options) {
 
 std::string runPartition(const std::string& run_id) { return "cbtrl-run:" + run_id; }
 
+std::uint64_t stableHash(std::string_view text) {
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  for (const unsigned char c : text) h = (h ^ c) * 0x100000001b3ULL;
+  return h;
+}
+
 transport::TransportOptions transportOptions(const ProcessOptions& options) {
   transport::TransportOptions t;
   t.domain_id = options.domain;
@@ -109,18 +115,14 @@ int processMain(Role role, int argc, char** argv) {
     app.add_option("--index", o.index, "this actor's index (seeds its environments)")->check(CLI::NonNegativeNumber);
     app.add_option("--actors", o.actors, "actors in the run: each collects its share of a PPO batch per policy version (env CBTRL_ACTORS)")
         ->check(CLI::NonNegativeNumber);
-  } else {
-    app.add_option("--actors", o.actors, "actors to wait for at the end (0: those that reported; env CBTRL_ACTORS)")->check(CLI::NonNegativeNumber);
-  }
-  if (role == Role::Actor) {
     app.add_option("--rejoin-after", o.rejoin_seconds,
                    "seconds a peer may stay unmatched (a reader of its transitions, a writer of networks or control) before "
                    "the actor joins again as a new participant (0: never)")
         ->check(CLI::NonNegativeNumber);
-  }
-  if (role == Role::Actor) {
     app.add_option("--supersedes", o.supersedes,
                    "the id of an actor that died and that this one replaces (its own id must differ); its environments are seeded anew");
+  } else {
+    app.add_option("--actors", o.actors, "actors to wait for at the end (0: those that reported; env CBTRL_ACTORS)")->check(CLI::NonNegativeNumber);
   }
   if (role == Role::Feasibility) {
     app.add_option("--rejoin-after", o.rejoin_seconds,

@@ -76,6 +76,25 @@ std::vector<std::string> shmPortSegments(int domain) {
   return found;
 }
 
+// Waits until the launch in `dir` has written `rows` lines of metrics.csv, then
+// kills its process `name` with SIGKILL. Returns launch.json as it was then, or
+// null if that never happened within `limit`.
+nlohmann::json killOnceMetricsHave(const fs::path& dir, int rows, const std::string& name, std::chrono::seconds limit) {
+  for (const auto deadline = std::chrono::steady_clock::now() + limit; std::chrono::steady_clock::now() < deadline;) {
+    std::this_thread::sleep_for(100ms);
+    if (!fs::exists(dir / "launch.json") || !fs::exists(dir / "metrics.csv")) continue;
+    std::ifstream metrics(dir / "metrics.csv");
+    std::string line;
+    int written = 0;
+    while (std::getline(metrics, line)) ++written;
+    if (written < rows) continue;
+    nlohmann::json launch = readJson(dir / "launch.json");
+    ::kill(launch["processes"][name]["pid"].get<pid_t>(), SIGKILL);
+    return launch;
+  }
+  return nullptr;
+}
+
 }  // namespace
 
 TEST(Launch, TrainsAndEveryPublishedBatchReachesTheLearnerAndTheTrainerExactlyOnce) {
@@ -205,24 +224,10 @@ TEST(Launch, AProcessThatDiesIsNamedAndEveryOtherIsStoppedAndNothingIsLeftBehind
   const fs::path log = dir.string() + ".log";
   int code = -1;
   std::thread launcher([&] { code = run(cmd, log); });
-  // Wait until actor-1 is publishing, then kill it.
-  nlohmann::json launch;
-  const auto deadline = std::chrono::steady_clock::now() + 60s;
-  bool killed = false;
-  while (std::chrono::steady_clock::now() < deadline && !killed) {
-    std::this_thread::sleep_for(200ms);
-    if (!fs::exists(dir / "launch.json") || !fs::exists(dir / "metrics.csv")) continue;
-    std::ifstream metrics(dir / "metrics.csv");
-    std::string line;
-    int rows = 0;
-    while (std::getline(metrics, line)) ++rows;
-    if (rows < 5) continue;
-    launch = readJson(dir / "launch.json");
-    ::kill(launch["processes"]["actor-1"]["pid"].get<pid_t>(), SIGKILL);
-    killed = true;
-  }
+  // Once actor-1 is publishing, kill it.
+  const nlohmann::json launch = killOnceMetricsHave(dir, 5, "actor-1", 60s);
   launcher.join();
-  ASSERT_TRUE(killed) << "the run never started: " << slurp(log);
+  ASSERT_FALSE(launch.is_null()) << "the run never started: " << slurp(log);
   EXPECT_EQ(code, 1) << slurp(log);
   const std::string out = slurp(log);
   EXPECT_NE(out.find("actor-1 (cbtrl-actor, pid"), std::string::npos) << out;
@@ -292,18 +297,7 @@ TEST(Launch, AnActorThatDiesComesBackUnderANewIdAndTheRunFinishesWithEveryDelive
   const fs::path log = dir.string() + ".log";
   int code = -1;
   std::thread launcher([&] { code = run(cmd, log); });
-  bool killed = false;
-  for (const auto deadline = std::chrono::steady_clock::now() + 120s; std::chrono::steady_clock::now() < deadline && !killed;) {
-    std::this_thread::sleep_for(100ms);
-    if (!fs::exists(dir / "launch.json") || !fs::exists(dir / "metrics.csv")) continue;
-    std::ifstream metrics(dir / "metrics.csv");
-    std::string line;
-    int rows = 0;
-    while (std::getline(metrics, line)) ++rows;
-    if (rows < 3) continue;
-    ::kill(readJson(dir / "launch.json")["processes"]["actor-1"]["pid"].get<pid_t>(), SIGKILL);
-    killed = true;
-  }
+  const bool killed = !killOnceMetricsHave(dir, 3, "actor-1", 120s).is_null();
   launcher.join();
   ASSERT_TRUE(killed) << "the run never started: " << slurp(log);
   ASSERT_EQ(code, 0) << slurp(log);

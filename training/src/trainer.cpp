@@ -92,13 +92,22 @@ void loadCheckpoints(RunContext& run, const std::filesystem::path& run_dir) {
   }
 }
 
-void writeInterruption(const std::filesystem::path& run_dir, const Interruption& at) {
+std::string Interruption::describe() const {
+  return "stage " + std::to_string(stage) + " (" + stage_name + ") at " + std::to_string(controller_steps) + " of " +
+         std::to_string(stage_steps) + " steps";
+}
+
+nlohmann::ordered_json Interruption::toJson() const {
   nlohmann::ordered_json j;
-  j["stage"] = at.stage;
-  j["stage_name"] = at.stage_name;
-  j["controller_steps"] = at.controller_steps;
-  j["stage_steps"] = at.stage_steps;
-  writeFileAtomically(run_dir / "interrupted.json", j.dump(2) + "\n");
+  j["stage"] = stage;
+  j["stage_name"] = stage_name;
+  j["controller_steps"] = controller_steps;
+  j["stage_steps"] = stage_steps;
+  return j;
+}
+
+void writeInterruption(const std::filesystem::path& run_dir, const Interruption& at) {
+  writeFileAtomically(run_dir / "interrupted.json", at.toJson().dump(2) + "\n");
 }
 
 std::optional<Interruption> readInterruption(const std::filesystem::path& run_dir) {

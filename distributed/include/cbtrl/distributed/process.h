@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "cbtrl/training/train_config.h"
@@ -64,6 +65,8 @@ bool stopRequested();
 training::TrainConfig loadProcessConfig(const ProcessOptions& options);
 /// The DDS partition of a run's topics: another run on the same domain never matches.
 std::string runPartition(const std::string& run_id);
+/// FNV-1a of `text`: the same on every build and host (a run's default domain, a replacement actor's seed).
+std::uint64_t stableHash(std::string_view text);
 transport::TransportOptions transportOptions(const ProcessOptions& options);
 
 int runActor(const ProcessOptions& options);

@@ -56,6 +56,9 @@ struct Interruption {
   std::string stage_name;
   long controller_steps = 0;  ///< of the stage's budget, when it stopped
   long stage_steps = 0;
+  /// "stage 1 (Goal) at 5120 of 16000 steps", for messages.
+  std::string describe() const;
+  nlohmann::ordered_json toJson() const;
 };
 void writeInterruption(const std::filesystem::path& run_dir, const Interruption& at);
 /// The run's interruption, if it was interrupted; throws naming the file if it is malformed.
@@ -97,7 +100,5 @@ void evaluateInSetup(RunContext& run, std::size_t stage, StageSummary& summary);
 void saveCheckpoints(const RunContext& run, const std::filesystem::path& run_dir, bool estimators = true);
 /// Loads them back (the run's config must be the one they were trained with).
 void loadCheckpoints(RunContext& run, const std::filesystem::path& run_dir);
-
-
 
 }  // namespace cbtrl::training
