@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <functional>
+#include <memory>
 #include <vector>
 
 #include "cbtrl/envs/registry.h"
@@ -203,6 +204,44 @@ TEST(Warehouse, AnItemReleasedOverThePlacingPointIsPlacedAndOneDroppedElsewhereI
   EXPECT_TRUE(dropped.terminated);
   EXPECT_FALSE(dropped.success);
   EXPECT_LT(d.rewards[Warehouse::kPlaceReward], -0.2f);
+}
+
+TEST(Warehouse, AnItemSetDownOnThePlacingPointIsPlacedByTheReleaseItselfOneDroppedFromAboveOnceItRests) {
+  // Place's convergence set is HaveItem or ItemPlaced: a placement that left it
+  // for a step at every release would be a violation the estimator has to forbid.
+  auto heldOver = [](double above_rest) {
+    auto r = std::make_unique<Episode>("Place", 5);
+    r->farForklift();
+    const Vec2 t = r->env.target();
+    // The cup 0.17 above the item's centre; the item's centre rests at table height + half its size.
+    const auto j = armFor(r->env, {t.x, t.y, WarehouseLayout::kTableHeight + C::kItemSize + 0.02 + above_rest});
+    r->env.setArm(j[0], j[1], j[2]);
+    r->step(act(0, 0, 0, 0, 0, true));
+    return r;
+  };
+  {
+    auto r = heldOver(0);  // set down, the arm turning slowly (level 1) as it lets go
+    const StepResult s = r->step(act(0, 0, 0, 1, 0, false));
+    EXPECT_TRUE(s.success && s.terminated);
+    EXPECT_TRUE(r->condition(Warehouse::kItemPlaced));
+    EXPECT_FALSE(r->condition(Warehouse::kHaveItem));
+    EXPECT_GT(r->rewards[Warehouse::kPlaceReward], 0.2f);
+  }
+  {
+    auto r = heldOver(0.15);  // let go from 15 cm: it falls, and is placed once it rests
+    StepResult s = r->step(act(0, 0));
+    EXPECT_FALSE(r->condition(Warehouse::kItemPlaced) || r->condition(Warehouse::kHaveItem));
+    EXPECT_FALSE(s.terminated) << "falling over the placing point is neither placed nor dropped";
+    int steps = 0;
+    for (; steps < 20 && !s.terminated; ++steps) s = r->step(act(0, 0));
+    EXPECT_TRUE(s.success) << "item at z " << r->env.item()[2];
+    EXPECT_GE(steps, 1);
+  }
+  {
+    auto r = heldOver(0);  // let go at table height while the arm pitches fast (level 2, about 0.9 m/s)
+    r->step(act(0, 0, 2, 0, 0, false));
+    EXPECT_FALSE(r->condition(Warehouse::kItemPlaced)) << "an item that slides on is not resting";
+  }
 }
 
 TEST(Warehouse, TheForkliftDrivesItsRouteWithBoundedSpeedsAndPauses) {

@@ -408,7 +408,7 @@ bool Warehouse::itemPlaced() const {
   const Vec2 t = target();
   const btVector3 v = world_->item->getLinearVelocity();
   return std::hypot(i[0] - t.x, i[1] - t.y) <= C::kPlacedTolerance &&
-         std::abs(i[2] - (WarehouseLayout::kTableHeight + C::kItemSize / 2)) <= 0.05 && v.length() < 0.05;
+         std::abs(i[2] - (WarehouseLayout::kTableHeight + C::kItemSize / 2)) <= 0.05 && v.length() < C::kPlacedSpeed;
 }
 
 bt::Valuation Warehouse::conditions() const {
@@ -489,10 +489,14 @@ StepResult Warehouse::step(int action, std::span<float> observation, std::span<f
     }
   }
 
+  // The cup's velocity over this step: a released item leaves with it.
+  const V3 ee = endEffector();
+  ee_velocity_ = {(ee[0] - ee_before[0]) / C::kDt, (ee[1] - ee_before[1]) / C::kDt, (ee[2] - ee_before[2]) / C::kDt};
+
   // Suction: on attaches an item within reach of the cup, off releases it.
   bool dropped = false;
   if (c.suction && !attached_) {
-    const V3 ee = endEffector(), i = item();
+    const V3 i = item();
     const btTransform& it = w.item->getWorldTransform();
     const btVector3 local = it.invXform(btVector3(static_cast<btScalar>(ee[0]), static_cast<btScalar>(ee[1]), static_cast<btScalar>(ee[2])));
     const double half = C::kItemSize / 2;
@@ -514,9 +518,6 @@ StepResult Warehouse::step(int action, std::span<float> observation, std::span<f
     dropped = std::hypot(i[0] - t.x, i[1] - t.y) > C::kPlacedTolerance;
   }
   suction_ = c.suction;
-
-  const V3 ee = endEffector();
-  ee_velocity_ = {(ee[0] - ee_before[0]) / C::kDt, (ee[1] - ee_before[1]) / C::kDt, (ee[2] - ee_before[2]) / C::kDt};
   const double yw = base().yaw + arm_yaw_;
   const double base_rate = wrap(base().yaw - yaw_before) / C::kDt;
   ee_angular_ = {pitch_rate * std::sin(yw), -pitch_rate * std::cos(yw), base_rate + yaw_rate};

@@ -28,6 +28,9 @@ struct WarehouseConstants {
   static constexpr double kItemSize = 0.3, kItemMass = 1.0;
   static constexpr double kSuctionReach = 0.05;  ///< cup to the item's surface
   static constexpr double kSafeDistance = 3.7, kNearItem = 1.95, kAtGoal = 1.5, kPlacedTolerance = 0.15;
+  /// ItemPlaced's "rests": released at table height no faster than this, an item
+  /// stops within about 6 cm (docs/warehouse.md), so the release itself places it.
+  static constexpr double kPlacedSpeed = 0.5;
   static constexpr int kMoveSteps = 600, kGraspSteps = 200, kPlaceSteps = 200, kTaskSteps = 5000;
 
   /// The five joint/wheel levels in {-2..2} and suction of action a.
