@@ -37,8 +37,7 @@ for seed in $seeds; do
   train btrl "$seed" configs/warehouse/btrl.yaml &
   train bt_penalty "$seed" configs/warehouse/bt_penalty.yaml &
   wait
-done
-for seed in $seeds; do
+  # Then this seed's CBTRL, so that each seed's results are complete as it ends.
   stamp "seed $seed: CBTRL on BTRL's dataset, and the w. pc evaluations"
   rm -rf "$out/cbtrl/seed$seed"
   # The prior dataset is this seed's BTRL log; the tree path stays relative to the repository.

@@ -150,6 +150,7 @@ int ActorLoop::activeNode(bt::Valuation v, bt::Status* status) const {
 void ActorLoop::startEpisode(Slot& s, std::uint64_t id) {
   s.episode = EpisodeRecord{};
   s.episode.id = id;
+  s.episode.steps_by_node.assign(analysis_.progression().size() + 1, 0);
   s.record = id < static_cast<std::uint64_t>(std::max(0, config_.record_trajectories));
   s.idle = false;
   const std::uint64_t slot_part = seed_by_episode_ ? 0 : static_cast<std::uint64_t>(s.index) << 40;
@@ -278,6 +279,8 @@ void ActorLoop::advance(Slot& s, rl::TransitionBatch* out) {
   const bool cut = !terminated && !truncated && config_.under_tree && next_node != s.acting_node;
   if (learning || config_.learning_controller.empty()) s.episode.episode_return += reward;
   ++s.episode.steps;
+  ++s.episode.steps_by_node[static_cast<std::size_t>(s.accounting_node)];
+  s.episode.end_node = s.accounting_node;
 
   if (out) {
     out->env.push_back(static_cast<std::uint32_t>(s.index));

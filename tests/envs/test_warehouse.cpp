@@ -238,6 +238,16 @@ TEST(Warehouse, AnItemSetDownOnThePlacingPointIsPlacedByTheReleaseItselfOneDropp
     EXPECT_GE(steps, 1);
   }
   {
+    // Pressed down onto the table, the arm stops where the item meets it (the item
+    // is kinematic while carried; Bullet alone would let it pass into the table).
+    auto r = heldOver(0.12);
+    for (int k = 0; k < 12; ++k) r->step(act(0, 0, -1, 0, 0, true));
+    EXPECT_NEAR(r->env.item()[2], WarehouseLayout::kTableHeight + C::kItemSize / 2, 0.01) << "on the table top, not in it";
+    EXPECT_TRUE(r->env.attached());
+    const StepResult s = r->step(act(0, 0, -1, 0, 0, false));  // still pressing: the arm cannot move, so it lets go at rest
+    EXPECT_TRUE(s.success) << "set down and released: placed at once";
+  }
+  {
     auto r = heldOver(0);  // let go at table height while the arm pitches fast (level 2, about 0.9 m/s)
     r->step(act(0, 0, 2, 0, 0, false));
     EXPECT_FALSE(r->condition(Warehouse::kItemPlaced)) << "an item that slides on is not resting";

@@ -7,6 +7,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 
 #include "cbtrl/training/evaluation.h"
@@ -180,6 +181,49 @@ TEST(Evaluation, GreedyByDefaultAndSampledWhenNotDeterministic) {
     EXPECT_EQ(sampled[k][0], greedy[k][0]) << "episode " << k << " starts where it starts";
     EXPECT_NE(sampled[k], greedy[k]) << "episode " << k << ": the samples walk another path";
   }
+}
+
+// eval.json's by_node: the share of steps each node acted and where episodes
+// ended, checked against the recorded trajectories' per-state active nodes.
+TEST(Evaluation, CountsTheStepsEachNodeActedAndTheNodeEachEpisodeEndedIn) {
+  training::EvalOptions options;
+  options.episodes = 6;
+  options.record_trajectories = 6;
+  auto run = training::makeRunContext(shortConfig());
+  const training::EvalResult r = training::evaluate(*run, options);
+  ASSERT_EQ(r.trajectories.size(), 6u);
+  std::map<std::string, long> steps;
+  std::map<std::string, int> ended;
+  long total = 0;
+  const auto& nodes = run->analysis->progression();
+  for (const auto& e : r.trajectories) {
+    const std::size_t width = e.trajectory.size() / static_cast<std::size_t>(e.steps + 1);
+    ASSERT_EQ(width * static_cast<std::size_t>(e.steps + 1), e.trajectory.size());
+    std::string last;
+    for (int t = 0; t < e.steps; ++t) {
+      const int node = static_cast<int>(e.trajectory[static_cast<std::size_t>(t + 1) * width - 1]);
+      ASSERT_GE(node, 1);
+      last = nodes.at(static_cast<std::size_t>(node) - 1).name;
+      ++steps[last];
+    }
+    ++ended[last];
+    total += e.steps;
+  }
+  ASSERT_FALSE(r.by_node.empty());
+  double pct = 0;
+  int episodes = 0;
+  for (const auto& n : r.by_node) {
+    EXPECT_NEAR(n.steps_pct, 100.0 * static_cast<double>(steps[n.node]) / static_cast<double>(total), 1e-9) << n.node;
+    EXPECT_EQ(n.successes + n.timeouts + n.failures, ended[n.node]) << n.node;
+    pct += n.steps_pct;
+    episodes += n.successes + n.timeouts + n.failures;
+  }
+  EXPECT_NEAR(pct, 100.0, 1e-9);
+  EXPECT_EQ(episodes, 6);
+  const auto json = training::toJson(r);
+  ASSERT_TRUE(json.contains("by_node"));
+  EXPECT_EQ(json["by_node"].size(), r.by_node.size());
+  EXPECT_NE(training::toMarkdown(r).find("| node acting | % of steps |"), std::string::npos);
 }
 
 TEST(RunSetup, AThresholdForANodeTheTreeLacksIsAnErrorNamingIt) {

@@ -22,6 +22,29 @@ std::set<std::string> constraintConditions(const RunContext& run) {
   }
   return names;
 }
+
+std::vector<NodeOutcome> outcomesByNode(const analysis::ConvergenceAnalysis& a, const std::vector<actors::EpisodeRecord>& episodes) {
+  std::vector<NodeOutcome> nodes(a.progression().size() + 1);
+  nodes[0].node = "(none)";
+  for (const auto& n : a.progression()) nodes[static_cast<std::size_t>(n.index)].node = n.name;
+  std::vector<long> steps(nodes.size(), 0);
+  long total = 0;
+  for (const auto& e : episodes) {
+    for (std::size_t k = 0; k < e.steps_by_node.size() && k < steps.size(); ++k) steps[k] += e.steps_by_node[k];
+    total += e.steps;
+    NodeOutcome& end = nodes.at(static_cast<std::size_t>(e.end_node));
+    end.successes += e.success;
+    end.timeouts += e.timeout;
+    end.failures += e.failure;
+  }
+  std::vector<NodeOutcome> out;
+  for (std::size_t k = 0; k < nodes.size(); ++k) {
+    if (steps[k] == 0 && nodes[k].successes + nodes[k].timeouts + nodes[k].failures == 0) continue;
+    nodes[k].steps_pct = total > 0 ? 100.0 * static_cast<double>(steps[k]) / static_cast<double>(total) : 0.0;
+    out.push_back(nodes[k]);
+  }
+  return out;
+}
 }  // namespace
 
 EvalOptions periodicEvalOptions(const TrainConfig& config) {
@@ -107,6 +130,7 @@ EvalResult evaluate(RunContext& run, const EvalOptions& options) {
     r.steps_sd = successes > 1 ? std::sqrt(std::max(0.0, (sq - sum * sum / successes) / (successes - 1))) : 0.0;
   }
   for (auto& [name, v] : r.violations) v.episodes_pct = 100.0 * episodes_with[name] / n;
+  r.by_node = outcomesByNode(*run.analysis, episodes);
   r.env_steps = actor.envSteps();
   for (int i = 0; i < options.record_trajectories && i < r.episodes; ++i) r.trajectories.push_back(episodes[i]);
   return r;
@@ -126,6 +150,11 @@ nlohmann::json toJson(const EvalResult& r) {
   j["violations"] = v;
   j["mask_fallbacks"] = r.mask_fallbacks;
   j["env_steps"] = r.env_steps;
+  nlohmann::ordered_json nodes = nlohmann::ordered_json::object();
+  for (const auto& n : r.by_node) {
+    nodes[n.node] = {{"steps_pct", n.steps_pct}, {"ended_success", n.successes}, {"ended_timeout", n.timeouts}, {"ended_failure", n.failures}};
+  }
+  j["by_node"] = nodes;
   return j;
 }
 
@@ -162,6 +191,12 @@ std::string toMarkdown(const EvalResult& r) {
     s << ' ' << v.count << " (" << formatNumber(v.episodes_pct, 3) << "%) |";
   }
   s << "\n\n" << r.episodes << " episodes; violations as count of transitions (% of episodes with one).\n";
+  if (!r.by_node.empty()) {
+    s << "\n| node acting | % of steps | episodes ending there: success | timeout | failure |\n|---|---|---|---|---|\n";
+    for (const auto& n : r.by_node) {
+      s << "| " << n.node << " | " << formatNumber(n.steps_pct, 3) << " | " << n.successes << " | " << n.timeouts << " | " << n.failures << " |\n";
+    }
+  }
   return s.str();
 }
 

@@ -215,6 +215,51 @@ std::array<double, 3> Warehouse::endEffectorAt(const Pose& b, double yaw, double
 
 std::array<double, 3> Warehouse::endEffector() const { return endEffectorAt(base(), arm_yaw_, arm_pitch_, arm_ext_); }
 
+std::array<double, 3> Warehouse::carriedItemAt(const Pose& b, double yaw, double pitch, double ext) const {
+  const V3 ee = endEffectorAt(b, yaw, pitch, ext);
+  const double yw = b.yaw + yaw;
+  return {ee[0] + std::cos(yw) * carry_offset_[0] - std::sin(yw) * carry_offset_[1],
+          ee[1] + std::sin(yw) * carry_offset_[0] + std::cos(yw) * carry_offset_[1], ee[2] + carry_offset_[2]};
+}
+
+double Warehouse::penetration(const std::array<double, 3>& c, double yaw) const {
+  // The item's footprint turned by `yaw`, bounded by its axis-aligned square.
+  const double half = C::kItemSize / 2, h = half * (std::abs(std::cos(yaw)) + std::abs(std::sin(yaw)));
+  double deepest = std::max(0.0, half - c[2]);  // the floor
+  auto box = [&](double x, double y, double size_x, double size_y, double height) {
+    const double ox = std::min(c[0] + h, x + size_x / 2) - std::max(c[0] - h, x - size_x / 2);
+    const double oy = std::min(c[1] + h, y + size_y / 2) - std::max(c[1] - h, y - size_y / 2);
+    const double oz = std::min(c[2] + half, height) - std::max(c[2] - half, 0.0);
+    if (ox > 0 && oy > 0 && oz > 0) deepest = std::max(deepest, std::min({ox, oy, oz}));
+  };
+  for (const auto& s : layout_.shelves) box(s.x, s.y, s.size_x, s.size_y, s.height);
+  const double T = WarehouseLayout::kTableSize;
+  for (const auto* tables : {&layout_.pick_tables, &layout_.delivery_tables}) {
+    for (const auto& t : *tables) box(t.x, t.y, T, T, WarehouseLayout::kTableHeight);
+  }
+  return deepest;
+}
+
+void Warehouse::stopArmAtContact(const std::array<double, 3>& from) {
+  // The carried item is kinematic and Bullet lets it pass through static bodies, so
+  // the arm stops where the item meets them: as far along this step's motion as
+  // keeps it out (or no deeper than it already was), found by bisection.
+  const Pose b = base();
+  const std::array<double, 3> to = {arm_yaw_, arm_pitch_, arm_ext_};
+  auto depthAt = [&](double t) {
+    const double yaw = from[0] + t * (to[0] - from[0]), pitch = from[1] + t * (to[1] - from[1]), ext = from[2] + t * (to[2] - from[2]);
+    return penetration(carriedItemAt(b, yaw, pitch, ext), b.yaw + yaw);
+  };
+  const double allowed = std::max(depthAt(0), C::kContactSlop);
+  if (depthAt(1) <= allowed) return;
+  double lo = 0, hi = 1;
+  for (int k = 0; k < 10; ++k) {
+    const double mid = (lo + hi) / 2;
+    (depthAt(mid) <= allowed ? lo : hi) = mid;
+  }
+  setArm(from[0] + lo * (to[0] - from[0]), from[1] + lo * (to[1] - from[1]), from[2] + lo * (to[2] - from[2]));
+}
+
 void Warehouse::reset(std::uint64_t seed, std::span<float> observation) {
   rng_.seed(seed);
   // Training draws which side the pick tables are on; the evaluation layout is fixed.
@@ -446,7 +491,9 @@ StepResult Warehouse::step(int action, std::span<float> observation, std::span<f
 
   // The arm is kinematic: joint velocities integrate over the control step.
   const double yaw_rate = c.yaw * C::kJointRateStep, pitch_rate = c.pitch * C::kJointRateStep;
+  const std::array<double, 3> arm_before = {arm_yaw_, arm_pitch_, arm_ext_};
   setArm(arm_yaw_ + yaw_rate * C::kDt, arm_pitch_ + pitch_rate * C::kDt, arm_ext_ + c.extension * C::kExtRateStep * C::kDt);
+  if (attached_) stopArmAtContact(arm_before);
   const double v = (c.left + c.right) * C::kWheelSpeedStep / 2, omega = (c.right - c.left) * C::kWheelSpeedStep / C::kTrack;
 
   hit_forklift_ = hit_static_ = false;

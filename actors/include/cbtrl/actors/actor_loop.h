@@ -82,6 +82,10 @@ struct EpisodeRecord {
   int mask_fallbacks = 0;
   std::vector<ViolationEvent> violation_events;  ///< one per violation, in order
   std::vector<double> trajectory;  ///< (state_columns..., active node) per state, if recorded
+  /// Steps each node acted, by 1-based progression index (index 0: none); sized
+  /// to the progression plus one.
+  std::vector<int> steps_by_node;
+  int end_node = 0;  ///< the node that acted at the last step (0: none)
 };
 
 class ActorLoop {

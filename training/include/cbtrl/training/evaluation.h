@@ -30,6 +30,14 @@ struct ViolationStat {
   double episodes_pct = 0;    ///< % of episodes with at least one
 };
 
+/// Where the evaluation's time went and where its episodes ended, by the node
+/// that acted (a timeout in MoveToGoal is a Move that never arrived).
+struct NodeOutcome {
+  std::string node;
+  double steps_pct = 0;  ///< % of all evaluation steps this node acted
+  int successes = 0, timeouts = 0, failures = 0;  ///< episodes whose last step it acted
+};
+
 struct EvalResult {
   std::string method;
   bool with_pc = false;
@@ -39,6 +47,7 @@ struct EvalResult {
   std::map<std::string, ViolationStat> violations;  ///< by blamed condition
   long mask_fallbacks = 0;
   long env_steps = 0;
+  std::vector<NodeOutcome> by_node;  ///< in the order of progression; nodes that never acted left out
   std::vector<actors::EpisodeRecord> trajectories;
 };
 

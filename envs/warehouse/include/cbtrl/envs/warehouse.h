@@ -31,6 +31,8 @@ struct WarehouseConstants {
   /// ItemPlaced's "rests": released at table height no faster than this, an item
   /// stops within about 6 cm (docs/warehouse.md), so the release itself places it.
   static constexpr double kPlacedSpeed = 0.5;
+  /// How far a carried item may reach into a table, shelf or the floor before it stops the arm.
+  static constexpr double kContactSlop = 0.002;
   static constexpr int kMoveSteps = 600, kGraspSteps = 200, kPlaceSteps = 200, kTaskSteps = 5000;
 
   /// The five joint/wheel levels in {-2..2} and suction of action a.
@@ -87,6 +89,14 @@ class Warehouse final : public Environment {
   struct World;
   void startEpisode();
   std::array<double, 3> endEffectorAt(const Pose& base, double yaw, double pitch, double ext) const;
+  /// The carried item's centre with the arm at (yaw, pitch, ext).
+  std::array<double, 3> carriedItemAt(const Pose& base, double yaw, double pitch, double ext) const;
+  /// How deep an item centred at `centre`, turned by `yaw`, reaches into the floor,
+  /// a table or a shelf (0: clear).
+  double penetration(const std::array<double, 3>& centre, double yaw) const;
+  /// Cuts this step's arm motion (from `from` to the joints now set) short where the
+  /// carried item would go into static geometry.
+  void stopArmAtContact(const std::array<double, 3>& from);
   /// Move's distance to its target: the item's table, or AtGoal's region when `holding`.
   double moveDistance(bool holding) const;
   bool itemPlaced() const;
