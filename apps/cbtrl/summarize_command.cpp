@@ -119,6 +119,12 @@ void warehouseTable(const fs::path& dir, std::ostream& out) {
     Stat steps, success, timeout, failure;
     std::map<std::string, Stat> count, pct;
   };
+  struct NodeRow {
+    Stat steps_pct, success, timeout, failure;  // % of steps; % of episodes ending in the node
+  };
+  std::map<std::string, std::map<std::string, NodeRow>> by_node;  // method -> node -> stats
+  std::map<std::string, int> node_seeds;  // method -> evaluations with by_node
+  std::vector<std::string> node_order;
   struct StageRow {
     Stat setup_success, setup_at_end, violations, steps_per_second;
   };
@@ -137,6 +143,17 @@ void warehouseTable(const fs::path& dir, std::ostream& out) {
       conditions.insert(c);
       r.count[c].add(v.at("count").get<double>());
       r.pct[c].add(v.at("episodes_pct").get<double>() / 100);
+    }
+    if (!e.contains("by_node")) return;  // written before eval.json had it
+    const double episodes = std::max(1.0, e.at("episodes").get<double>());
+    ++node_seeds[name];
+    for (const auto& [node, v] : e.at("by_node").items()) {
+      if (std::find(node_order.begin(), node_order.end(), node) == node_order.end()) node_order.push_back(node);
+      NodeRow& n = by_node[name][node];
+      n.steps_pct.add(v.at("steps_pct").get<double>() / 100);
+      n.success.add(v.at("ended_success").get<double>() / episodes);
+      n.timeout.add(v.at("ended_timeout").get<double>() / episodes);
+      n.failure.add(v.at("ended_failure").get<double>() / episodes);
     }
   };
   for (const std::string& method : methodsIn(dir, {"btrl", "bt_penalty", "cbtrl"})) {
@@ -181,6 +198,26 @@ void warehouseTable(const fs::path& dir, std::ostream& out) {
   }
   out << "\nViolations: count of transitions and % of episodes with one, over each seed's evaluation episodes "
          "(mean ± sd over seeds).\n\n";
+  if (!by_node.empty()) {
+    out << "Where the evaluation's time went and its episodes ended, by the node acting (mean ± sd over seeds; a seed "
+           "whose episodes never reached a node counts 0 there).\n\n"
+           "| method | node | % of steps | ended there: success % | timeout % | failure % |\n|---|---|---|---|---|---|\n";
+    for (const auto& name : order) {
+      const auto m = by_node.find(name);
+      if (m == by_node.end()) continue;
+      for (const auto& node : node_order) {
+        const auto it = m->second.find(node);
+        if (it == m->second.end()) continue;
+        NodeRow n = it->second;
+        for (Stat* stat : {&n.steps_pct, &n.success, &n.timeout, &n.failure}) {
+          while (static_cast<int>(stat->v.size()) < node_seeds[name]) stat->add(0);
+        }
+        out << "| " << name << " | " << node << " | " << n.steps_pct.str(100) << " | " << n.success.str(100) << " | "
+            << n.timeout.str(100) << " | " << n.failure.str(100) << " |\n";
+      }
+    }
+    out << "\n";
+  }
   out << "Each controller alone in its set-up after its stage (and, for one trained again later, at the end of the run).\n\n";
   out << "| controller (stage) |";
   std::vector<std::string> methods;

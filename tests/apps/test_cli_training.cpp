@@ -294,6 +294,23 @@ TEST_F(CliTraining, TheWarehousePipelineRunsItsFourStagesWithASharedMoveControll
   const json eval = json::parse(slurp(dir / "wh" / "eval.json"));
   EXPECT_EQ(eval["episodes"], 1);
   for (const char* condition : {"Safe", "HaveItem", "AtGoal", "NearItem"}) EXPECT_TRUE(eval["violations"].contains(condition)) << condition;
+  // Where the episode ended: one node, its one episode; the steps' shares sum to 100%.
+  ASSERT_TRUE(eval.contains("by_node")) << eval.dump();
+  double pct = 0;
+  int ended = 0;
+  for (const auto& [node, v] : eval["by_node"].items()) {
+    pct += v["steps_pct"].get<double>();
+    ended += v["ended_success"].get<int>() + v["ended_timeout"].get<int>() + v["ended_failure"].get<int>();
+  }
+  EXPECT_NEAR(pct, 100.0, 1e-6);
+  EXPECT_EQ(ended, 1);
+  // cbtrl summarize's warehouse table carries it over.
+  fs::create_directories(dir / "table" / "cbtrl");
+  fs::copy(dir / "wh", dir / "table" / "cbtrl" / "seed1", fs::copy_options::recursive);
+  const auto table = runCommand(kCli + " summarize " + (dir / "table").string());
+  ASSERT_EQ(table.exit_code, 0) << table.err;
+  EXPECT_NE(table.out.find("| method | node | % of steps |"), std::string::npos) << table.out;
+  EXPECT_NE(table.out.find("| cbtrl | " + eval["by_node"].begin().key() + " | "), std::string::npos) << table.out;
   EXPECT_TRUE(fs::exists(dir / "wh" / "checkpoints" / "Move.ckpt"));
   EXPECT_NE(slurp(dir / "wh" / "config.yaml").find("node: MoveToGoal"), std::string::npos);
   EXPECT_NE(slurp(dir / "wh" / "config.yaml").find("SelectNewItem: 1562"), std::string::npos);
