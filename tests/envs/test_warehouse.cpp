@@ -451,6 +451,16 @@ TEST(Warehouse, MovesSetUpsEndAtTheirGoalWithTheArrivalBonusOrAtTheEmergencyStop
   EXPECT_FALSE(stop.success);
 }
 
+TEST(Warehouse, AnItemCarriedFromTheStartIsAboveTheTablesSoItStartsClearOfThem) {
+  for (const char* setup : {"MoveToGoal", "Place"}) {
+    for (std::uint64_t seed = 0; seed < 50; ++seed) {
+      Episode r(setup, seed);
+      ASSERT_TRUE(r.env.attached());
+      ASSERT_GT(r.env.item()[2] - C::kItemSize / 2, WarehouseLayout::kTableHeight) << setup << " seed " << seed;
+    }
+  }
+}
+
 TEST(Warehouse, GraspAndPlaceStartsAreClearOfTheTableSoTheBaseStaysWhereItStarts) {
   // A start that touched the table was pushed and turned by the solver with the
   // wheels still (a Place release then moved the item and was no placement).

@@ -392,8 +392,10 @@ void Warehouse::startEpisode() {
   }
   attached_ = suction_ = false;
   if (setup_ == Setup::MoveToGoal || setup_ == Setup::Place) {
-    // The item is held below the cup.
-    setArm(0, 0.3, 0.6);
+    // The item is held below the cup, its bottom 1 cm above the tables' height, so
+    // that it starts clear of the table it is to be set down on (the arm stops
+    // where a carried item meets a table: stopArmAtContact).
+    setArm(0, 0.8, 0.6);
     attached_ = suction_ = true;
     carry_offset_ = {0, 0, -(C::kItemSize / 2 + 0.02)};
     w.setItemCarried(true);
