@@ -26,6 +26,7 @@ int runEnvInfo(const std::string& env_name, bool json, std::ostream& out, std::o
     j["observation_names"] = s.observation_names;
     j["observation_offset"] = s.observation_offset;
     j["observation_scale"] = s.observation_scale;
+    if (!s.observation_clip.empty()) j["observation_clip"] = s.observation_clip;
     j["actions"] = s.actions;
     j["action_decoding"] = s.action_decoding;
     j["conditions"] = s.conditions;

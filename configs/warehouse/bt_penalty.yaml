@@ -39,6 +39,7 @@ feasibility:
   threshold: 0.85                # a margin: at 0.5 the Move mask closed about 1 s before the forklift came within 3.7 m (docs/results/warehouse)
 evaluation:
   setup: task_eval
+  deterministic: false           # sample, as in training: a greedy Place never lets go (BTRL seed 1, Place alone: 0.5% greedy, 53% sampled; docs/results/warehouse)
   episodes: 50
   every: 100000000               # no periodic evaluations: the stages run in their own set-ups
   final_episodes: 1000

@@ -42,6 +42,7 @@ feasibility:
   prior_dataset: runs/warehouse/btrl/seed1/feasibility/transitions.log
 evaluation:
   setup: task_eval
+  deterministic: false           # sample, as in training: a greedy Place never lets go (BTRL seed 1, Place alone: 0.5% greedy, 53% sampled; docs/results/warehouse)
   episodes: 50
   every: 100000000               # no periodic evaluations: the stages run in their own set-ups
   final_episodes: 1000

@@ -145,8 +145,16 @@ Warehouse::Warehouse() : layout_(WarehouseLayout::training()) {
   // The networks' view: the spec's divisor of 37 leaves the forklift and target
   // vectors within +-0.8, where the 3.7 m that decide Safe are 0.1; magnified 4x
   // they span +-3. The base position (/18, in [0, 1.7]) is centred.
-  for (const int first : {16, 25, 28}) {
+  for (const int first : {16, 25}) {
     for (int k = 0; k < 3; ++k) spec_.observation_scale[static_cast<std::size_t>(first + k)] = 0.25f;
+  }
+  // Target - end effector decides a placement within 0.15 m, 0.016 at the scale
+  // above: in units of 0.37 m instead, clipped at +-3 (1.1 m; the target - base
+  // vector still says where it is from afar).
+  spec_.observation_clip.assign(C::kObservations, 0.0f);
+  for (int k = 28; k < 31; ++k) {
+    spec_.observation_scale[static_cast<std::size_t>(k)] = 0.01f;
+    spec_.observation_clip[static_cast<std::size_t>(k)] = 3.0f;
   }
   for (int k = 31; k < 33; ++k) {
     spec_.observation_offset[static_cast<std::size_t>(k)] = 0.8f;

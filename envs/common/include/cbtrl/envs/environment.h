@@ -20,6 +20,9 @@ struct EnvSpec {
   /// Networks see (observation - offset) / scale: about unit size, documented per env.
   std::vector<float> observation_offset;
   std::vector<float> observation_scale;
+  /// Then clipped to [-clip, clip] where clip > 0: a fine scale for what matters
+  /// near (the warehouse's target - end effector) that saturates far away. Empty: none.
+  std::vector<float> observation_clip;
   int actions = 0;
   std::string action_decoding;          ///< how an action index maps to a command
   /// The action space as a mixed-radix product a = a_0 + n_0 (a_1 + n_1 (...)),
