@@ -248,3 +248,44 @@ TEST(ActorLoop, RehearsedSetUpsShareTheEnvironmentsAndAnswerForTheirOwnNodes) {
   c.rehearsals = {{"MoveToItem", "MoveToItem"}};
   EXPECT_THROW(actors::ActorLoop(make_env, analysis, c), std::invalid_argument) << "the tree picks who acts";
 }
+
+// The networks see what EnvSpec says: (raw - offset) / scale, clipped where a clip
+// is given. The warehouse's target - end effector (28-30) is in 0.37 m units,
+// clipped at +-3: fine beside the table (Place), saturated across the floor.
+TEST(ActorLoop, ObservationsReachTheNetworksScaledAndClippedAsTheEnvironmentSays) {
+  const analysis::ConvergenceAnalysis analysis{btxml::loadTreeFile(std::string(CBTRL_SOURCE_DIR) + "/trees/warehouse.xml")};
+  const auto make_env = [] { return std::make_unique<envs::Warehouse>(); };
+  const envs::EnvSpec spec = envs::Warehouse{}.spec();
+  ASSERT_EQ(spec.observation_clip.size(), 37u);
+  for (int k = 28; k < 31; ++k) EXPECT_EQ(spec.observation_clip[static_cast<std::size_t>(k)], 3.0f);
+  auto collect = [&](const std::string& controller, const std::string& setup) {
+    rl::ActorCritic net{rl::ActorCriticSpec{37, 6250, {16}}, 4};
+    rl::ActorCriticPolicy policy{net};
+    actors::ActorConfig c;
+    c.num_envs = 4;
+    c.under_tree = false;
+    c.acting_controller = c.learning_controller = controller;
+    c.setup = c.acting_node = setup;
+    c.seed = 5;
+    actors::ActorLoop loop(make_env, analysis, c);
+    loop.setPolicy(controller, &policy);
+    return loop.collect(10);
+  };
+  int saturated = 0, fine = 0;
+  const rl::TransitionBatch far = collect("Move", "MoveToGoal");
+  for (int i = 0; i < far.size(); ++i) {
+    for (int k = 28; k < 31; ++k) {
+      const float v = far.observation(i)[static_cast<std::size_t>(k)];
+      ASSERT_LE(std::abs(v), 3.0f);
+      saturated += std::abs(v) == 3.0f;
+    }
+  }
+  const rl::TransitionBatch near = collect("Place", "Place");
+  for (int i = 0; i < near.size(); ++i) {
+    const float dx = near.observation(i)[28], dy = near.observation(i)[29];
+    ASSERT_LE(std::abs(dx), 3.0f);
+    fine += std::hypot(dx, dy) > 0.3f && std::abs(dx) < 3.0f && std::abs(dy) < 3.0f;  // 0.1-1.1 m away, resolved
+  }
+  EXPECT_GT(saturated, far.size() / 2) << "across the floor the target is more than 1.1 m away";
+  EXPECT_GT(fine, near.size() / 2) << "beside the table the offset is resolved, not clipped";
+}
