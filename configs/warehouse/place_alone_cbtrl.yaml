@@ -1,0 +1,42 @@
+# Place alone: CBTRL's Place stage of configs/warehouse/cbtrl.yaml, the other
+# controllers scripted to stand still. Place's set-up needs no other controller, so
+# this measures Place (and its estimator on BTRL's Place data) in about 2 minutes:
+# scripts/warehouse-place-alone.sh, docs/results/warehouse.
+method: cbtrl
+env: warehouse
+tree: trees/warehouse.xml
+algorithm: ppo
+seed: 1
+num_envs: 16
+rollout_steps: 128
+stages:
+  - {controller: Place, setup: Place, under_tree: false, steps: 1000000}
+scripted: {SelectNewItem: 1562, Move: 1562, Grasp: 1562}   # all levels 0, suction off: only Place learns
+ppo:
+  learning_rate: 3.0e-4
+  gamma: 0.995                   # Move's episodes run 300+ steps
+  batch_transitions: 2048
+  epochs: 4
+  minibatch_size: 256
+  hidden: [128, 128]
+  head: factored                 # 27 logits, one per level of the five joints and the suction (docs/learning.md)
+  normalise_rewards: true        # the rewards are 1e-3 a step beside 0.1 hits and 0.5 arrivals
+feasibility:
+  hidden: [128, 128]
+  action_factors: [25, 5, 5, 5, 2]   # both wheels jointly (25), pitch, yaw, extension, suction: Q's sum of 42 outputs
+  pretrain_updates: 20000        # 200 target copies: a value has to travel back along a whole episode
+  updates_per_collect: 20
+  gamma_start: 0.9
+  gamma_end: 0.995               # the forklift must be foreseen well ahead (docs/results/warehouse)
+  anneal_updates: 20000
+  target_update_interval: 100
+  boundary_fraction: 0.25        # oversample the transitions that leave or enter C (docs/learning.md)
+  threshold: 0.85                # a margin: at 0.5 the Move mask closed about 1 s before the forklift came within 3.7 m (docs/results/warehouse)
+  prior_dataset: runs/place-alone/btrl/feasibility/transitions.log   # scripts/warehouse-place-alone.sh sets the path
+evaluation:
+  setup: task_eval
+  deterministic: false           # sample, as in training: a greedy Place never lets go (BTRL seed 1, Place alone: 0.5% greedy, 53% sampled; docs/results/warehouse)
+  episodes: 50
+  every: 100000000               # no periodic evaluations: the stages run in their own set-ups
+  final_episodes: 1              # the task needs the other controllers: Place alone is its set-up evaluation
+  setup_episodes: 200

@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# The warehouse's Place controller alone, for BTRL and then CBTRL (whose Place
+# estimator is pretrained on BTRL's Place dataset), each 10^6 steps in the Place
+# set-up with the other controllers scripted; then each evaluated alone in its
+# set-up, greedy and sampled (200 episodes). About 6 minutes here. What
+# docs/results/warehouse ("Place alone") reports.
+#
+# Usage: bash scripts/warehouse-place-alone.sh [OUT=runs/place-alone]
+#   SEED=1; CBTRL_CLI=path runs that cbtrl binary instead of building ./build/apps/cbtrl
+set -euo pipefail
+cd "$(dirname "$0")/.."
+out=${1:-runs/place-alone}
+seed=${SEED:-1}
+cli=${CBTRL_CLI:-./build/apps/cbtrl}
+if [[ -z ${CBTRL_CLI:-} ]]; then
+  cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
+  cmake --build build --target cbtrl >/dev/null
+fi
+rm -rf "$out" && mkdir -p "$out"
+"$cli" train configs/warehouse/place_alone_btrl.yaml --seed "$seed" --out "$out/btrl" --quiet
+sed "s|prior_dataset: [^ ]*|prior_dataset: $out/btrl/feasibility/transitions.log|" configs/warehouse/place_alone_cbtrl.yaml > "$out/cbtrl.yaml"
+"$cli" train "$out/cbtrl.yaml" --seed "$seed" --out "$out/cbtrl" --quiet
+for method in btrl cbtrl; do
+  for mode in greedy sampled; do
+    dir="$out/$method-$mode"
+    rm -rf "$dir" && mkdir -p "$dir"
+    cp -r "$out/$method/checkpoints" "$dir/"
+    deterministic=$([[ $mode == greedy ]] && echo true || echo false)
+    sed "s|^  deterministic: .*|  deterministic: $deterministic|" "$out/$method/config.yaml" > "$dir/config.yaml"
+    "$cli" eval "$dir" --setup Place --episodes 200 > /dev/null
+  done
+done
+# Training success over the stage (every 10^5 steps) and each evaluation's line.
+for method in btrl cbtrl; do
+  echo "== $method: training success and violations every 10^5 Place steps"
+  awk -F, 'NR > 1 { n++; e += $6; s += $6 * $8; if (n % 49 == 0) { printf "%d steps: %.1f%% success, %d violations\n", $4, 100 * s / e, $9; e = 0; s = 0 } }' "$out/$method/metrics.csv"
+  for mode in greedy sampled; do
+    echo "-- $method alone in Place's set-up, $mode:"
+    grep -A2 '^| method' "$out/$method-$mode/eval_Place.md" | tail -1
+  done
+done
