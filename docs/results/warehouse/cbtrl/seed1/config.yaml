@@ -51,6 +51,9 @@ ppo:
   anneal_learning_rate: true
   max_policy_lag: 1
   normalise_rewards: true
+  exploration_initial: 0
+  exploration_final: 0
+  exploration_fraction: 0.5
 dqn:
   hidden: [64, 64]
   learning_rate: 9.99999975e-05
@@ -86,7 +89,7 @@ feasibility:
   updates_per_collect: 20
   threshold: 0.850000024
   save_dataset: false
-  prior_dataset: runs/warehouse/btrl/seed1/feasibility/transitions.log
+  prior_dataset: runs/warehouse2/btrl/seed1/feasibility/transitions.log
   concurrent: true
 evaluation:
   episodes: 50
@@ -98,3 +101,4 @@ evaluation:
   success_target: 0.94999999999999996
   stop_at_target: false
   keep_best: false
+  deterministic: false
