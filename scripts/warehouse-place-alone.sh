@@ -17,9 +17,15 @@ if [[ -z ${CBTRL_CLI:-} ]]; then
   cmake --build build --target cbtrl >/dev/null
 fi
 rm -rf "$out" && mkdir -p "$out"
-"$cli" train configs/warehouse/place_alone_btrl.yaml --seed "$seed" --out "$out/btrl" --quiet
-sed "s|prior_dataset: [^ ]*|prior_dataset: $out/btrl/feasibility/transitions.log|" configs/warehouse/place_alone_cbtrl.yaml > "$out/cbtrl.yaml"
-"$cli" train "$out/cbtrl.yaml" --seed "$seed" --out "$out/cbtrl" --quiet
+# The table's configs with Place's stage alone: the other controllers stand still
+# (all levels 0, suction off), and the task's evaluation is skipped in effect (it
+# needs them); Place's set-up evaluation is what counts.
+place_alone=(--set 'stages=[{controller: Place, setup: Place, under_tree: false, steps: 1000000}]'
+             --set 'scripted={SelectNewItem: 1562, Move: 1562, Grasp: 1562}'
+             --set evaluation.final_episodes=1)
+"$cli" train configs/warehouse/btrl.yaml "${place_alone[@]}" --seed "$seed" --out "$out/btrl" --quiet
+"$cli" train configs/warehouse/cbtrl.yaml "${place_alone[@]}" --set "feasibility.prior_dataset=$out/btrl/feasibility/transitions.log" \
+  --seed "$seed" --out "$out/cbtrl" --quiet
 for method in btrl cbtrl; do
   for mode in greedy sampled; do
     dir="$out/$method-$mode"
