@@ -29,13 +29,18 @@ void FeasibilityTrainer::add(const rl::TransitionBatch& batch) {
   }
   const int first = store_->size() - batch.size();
   for (const int node : constraints_) {
-    const auto& c = analysis_.progression()[static_cast<std::size_t>(node) - 1].convergence;
+    const auto& n = analysis_.progression()[static_cast<std::size_t>(node) - 1];
     auto& data = datasets_.at(node);
-    for (int i = first; i < store_->size(); ++i) data.label(c(store_->conditions(i)) ? 1 : -1, c(store_->nextConditions(i)) ? 1 : -1);
+    for (int i = first; i < store_->size(); ++i) {
+      const std::uint64_t x = store_->conditions(i);
+      data.label(n.convergence(x) ? 1 : -1, n.convergence(store_->nextConditions(i)) ? 1 : -1, n.operating(x));
+    }
   }
 }
 
 std::size_t FeasibilityTrainer::bytesPerTransition() const {
+  // Two label bytes a constraint; the row indices of boundary and operating rows
+  // (4 bytes each, only for the rows that are such) are not counted.
   return rl::TransitionStore::bytesPerTransition(store_->observations()) + 2 * constraints_.size();
 }
 

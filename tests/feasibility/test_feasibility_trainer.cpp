@@ -66,6 +66,10 @@ TEST(FeasibilityTrainer, EveryConstraintLabelsTheOneSharedStoreFromItsConditionB
   EXPECT_EQ(move.nextLabel(1), -1) << "not Safe";
   EXPECT_EQ(place.boundaryRows(), (std::vector<int>{0})) << "row 1 starts outside Place's C";
   EXPECT_EQ(move.boundaryRows(), (std::vector<int>{1}));
+  // Operating regions, from x's bits: Place acts holding the item at the goal,
+  // MoveToItem with nothing in hand or near.
+  EXPECT_EQ(place.operatingRows(), (std::vector<int>{0}));
+  EXPECT_EQ(move.operatingRows(), (std::vector<int>{1}));
   // The observations are the store's rows, the same for every constraint.
   EXPECT_EQ(place.observation(1).data(), move.observation(1).data());
   EXPECT_FLOAT_EQ(move.nextObservation(1)[0], 1.5f);

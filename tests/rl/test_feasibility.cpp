@@ -368,6 +368,28 @@ TEST(FeasibilityEstimator, ARareRowThatLooksFeasibleAndIsNotIsLearnedFromTheHard
   EXPECT_EQ(hard, 1) << "only the rare row is wrong on the dangerous side";
 }
 
+TEST(FeasibilityEstimator, ARareOperatingRegionIsLearnedFromItsShareOfTheMinibatch) {
+  // 4000 rows at x = 0 are other nodes' (target 1); 8 rows at x = 0.1 are this
+  // node's operating region, where action 0 ends in a terminal failure (-0.8).
+  // Uniformly they are 1 sample in 500, and Q(0.1, 0) stays near its neighbours'
+  // 1; with a quarter of each minibatch from the operating rows it is learned.
+  FeasibilityDataset data(1);
+  for (int i = 0; i < 4000; ++i) data.add(std::vector<float>{0.0f}, 0, std::vector<float>{0.0f}, 1, 1, true);
+  for (int i = 0; i < 8; ++i) data.add(std::vector<float>{0.1f}, 0, std::vector<float>{0.1f}, 1, -1, true, true);
+  ASSERT_EQ(data.operatingRows().size(), 8u);
+  EXPECT_EQ(data.operatingRows().front(), 4000);
+  const auto trained = [&](float operating_fraction) {
+    FeasibilityConfig config;
+    config.hidden = {16};
+    config.learning_rate = 3e-3f;
+    config.batch_size = 32;
+    config.operating_fraction = operating_fraction;
+    return trainedOnOneInput(data, 1, config, 5, 1500, 0.1f)[0];
+  };
+  EXPECT_GT(trained(0.0f), 0.0f) << "drawn uniformly, the operating rows are outweighed";
+  EXPECT_LT(trained(0.25f), -0.5f);
+}
+
 TEST(FeasibilityEstimator, AnExpectileOutsideZeroToOneOrSharesAboveTheBatchAreRejected) {
   FeasibilityConfig config;
   for (const float k : {0.0f, 1.0f, -0.2f, std::numeric_limits<float>::quiet_NaN()}) {
@@ -378,6 +400,11 @@ TEST(FeasibilityEstimator, AnExpectileOutsideZeroToOneOrSharesAboveTheBatchAreRe
   config.boundary_fraction = 0.5f;
   config.hard_fraction = 0.6f;  // more than the whole minibatch
   EXPECT_THROW(FeasibilityEstimator(1, 2, config, 1), std::invalid_argument);
+  config.hard_fraction = 0.25f;
+  config.operating_fraction = 0.5f;  // with the other two, more than the whole minibatch
+  EXPECT_THROW(FeasibilityEstimator(1, 2, config, 1), std::invalid_argument);
+  config.operating_fraction = 0.25f;
+  EXPECT_NO_THROW(FeasibilityEstimator(1, 2, config, 1));
 }
 
 TEST(FeasibilityDataset, BadRowsAreRejectedAndLeaveTheDataUnchanged) {

@@ -54,21 +54,23 @@ FeasibilityDataset::FeasibilityDataset(std::shared_ptr<const TransitionStore> st
 }
 
 void FeasibilityDataset::add(std::span<const float> x, int action, std::span<const float> next_x, int label,
-                             int next_label, bool terminal) {
+                             int next_label, bool terminal, bool operating) {
   if (!own_) throw std::logic_error("FeasibilityDataset::add: the store is shared; add to it and label() the rows");
   if ((label != 1 && label != -1) || (next_label != 1 && next_label != -1)) {
     throw std::invalid_argument("FeasibilityDataset::add: labels must be +1 or -1");
   }
   own_->add(x, action, next_x, terminal);
   appendLabels(label, next_label);
+  if (operating) operating_.push_back(size() - 1);
 }
 
-void FeasibilityDataset::label(int label, int next_label) {
+void FeasibilityDataset::label(int label, int next_label, bool operating) {
   if (size() >= store_->size()) throw std::logic_error("FeasibilityDataset::label: every row of the store is labelled");
   if ((label != 1 && label != -1) || (next_label != 1 && next_label != -1)) {
     throw std::invalid_argument("FeasibilityDataset::label: labels must be +1 or -1");
   }
   appendLabels(label, next_label);
+  if (operating) operating_.push_back(size() - 1);
 }
 
 void FeasibilityDataset::appendLabels(int label, int next_label) {
@@ -98,8 +100,9 @@ int headOutputs(int actions, const std::vector<int>& factors) {
 }  // namespace
 
 std::string feasibilityConfigError(const FeasibilityConfig& config) {
-  if (!(config.boundary_fraction >= 0 && config.hard_fraction >= 0 && config.boundary_fraction + config.hard_fraction <= 1)) {
-    return "boundary_fraction and hard_fraction must be >= 0 with a sum <= 1";
+  if (!(config.boundary_fraction >= 0 && config.hard_fraction >= 0 && config.operating_fraction >= 0 &&
+        config.boundary_fraction + config.hard_fraction + config.operating_fraction <= 1)) {
+    return "boundary_fraction, hard_fraction and operating_fraction must be >= 0 with a sum <= 1";
   }
   if (!(config.expectile > 0 && config.expectile < 1)) return "expectile must be in (0, 1)";
   if (config.ensemble < 1) return "ensemble must be at least 1";
@@ -321,6 +324,9 @@ float FeasibilityEstimator::trainStep(Member& m, Scratch& s, const FeasibilityDa
   const int from_boundary = boundary.empty() ? 0 : static_cast<int>(config_.boundary_fraction * static_cast<float>(b));
   std::uniform_int_distribution<std::size_t> pick_boundary(0, boundary.empty() ? 0 : boundary.size() - 1);
   const int from_hard = static_cast<int>(config_.hard_fraction * static_cast<float>(b));
+  const auto& operating = data.operatingRows();
+  const int from_operating = operating.empty() ? 0 : static_cast<int>(config_.operating_fraction * static_cast<float>(b));
+  std::uniform_int_distribution<std::size_t> pick_operating(0, operating.empty() ? 0 : operating.size() - 1);
   std::vector<int>& idx = s.rows;
   idx.resize(static_cast<std::size_t>(b));
   s.x.resize(obs, b);
@@ -330,6 +336,8 @@ float FeasibilityEstimator::trainStep(Member& m, Scratch& s, const FeasibilityDa
       idx[j] = boundary[pick_boundary(rng)];
     } else if (j < from_boundary + from_hard && !hard_rows_.empty()) {
       idx[j] = hard_rows_[std::uniform_int_distribution<std::size_t>(0, hard_rows_.size() - 1)(rng)];
+    } else if (j >= from_boundary + from_hard && j < from_boundary + from_hard + from_operating) {
+      idx[j] = operating[pick_operating(rng)];
     } else {
       idx[j] = pick(rng);
     }

@@ -58,6 +58,12 @@ struct FeasibilityConfig {
   /// entries into doomed states (onto a slope, too fast towards U), far rarer than
   /// the rows around them, so uniform sampling learns them late. 0: none.
   float hard_fraction = 0.0f;
+  /// Share of each minibatch drawn from the rows whose x lies in the node's
+  /// operating region Omega_i, where its controller acts and the mask is read. A
+  /// node late in the progression owns a small part of a shared dataset (the
+  /// warehouse's Place: under a tenth), and drawn uniformly its few decisive rows
+  /// (a release off the point) were outweighed by everyone else's. 0: none.
+  float operating_fraction = 0.0f;
   /// Members of an ensemble, each with its own initialisation, minibatches, target
   /// and optimiser, trained on the same data; Q is their elementwise minimum. Where
   /// the data is thin (an action rarely tried at the edge of C) the members
@@ -113,10 +119,13 @@ class FeasibilityDataset {
   explicit FeasibilityDataset(std::shared_ptr<const TransitionStore> store);
 
   /// Own store only. Throws std::invalid_argument on a wrong size, a non-finite
-  /// value or a label other than +1/-1; the dataset is unchanged then.
-  void add(std::span<const float> x, int action, std::span<const float> next_x, int label, int next_label, bool terminal);
-  /// Labels the shared store's next unlabelled row (std::logic_error if there is none).
-  void label(int label, int next_label);
+  /// value or a label other than +1/-1; the dataset is unchanged then. `operating`
+  /// as for label().
+  void add(std::span<const float> x, int action, std::span<const float> next_x, int label, int next_label, bool terminal,
+           bool operating = false);
+  /// Labels the shared store's next unlabelled row (std::logic_error if there is
+  /// none); `operating`: its x lies in the node's operating region.
+  void label(int label, int next_label, bool operating = false);
 
   int observations() const { return store_->observations(); }
   /// Labelled rows.
@@ -129,6 +138,8 @@ class FeasibilityDataset {
   bool terminal(int i) const { return store_->terminal(i); }
   /// Rows whose label changes between x and x'.
   const std::vector<int>& boundaryRows() const { return boundary_; }
+  /// Rows labelled with `operating` set.
+  const std::vector<int>& operatingRows() const { return operating_; }
 
  private:
   void appendLabels(int label, int next_label);
@@ -136,6 +147,7 @@ class FeasibilityDataset {
   std::shared_ptr<const TransitionStore> store_;
   std::vector<std::int8_t> labels_, next_labels_;
   std::vector<int> boundary_;
+  std::vector<int> operating_;
 };
 
 struct FeasibilityStats {
