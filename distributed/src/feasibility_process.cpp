@@ -106,7 +106,7 @@ int runFeasibility(const ProcessOptions& o) {
     if (!gate.admit(r.actor, r.sequence, r.stage, r.batch)) return;
     ledger.record(r.actor, r.sequence);
     trainer.add(r.batch);
-  });
+  }, training::datasetIdentity(run));
   if (log.records() > 0) {
     std::cout << "feasibility: " << log.records() << " batches read back from " << log.path().string()
               << (log.droppedTailBytes() ? " (a torn last record dropped)" : "") << std::endl;

@@ -21,8 +21,10 @@ namespace {
 constexpr char kMagic[8] = {'C', 'B', 'T', 'R', 'L', 'T', 'L', '1'};
 // Version 2 stores each batch's masks as a table of its distinct rows and an index
 // per transition (an unmasked 6250-action mask is 98 words: version 1's masks were
-// 1.5 KB of every 1.9 KB transition). Version 1 is still read.
-constexpr std::uint32_t kFormatVersion = 2;
+// 1.5 KB of every 1.9 KB transition). Version 3 adds the DatasetIdentity after the
+// version: a u32 length and that many bytes of "key=value" lines. 1 and 2 are still read.
+constexpr std::uint32_t kFormatVersion = 3;
+constexpr std::uint32_t kMaxIdentityBytes = 1 << 16;
 constexpr std::uint64_t kMaxRecordBytes = std::uint64_t{1} << 31;  // a bad length is not an allocation
 constexpr std::size_t kRecordHeader = 12;                          // u64 length + u32 CRC
 constexpr std::uint64_t kMaxExpandedMaskWords = std::uint64_t{1} << 27;  // 1 GiB of mask words in memory
@@ -206,11 +208,49 @@ struct ParsedLog {
   std::uint64_t size = 0;
   long records = 0;
   std::uint32_t version = kFormatVersion;
+  DatasetIdentity identity;
 };
+
+std::string encodeIdentity(const DatasetIdentity& id) {
+  for (const std::string* s : {&id.environment, &id.observation_transform}) {
+    if (s->find_first_of("\n=") != std::string::npos) throw std::invalid_argument("DatasetIdentity: '" + *s + "' holds a newline or '='");
+  }
+  return "environment=" + id.environment + "\nobservations=" + std::to_string(id.observations) + "\nactions=" +
+         std::to_string(id.actions) + "\nobservation_transform=" + id.observation_transform + "\n";
+}
+
+DatasetIdentity decodeIdentity(const std::string& text, const std::filesystem::path& path) {
+  DatasetIdentity id;
+  std::size_t at = 0;
+  while (at < text.size()) {
+    const std::size_t end = text.find('\n', at);
+    const std::string line = text.substr(at, end == std::string::npos ? std::string::npos : end - at);
+    at = end == std::string::npos ? text.size() : end + 1;
+    const std::size_t eq = line.find('=');
+    if (eq == std::string::npos) throw TransitionLogError(path.string() + ": header line '" + line + "' is not key=value");
+    const std::string key = line.substr(0, eq), value = line.substr(eq + 1);
+    const auto number = [&] {
+      try {
+        std::size_t used = 0;
+        const int n = std::stoi(value, &used);
+        if (used == value.size() && n >= 0) return n;
+      } catch (const std::exception&) {
+      }
+      throw TransitionLogError(path.string() + ": header " + key + " is '" + value + "', not a count");
+    };
+    if (key == "environment") id.environment = value;
+    else if (key == "observations") id.observations = number();
+    else if (key == "actions") id.actions = number();
+    else if (key == "observation_transform") id.observation_transform = value;
+    // Other keys are a later format's additions: ignored.
+  }
+  return id;  // an empty environment: written without an identity (unchecked)
+}
 
 // Reads the file record by record (never all of it at once: a prior dataset can
 // be gigabytes); every whole record goes to `replay`.
-ParsedLog parseLog(const std::filesystem::path& path, const std::function<void(LoggedBatch&&)>& replay) {
+ParsedLog parseLog(const std::filesystem::path& path, const std::function<void(LoggedBatch&&)>& replay,
+                   const DatasetIdentity& expected) {
   ParsedLog parsed;
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) return parsed;
@@ -225,11 +265,26 @@ ParsedLog parseLog(const std::filesystem::path& path, const std::function<void(L
   }
   std::uint32_t version;
   std::memcpy(&version, header + sizeof(kMagic), 4);
-  if (version != 1 && version != kFormatVersion) {
+  if (version < 1 || version > kFormatVersion) {
     throw TransitionLogError(path.string() + ": transition log format version " + std::to_string(version) +
-                             ", this build reads 1 and " + std::to_string(kFormatVersion));
+                             ", this build reads 1 to " + std::to_string(kFormatVersion));
   }
   std::uint64_t good = sizeof(header);
+  if (version >= 3) {
+    std::uint32_t length = 0;
+    if (parsed.size < good + 4 || !in.read(reinterpret_cast<char*>(&length), 4) || length > kMaxIdentityBytes ||
+        parsed.size < good + 4 + length) {
+      throw TransitionLogError(path.string() + ": the header is cut short or claims " + std::to_string(length) + " bytes");
+    }
+    std::string text(length, '\0');
+    in.read(text.data(), length);
+    parsed.identity = decodeIdentity(text, path);
+    good += 4 + length;
+    if (expected.known()) {
+      const std::string differs = identityMismatch(expected, parsed.identity);
+      if (!differs.empty()) throw TransitionLogError(path.string() + ": not this run's data: " + differs);
+    }
+  }
   std::vector<std::uint8_t> payload;
   while (good < parsed.size) {
     const std::uint64_t left = parsed.size - good;
@@ -263,16 +318,31 @@ ParsedLog parseLog(const std::filesystem::path& path, const std::function<void(L
 
 }  // namespace
 
+std::string identityMismatch(const DatasetIdentity& expected, const DatasetIdentity& found) {
+  std::string out;
+  const auto differ = [&](const char* field, const std::string& e, const std::string& f) {
+    if (e == f) return;
+    out += (out.empty() ? "" : "; ") + std::string(field) + " is " + (f.empty() ? "unrecorded" : f) + ", not " + e;
+  };
+  differ("environment", expected.environment, found.environment);
+  differ("observations", std::to_string(expected.observations), std::to_string(found.observations));
+  differ("actions", std::to_string(expected.actions), std::to_string(found.actions));
+  differ("observation_transform", expected.observation_transform, found.observation_transform);
+  return out;
+}
+
 std::uint64_t readTransitionLog(const std::filesystem::path& path, const std::function<void(LoggedBatch&&)>& replay,
-                                long* records) {
+                                long* records, const DatasetIdentity& expected, DatasetIdentity* found) {
   if (!std::filesystem::exists(path)) throw TransitionLogError(path.string() + ": no such transition log");
-  const ParsedLog parsed = parseLog(path, replay);
+  const ParsedLog parsed = parseLog(path, replay, expected);
   if (records) *records = parsed.records;
+  if (found) *found = parsed.identity;
   return parsed.size - parsed.good;
 }
 
-TransitionLog::TransitionLog(const std::filesystem::path& path, const ReplayFn& replay) : path_(path) {
-  const ParsedLog parsed = parseLog(path, replay);
+TransitionLog::TransitionLog(const std::filesystem::path& path, const ReplayFn& replay, const DatasetIdentity& identity)
+    : path_(path), identity_(identity) {
+  const ParsedLog parsed = parseLog(path, replay, identity);
   const bool empty = parsed.size == 0;
   std::uint64_t good = parsed.good;
   records_ = parsed.records;
@@ -281,12 +351,18 @@ TransitionLog::TransitionLog(const std::filesystem::path& path, const ReplayFn& 
     throw TransitionLogError(path.string() + ": a version " + std::to_string(parsed.version) +
                              " log; it can be read (as a prior dataset) but not appended to");
   }
+  if (!empty && !identity.known()) identity_ = parsed.identity;
   fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_CLOEXEC, 0644);
   if (fd_ < 0) throw TransitionLogError(path.string() + ": cannot open for writing: " + std::strerror(errno));
   if (empty) {
     std::vector<std::uint8_t> header(kMagic, kMagic + sizeof(kMagic));
     const auto* v = reinterpret_cast<const std::uint8_t*>(&kFormatVersion);
     header.insert(header.end(), v, v + 4);
+    const std::string id = encodeIdentity(identity);
+    const auto n = static_cast<std::uint32_t>(id.size());
+    const auto* len = reinterpret_cast<const std::uint8_t*>(&n);
+    header.insert(header.end(), len, len + 4);
+    header.insert(header.end(), id.begin(), id.end());
     if (::ftruncate(fd_, 0) != 0) throw TransitionLogError(path.string() + ": cannot truncate: " + std::strerror(errno));
     writeAll(fd_, header.data(), header.size(), path_);
     good = header.size();

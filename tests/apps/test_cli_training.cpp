@@ -263,6 +263,7 @@ TEST_F(CliTraining, ACbtrlRunTrainsItsFirstEstimatorOnABtrlRunsSavedDataset) {
   EXPECT_EQ(summary["prior_dataset"]["transitions"].get<long>(), btrl_summary["env_steps"].get<long>())
       << "every transition BTRL collected (its evaluations are not training data)";
   EXPECT_EQ(summary["prior_dataset"]["torn_bytes"].get<long>(), 0);
+  EXPECT_TRUE(summary["prior_dataset"]["identity_checked"].get<bool>()) << "the log names its environment and transform";
   EXPECT_EQ(fs::file_size(log), log_bytes) << "the prior is read, never written";
   EXPECT_FALSE(fs::exists(dir / "cbtrl" / "feasibility" / "transitions.log")) << "save_dataset is off by default";
 
@@ -271,6 +272,14 @@ TEST_F(CliTraining, ACbtrlRunTrainsItsFirstEstimatorOnABtrlRunsSavedDataset) {
   r = runCommand(kCli + " train " + cbtrl.string() + " --quiet --out " + (dir / "bad").string());
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("nope.log: no such transition log"), std::string::npos) << r.err;
+
+  // Another environment's dataset is refused before any of it is read, with what differs.
+  r = runCommand(kCli + " train " + std::string(CBTRL_SOURCE_DIR) + "/tests/data/warehouse_smoke.yaml --set method=cbtrl" +
+                 " --set feasibility.prior_dataset=" + log.string() + " --quiet --out " + (dir / "wh").string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("transitions.log: not this run's data: environment is goal_reach_2d, not warehouse"), std::string::npos)
+      << r.err;
+  EXPECT_FALSE(fs::exists(dir / "wh" / "metrics.csv")) << "nothing ran";
 }
 
 // The warehouse through the whole pipeline: the shared Move controller trains in

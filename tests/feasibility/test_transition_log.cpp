@@ -189,6 +189,42 @@ TEST_F(TransitionLogTest, AnotherFileOrAnotherFormatVersionIsRefused) {
   }
 }
 
+TEST_F(TransitionLogTest, ALogNamesWhatItsTransitionsAreAndAnotherRunsDataIsRefusedBeforeAnyIsRead) {
+  const fs::path path = dir_ / "transitions.log";
+  const feasibility::DatasetIdentity warehouse{"warehouse", 37, 6250, "00000000000000aa"};
+  {
+    feasibility::TransitionLog log(path, {}, warehouse);
+    log.append(makeRecord(0, 10));
+  }
+  const auto size = fs::file_size(path);
+  feasibility::DatasetIdentity found;
+  long records = 0;
+  feasibility::readTransitionLog(path, {}, &records, warehouse, &found);
+  EXPECT_EQ(found, warehouse);
+  EXPECT_EQ(records, 1);
+  // Reopened for appending without an identity, the log keeps its own.
+  EXPECT_EQ(feasibility::TransitionLog(path, {}).identity(), warehouse);
+
+  // The same sizes under another observation transform, or another environment:
+  // refused by the reader and by a log opened to append, nothing replayed or written.
+  feasibility::DatasetIdentity rescaled = warehouse;
+  rescaled.observation_transform = "00000000000000bb";
+  const feasibility::DatasetIdentity other{"goal_reach_2d", 4, 25, "0000000000000001"};
+  for (const auto& [expected, says] : {std::pair{rescaled, "observation_transform is 00000000000000aa, not 00000000000000bb"},
+                                       std::pair{other, "environment is warehouse, not goal_reach_2d; observations is 37, not 4"}}) {
+    try {
+      feasibility::readTransitionLog(path, [](feasibility::LoggedBatch&&) { FAIL() << "nothing is read"; }, nullptr, expected);
+      FAIL() << says;
+    } catch (const feasibility::TransitionLogError& e) {
+      EXPECT_NE(std::string(e.what()).find(path.string() + ": not this run's data: "), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(says), std::string::npos) << e.what();
+    }
+    EXPECT_THROW(feasibility::TransitionLog(path, [](feasibility::LoggedBatch&&) { FAIL(); }, expected), feasibility::TransitionLogError);
+  }
+  EXPECT_EQ(fs::file_size(path), size);
+  EXPECT_EQ(readBack(path).size(), 1u);
+}
+
 TEST_F(TransitionLogTest, RepeatedMasksAreStoredOnceABatchAndReadBackRowByRow) {
   // 512 transitions over 6250 actions (98 words a mask): all allowed but two rows.
   feasibility::LoggedBatch r = makeRecord(7, 512);

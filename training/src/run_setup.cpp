@@ -1,6 +1,9 @@
 #include "cbtrl/training/run_setup.h"
 
 #include <algorithm>
+#include <cstdio>
+#include <cstring>
+#include <iostream>
 #include <stdexcept>
 
 #include "cbtrl/btxml/xml_loader.h"
@@ -29,6 +32,26 @@ std::set<int> nodesOf(const analysis::ConvergenceAnalysis& analysis, const std::
   return nodes;
 }
 
+feasibility::DatasetIdentity datasetIdentity(const RunContext& run) {
+  // FNV-1a over the transform's float bits: any change of an offset, scale or clip
+  // is another fingerprint.
+  std::uint64_t hash = 14695981039346656037ull;
+  const auto mix = [&](const std::vector<float>& values) {
+    for (const float v : values) {
+      std::uint32_t bits = 0;
+      std::memcpy(&bits, &v, sizeof bits);
+      for (int k = 0; k < 4; ++k) hash = (hash ^ ((bits >> (8 * k)) & 0xffu)) * 1099511628211ull;
+    }
+    hash = (hash ^ 0xffu) * 1099511628211ull;  // a separator: lengths count
+  };
+  mix(run.spec.observation_offset);
+  mix(run.spec.observation_scale);
+  mix(run.spec.observation_clip);
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(hash));
+  return {run.spec.name, static_cast<int>(run.spec.observation_names.size()), run.spec.actions, hex};
+}
+
 PriorDataset loadPriorDataset(RunContext& run) {
   PriorDataset prior;
   const std::string& configured = run.config.feasibility.prior_dataset;
@@ -38,6 +61,7 @@ PriorDataset loadPriorDataset(RunContext& run) {
                              toString(run.config.method) + " has no estimators");
   }
   prior.path = std::filesystem::absolute(resolvePath(configured, run.config.source)).lexically_normal().string();
+  feasibility::DatasetIdentity found;
   prior.torn_bytes = feasibility::readTransitionLog(prior.path, [&](feasibility::LoggedBatch&& r) {
     if (r.batch.observations != static_cast<int>(run.spec.observation_names.size())) {
       throw std::runtime_error(prior.path + ": batch " + std::to_string(prior.batches) + " has " +
@@ -52,7 +76,12 @@ PriorDataset loadPriorDataset(RunContext& run) {
     }
     ++prior.batches;
     prior.transitions += r.batch.size();
-  });
+  }, nullptr, datasetIdentity(run), &found);
+  prior.identity_checked = found.known();
+  if (!prior.identity_checked) {
+    std::cerr << "warning: " << prior.path << ": an older log that records neither its environment nor its observation "
+              << "transform; its sizes fit " << run.config.env << ", but what its observations mean is not checked\n";
+  }
   return prior;
 }
 

@@ -34,7 +34,7 @@ nlohmann::ordered_json TrainSummary::toJson(const TrainConfig& config) const {
   j["env_steps"] = env_steps;
   if (!prior.path.empty()) {
     j["prior_dataset"] = {{"path", prior.path}, {"batches", prior.batches}, {"transitions", prior.transitions},
-                          {"torn_bytes", prior.torn_bytes}};
+                          {"torn_bytes", prior.torn_bytes}, {"identity_checked", prior.identity_checked}};
   }
   nlohmann::ordered_json controllers = nlohmann::ordered_json::object();
   for (std::size_t i = 0; i < stages.size(); ++i) {
@@ -126,13 +126,16 @@ TrainSummary Trainer::run() {
   const auto start = Clock::now();
   auto ctx = makeRunContext(config_);
   RunContext& run = *ctx;
+  // The prior dataset first: one that is not this run's data stops the run before
+  // anything of it is written.
+  PriorDataset prior = loadPriorDataset(run);
   RunRecorder recorder(run.config, run_dir_, run.spec.observation_names);
-  recorder.notePrior(loadPriorDataset(run));
+  recorder.notePrior(std::move(prior));
   std::optional<feasibility::TransitionLog> dataset_log;
   if (config_.feasibility.save_dataset && run.feasibility) {
     std::filesystem::create_directories(run_dir_ / "feasibility");
     std::filesystem::remove(run_dir_ / "feasibility" / "transitions.log");  // a fresh run: not appended to an old one
-    dataset_log.emplace(run_dir_ / "feasibility" / "transitions.log", feasibility::TransitionLog::ReplayFn{});
+    dataset_log.emplace(run_dir_ / "feasibility" / "transitions.log", feasibility::TransitionLog::ReplayFn{}, datasetIdentity(run));
   }
 
   // The dataset and the estimators take each batch on a second thread (the

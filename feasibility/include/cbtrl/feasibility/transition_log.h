@@ -21,6 +21,25 @@ class TransitionLogError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// What a log's transitions are, written in its header (format 3), so that a run
+/// refuses data it cannot use before reading any of it: the environment, its sizes,
+/// and a fingerprint of the transform the actors applied to the observations
+/// before they were stored (offsets, scales, clips). The same states stored under
+/// another transform are other inputs to an estimator, and a 2.4 GB prior dataset
+/// of the warehouse from before its observation clip loaded silently. All empty
+/// in a log of format 1 or 2.
+struct DatasetIdentity {
+  std::string environment;
+  int observations = 0;
+  int actions = 0;
+  std::string observation_transform;
+  bool known() const { return !environment.empty(); }
+  bool operator==(const DatasetIdentity&) const = default;
+};
+/// How `found` differs from `expected`, field by field ("environment is goal_reach_2d,
+/// not warehouse"); empty if they agree.
+std::string identityMismatch(const DatasetIdentity& expected, const DatasetIdentity& found);
+
 /// One batch as it was received: who sent it, its sequence number and stage.
 struct LoggedBatch {
   std::string actor;
@@ -32,14 +51,20 @@ struct LoggedBatch {
 /// Reads a log without changing it (a prior dataset, another run's log): every
 /// whole record goes to `replay`, in order. A torn last record is skipped (its
 /// bytes are returned); a bad magic, format version or CRC throws as the log does.
+/// With `expected` known, a log whose header names another identity throws before
+/// any record is read; `found` (if given) receives the header's identity.
 std::uint64_t readTransitionLog(const std::filesystem::path& path, const std::function<void(LoggedBatch&&)>& replay,
-                                long* records = nullptr);
+                                long* records = nullptr, const DatasetIdentity& expected = {},
+                                DatasetIdentity* found = nullptr);
 
 class TransitionLog {
  public:
   using ReplayFn = std::function<void(LoggedBatch&&)>;
-  /// Opens or creates the log; every whole record already in it goes to `replay`, in order.
-  TransitionLog(const std::filesystem::path& path, const ReplayFn& replay);
+  /// Opens or creates the log; every whole record already in it goes to `replay`, in
+  /// order. A new log records `identity` in its header; an existing one that names
+  /// another identity is refused before anything is replayed (TransitionLogError).
+  TransitionLog(const std::filesystem::path& path, const ReplayFn& replay, const DatasetIdentity& identity = {});
+  const DatasetIdentity& identity() const { return identity_; }
   ~TransitionLog();
   TransitionLog(const TransitionLog&) = delete;
   TransitionLog& operator=(const TransitionLog&) = delete;
@@ -57,6 +82,7 @@ class TransitionLog {
 
  private:
   std::filesystem::path path_;
+  DatasetIdentity identity_;
   int fd_ = -1;
   long records_ = 0;
   std::uint64_t bytes_ = 0, dropped_tail_ = 0;

@@ -11,6 +11,7 @@
 #include "cbtrl/actors/actor_loop.h"
 #include "cbtrl/analysis/convergence.h"
 #include "cbtrl/feasibility/feasibility_trainer.h"
+#include "cbtrl/feasibility/transition_log.h"
 #include "cbtrl/learner/controller_learner.h"
 #include "cbtrl/training/train_config.h"
 
@@ -54,7 +55,13 @@ struct PriorDataset {
   std::string path;  ///< empty: none configured
   long batches = 0, transitions = 0;
   std::uint64_t torn_bytes = 0;  ///< a torn last record skipped (the writer crashed)
+  /// The log named its environment and observation transform and they matched; false
+  /// for a log of format 1 or 2, which records neither (loaded with a warning).
+  bool identity_checked = false;
 };
+/// What this run's transitions are (environment, sizes, the observation transform
+/// the actors apply): written into the logs it makes, required of those it reads.
+feasibility::DatasetIdentity datasetIdentity(const RunContext& run);
 /// Adds config.feasibility.prior_dataset (if set) to run.feasibility. Throws if the
 /// method has no estimators or the log cannot be read (the error names the file).
 PriorDataset loadPriorDataset(RunContext& run);
