@@ -451,14 +451,37 @@ TEST(Warehouse, MovesSetUpsEndAtTheirGoalWithTheArrivalBonusOrAtTheEmergencyStop
   EXPECT_FALSE(stop.success);
 }
 
-TEST(Warehouse, AnItemCarriedFromTheStartIsAboveTheTablesSoItStartsClearOfThem) {
+TEST(Warehouse, AnItemCarriedFromTheStartIsClearOfTheTablesWithTheArmAsTheNodeBeforeLeavesIt) {
+  // Half the starts hold the arm above the tables; the others anywhere in its ranges
+  // (under the tree Move arrived with it turned backwards or low), the item clear.
   for (const char* setup : {"MoveToGoal", "Place"}) {
-    for (std::uint64_t seed = 0; seed < 50; ++seed) {
+    int above = 0, turned_back = 0;
+    for (std::uint64_t seed = 0; seed < 100; ++seed) {
       Episode r(setup, seed);
       ASSERT_TRUE(r.env.attached());
-      ASSERT_GT(r.env.item()[2] - C::kItemSize / 2, WarehouseLayout::kTableHeight) << setup << " seed " << seed;
+      ASSERT_EQ(r.env.carriedItemPenetration(), 0.0) << setup << " seed " << seed;
+      const auto arm = r.env.armJoints();
+      if (arm == std::array<double, 3>{0, 0.8, 0.6}) {
+        ++above;
+        ASSERT_GT(r.env.item()[2] - C::kItemSize / 2, WarehouseLayout::kTableHeight) << setup << " seed " << seed;
+      } else if (std::abs(arm[0]) > kPi / 2) {
+        ++turned_back;
+      }
+    }
+    EXPECT_GT(above, 30) << setup;
+    EXPECT_LT(above, 90) << setup;
+    EXPECT_GT(turned_back, 5) << setup;
+  }
+  // Half the MoveToGoal starts are where Grasp hands over: next to a pick table.
+  int at_pick_table = 0;
+  for (std::uint64_t seed = 0; seed < 100; ++seed) {
+    Episode r("MoveToGoal", seed);
+    for (const auto& t : r.env.layout().pick_tables) {
+      if (std::hypot(r.env.base().x - t.x, r.env.base().y - t.y) < 1.2) ++at_pick_table;
     }
   }
+  EXPECT_GT(at_pick_table, 30);
+  EXPECT_LT(at_pick_table, 70);
 }
 
 TEST(Warehouse, GraspAndPlaceStartsAreClearOfTheTableSoTheBaseStaysWhereItStarts) {

@@ -248,6 +248,10 @@ double Warehouse::penetration(const std::array<double, 3>& c, double yaw) const 
   return deepest;
 }
 
+double Warehouse::carriedItemPenetration() const {
+  return attached_ ? penetration(carriedItemAt(base(), arm_yaw_, arm_pitch_, arm_ext_), base().yaw + arm_yaw_) : 0.0;
+}
+
 void Warehouse::stopArmAtContact(const std::array<double, 3>& from) {
   // The carried item is kinematic and Bullet lets it pass through static bodies, so
   // the arm stops where the item meets them: as far along this step's motion as
@@ -336,11 +340,17 @@ void Warehouse::startEpisode() {
     return forklift_->distanceTo(p) > C::kSafeDistance + 0.5;
   };
   Pose start;
-  const bool at_pick = setup_ == Setup::Grasp, at_delivery = setup_ == Setup::Place;
+  // Half the MoveToGoal starts are where Grasp hands over under the tree: next to
+  // the item's table, as a Grasp start. From the free floor alone, Move never
+  // learned to leave a pick table in line with a shelf row: under the tree (CBTRL
+  // seed 1, training layout) it pressed against the shelf's end for the rest of
+  // the episode.
+  const bool from_grasp = setup_ == Setup::MoveToGoal && unit(rng_) < 0.5;
+  const bool at_pick = setup_ == Setup::Grasp || from_grasp, at_delivery = setup_ == Setup::Place;
   // Half the Grasp and Place starts are where Move hands over under the tree:
   // anywhere the item is within reach (NearItem) or the base within AtGoal's
   // region, so the controller learns to close in as well as to finish.
-  const bool handed_over = (at_pick || at_delivery) && unit(rng_) < 0.5;
+  const bool handed_over = (setup_ == Setup::Grasp || at_delivery) && unit(rng_) < 0.5;
   for (int attempt = 0;; ++attempt) {
     if (attempt == 10000) throw std::logic_error("warehouse: no free start position");
     if (handed_over) {
@@ -354,9 +364,12 @@ void Warehouse::startEpisode() {
       const bool in_region = at_pick ? true : distanceToRectangle({start.x, start.y}, table, 0, T / 2, T / 2) <= C::kAtGoal - 0.05;
       if (!in_region || !clear(start.x, start.y, 0.45)) continue;
       if (!at_pick) break;
-      // NearItem depends on where the (random) arm puts the cup: draw it here.
+      // NearItem depends on where the (random) arm puts the cup: draw it here,
+      // anywhere in the joints' ranges, as Move may leave it (under the tree it
+      // reached its goals with the arm turned backwards or at full pitch).
       placeBase(start.x, start.y, start.yaw);
-      setArm((unit(rng_) * 2 - 1) * 0.5, unit(rng_) * 0.5, 0.3 + 0.5 * unit(rng_));
+      setArm((unit(rng_) * 2 - 1) * C::kYawMax, C::kPitchMin + (C::kPitchMax - C::kPitchMin) * unit(rng_),
+             C::kExtMin + (C::kExtMax - C::kExtMin) * unit(rng_));
       if (norm(sub(item(), endEffector())) <= C::kNearItem - 0.05) break;
       continue;
     } else if (at_pick || at_delivery) {
@@ -406,6 +419,19 @@ void Warehouse::startEpisode() {
     setArm(0, 0.8, 0.6);
     attached_ = suction_ = true;
     carry_offset_ = {0, 0, -(C::kItemSize / 2 + 0.02)};
+    // Half the starts hold the arm as the node before hands it over: anywhere in its
+    // ranges with the item clear of tables, shelves and the floor. Under the tree,
+    // Move reached the goal with the arm turned backwards (yaw near +-pi), at full
+    // pitch or with the item below the tables' height, and a Place trained only from
+    // the pose above placed 82.5% alone and never under the tree (CBTRL seed 1).
+    const bool arm_anywhere = setup_ == Setup::Place ? handed_over : unit(rng_) < 0.5;
+    for (int attempt = 0; arm_anywhere && attempt < 1000; ++attempt) {
+      const double yaw = (unit(rng_) * 2 - 1) * C::kYawMax, pitch = C::kPitchMin + (C::kPitchMax - C::kPitchMin) * unit(rng_);
+      const double ext = C::kExtMin + (C::kExtMax - C::kExtMin) * unit(rng_);
+      if (penetration(carriedItemAt(base(), yaw, pitch, ext), base().yaw + yaw) > 0) continue;
+      setArm(yaw, pitch, ext);
+      break;
+    }
     w.setItemCarried(true);
     const V3 ee = endEffector();
     btTransform t;

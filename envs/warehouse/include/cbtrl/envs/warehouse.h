@@ -67,6 +67,8 @@ class Warehouse final : public Environment {
   };
   Pose base() const;
   std::array<double, 3> armJoints() const { return {arm_yaw_, arm_pitch_, arm_ext_}; }  ///< yaw, pitch, extension
+  /// How deep the carried item reaches into the floor, a table or a shelf (0: clear, or nothing carried).
+  double carriedItemPenetration() const;
   std::array<double, 3> endEffector() const;
   std::array<double, 3> item() const;
   Pose forklift() const;
