@@ -16,7 +16,7 @@ rollout_steps: 128
 stages:
   - {controller: Move, setup: MoveToItem, node: MoveToItem, under_tree: false, steps: 2000000}
   - {controller: Grasp, setup: Grasp, under_tree: false, steps: 500000}
-  - {controller: Move, setup: MoveToGoal, node: MoveToGoal, under_tree: false, steps: 3000000, rehearse: [MoveToItem]}
+  - {controller: Move, setup: MoveToGoal, node: MoveToGoal, under_tree: false, steps: 10000000, rehearse: [MoveToItem]}   # BTRL seed 1 alone: 15.5% at 3M, 34.5% at 10M (docs/results/warehouse)
   - {controller: Place, setup: Place, under_tree: false, steps: 1000000}
 scripted: {SelectNewItem: 1562}   # all levels 0, suction off
 ppo:

@@ -452,9 +452,11 @@ TEST(Warehouse, MovesSetUpsEndAtTheirGoalWithTheArrivalBonusOrAtTheEmergencyStop
 }
 
 TEST(Warehouse, AnItemCarriedFromTheStartIsClearOfTheTablesWithTheArmAsTheNodeBeforeLeavesIt) {
-  // Half the starts hold the arm above the tables; the others anywhere in its ranges
-  // (under the tree Move arrived with it turned backwards or low), the item clear.
+  // Move to goal starts with the arm above the tables; half the Place starts hold it
+  // anywhere in its ranges (under the tree Move arrived with it turned backwards or
+  // low), the item clear.
   for (const char* setup : {"MoveToGoal", "Place"}) {
+    const bool place = std::string(setup) == "Place";
     int above = 0, turned_back = 0;
     for (std::uint64_t seed = 0; seed < 100; ++seed) {
       Episode r(setup, seed);
@@ -468,9 +470,13 @@ TEST(Warehouse, AnItemCarriedFromTheStartIsClearOfTheTablesWithTheArmAsTheNodeBe
         ++turned_back;
       }
     }
-    EXPECT_GT(above, 30) << setup;
-    EXPECT_LT(above, 90) << setup;
-    EXPECT_GT(turned_back, 5) << setup;
+    if (place) {
+      EXPECT_GT(above, 30);
+      EXPECT_LT(above, 90);
+      EXPECT_GT(turned_back, 5);
+    } else {
+      EXPECT_EQ(above, 100) << "every Move to goal start holds the arm above the tables";
+    }
   }
   // Half the MoveToGoal starts are where Grasp hands over: next to a pick table.
   int at_pick_table = 0;

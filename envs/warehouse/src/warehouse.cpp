@@ -419,12 +419,15 @@ void Warehouse::startEpisode() {
     setArm(0, 0.8, 0.6);
     attached_ = suction_ = true;
     carry_offset_ = {0, 0, -(C::kItemSize / 2 + 0.02)};
-    // Half the starts hold the arm as the node before hands it over: anywhere in its
+    // Place's handed-over half holds the arm as Move may leave it: anywhere in its
     // ranges with the item clear of tables, shelves and the floor. Under the tree,
     // Move reached the goal with the arm turned backwards (yaw near +-pi), at full
     // pitch or with the item below the tables' height, and a Place trained only from
     // the pose above placed 82.5% alone and never under the tree (CBTRL seed 1).
-    const bool arm_anywhere = setup_ == Setup::Place ? handed_over : unit(rng_) < 0.5;
+    // Move to goal starts with the arm above the tables: drawn anywhere in half its
+    // starts too, its stage learned four times slower (BTRL seed 1, 10^7 steps:
+    // 12% against 48% training success at 4.6M; docs/results/warehouse).
+    const bool arm_anywhere = setup_ == Setup::Place && handed_over;
     for (int attempt = 0; arm_anywhere && attempt < 1000; ++attempt) {
       const double yaw = (unit(rng_) * 2 - 1) * C::kYawMax, pitch = C::kPitchMin + (C::kPitchMax - C::kPitchMin) * unit(rng_);
       const double ext = C::kExtMin + (C::kExtMax - C::kExtMin) * unit(rng_);
