@@ -78,10 +78,15 @@ void transitionThroughput(int domain, int batch_transitions, int batches) {
   transport::TransitionSubscriber in(learner_side);
   transport::TransitionPublisher out(actor_side, "bench");
   while (out.matchedReaders() == 0) std::this_thread::sleep_for(5ms);
-  const rl::TransitionBatch batch = goalReachBatch(batch_transitions);
+  rl::TransitionBatch batch = goalReachBatch(batch_transitions);  // lent to each write, as an actor does
   std::atomic<int> received{0};
   std::thread reader([&] {
-    while (received < batches) received += static_cast<int>(in.take(100ms).size());
+    while (received < batches) {
+      for (auto& r : in.take(100ms)) {  // as a consumer does: the memory goes back for the next samples
+        ++received;
+        in.recycle(std::move(r.batch));
+      }
+    }
   });
   const auto start = Clock::now();
   for (int k = 0; k < batches; ++k) out.publish(batch);
@@ -110,7 +115,7 @@ void transitionThroughputAcrossProcesses(int domain, int batch_transitions, int 
     transport::Participant actor_side(o);
     transport::TransitionPublisher out(actor_side, "bench");
     while (out.matchedReaders() == 0) std::this_thread::sleep_for(5ms);
-    const rl::TransitionBatch batch = goalReachBatch(batch_transitions);
+    rl::TransitionBatch batch = goalReachBatch(batch_transitions);  // lent to each write, as an actor does
     const std::int64_t started = Clock::now().time_since_epoch().count();
     if (::write(start_pipe[1], &started, sizeof(started)) != sizeof(started)) ::_exit(1);
     for (int k = 0; k < batches; ++k) out.publish(batch);
@@ -123,7 +128,12 @@ void transitionThroughputAcrossProcesses(int domain, int batch_transitions, int 
   transport::Participant learner_side(o);
   transport::TransitionSubscriber in(learner_side);
   int received = 0;
-  while (received < batches) received += static_cast<int>(in.take(100ms).size());
+  while (received < batches) {
+    for (auto& r : in.take(100ms)) {
+      ++received;
+      in.recycle(std::move(r.batch));
+    }
+  }
   const auto end = Clock::now();
   std::int64_t started = 0;
   if (::read(start_pipe[0], &started, sizeof(started)) != sizeof(started)) throw std::runtime_error("the publisher sent no start time");

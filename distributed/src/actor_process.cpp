@@ -244,9 +244,9 @@ int runActor(const ProcessOptions& o) {
                                                   static_cast<float>(config.stages[acting_stage].steps)));
     actor->setPolicyVersion(policy_version);
     policy_versions_used.insert(policy_version);
-    const rl::TransitionBatch batch = actor->collect(config.rollout_steps);
+    rl::TransitionBatch batch = actor->collect(config.rollout_steps);
     last_collected = Clock::now();
-    endpoints->transitions.publish(batch, acting_stage);
+    endpoints->transitions.publish(batch, acting_stage);  // lent, not copied
     ++batches_at_estimator_version;
     ++batches_in_stage;
     const long own = learning.ownSteps(batch);

@@ -130,8 +130,9 @@ int runFeasibility(const ProcessOptions& o) {
 
   auto consume = [&](transport::ReceivedTransitions&& r) {
     if (r.batch.size() > 0) ledger.noteVersions(r.actor, r.batch.policy_version.back(), r.batch.estimator_version.back());
-    log.append({r.actor, r.sequence, r.stage, r.batch});
+    log.append(r.actor, r.sequence, r.stage, r.batch);
     trainer.add(r.batch);
+    ep->transitions.recycle(std::move(r.batch));
   };
 
   std::optional<transport::RunControl> control;

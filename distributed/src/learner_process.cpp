@@ -119,25 +119,26 @@ int runLearner(const ProcessOptions& o) {
         }
       }
       while (!received.empty() && !loop.finished()) {
-        const transport::ReceivedTransitions r = std::move(received.front());
+        transport::ReceivedTransitions r = std::move(received.front());
         received.pop_front();
         const rl::TransitionBatch& batch = r.batch;
         total_env_steps += batch.size();
         if (batch.size() > 0) ledger.noteVersions(r.actor, batch.policy_version.back(), batch.estimator_version.back());
-        if (r.stage != si) {  // collected before the actor saw this stage: kept by the feasibility trainer only
-          ++stale_stage_batches;
-          continue;
+        if (r.stage == si) {
+          stage_env_steps += batch.size();
+          const learner::LearnerStats ls = loop.learn(batch);
+          if (ls.updated) publishController(weights_out, learner, static_cast<std::uint32_t>(si));
+          // Episodes and violations of this stage, as the actors last reported them.
+          const training::EpisodeTotals now = roster.stageTotals(si);
+          training::EpisodeTotals since = now - reported;
+          if (since.episodes < 0) since = {};  // an actor restarted: its counts began again
+          reported = now;
+          loop.addEpisodes(since);
+          loop.record(ls, total_env_steps);
+        } else {
+          ++stale_stage_batches;  // collected before the actor saw this stage: kept by the feasibility trainer only
         }
-        stage_env_steps += batch.size();
-        const learner::LearnerStats ls = loop.learn(batch);
-        if (ls.updated) publishController(weights_out, learner, static_cast<std::uint32_t>(si));
-        // Episodes and violations of this stage, as the actors last reported them.
-        const training::EpisodeTotals now = roster.stageTotals(si);
-        training::EpisodeTotals since = now - reported;
-        if (since.episodes < 0) since = {};  // an actor restarted: its counts began again
-        reported = now;
-        loop.addEpisodes(since);
-        loop.record(ls, total_env_steps);
+        transitions.recycle(std::move(r.batch));
       }
       if (Clock::now() - last_stats > 500ms) {
         const training::StageSummary& ss = loop.summary();

@@ -128,12 +128,17 @@ class Reader {
   std::string where_;
 };
 
-std::vector<std::uint8_t> encode(const LoggedBatch& r) {
+// A record's payload after `reserved` bytes left for the caller's header.
+std::vector<std::uint8_t> encode(const std::string& actor, std::uint64_t sequence, std::uint32_t stage,
+                                 const rl::TransitionBatch& b, std::size_t reserved = 0) {
   Writer w;
-  w.string(r.actor);
-  w.put(r.sequence);
-  w.put(r.stage);
-  const rl::TransitionBatch& b = r.batch;
+  w.bytes.reserve(reserved + 64 + actor.size() + b.size() * (4 + 8 + 4 + 4 * 2 * static_cast<std::size_t>(b.observations) +
+                                                               4 + 4 + 1 + 4 + 4 + 8 * 4) +
+                  2 * 8 * b.mask.size() + 256);
+  w.bytes.resize(reserved);
+  w.string(actor);
+  w.put(sequence);
+  w.put(stage);
   w.put<std::int32_t>(b.observations);
   w.put<std::int32_t>(b.mask_words);
   w.array(b.env);
@@ -380,16 +385,15 @@ TransitionLog::~TransitionLog() {
   }
 }
 
-void TransitionLog::append(const LoggedBatch& record) {
-  const std::vector<std::uint8_t> payload = encode(record);
-  std::uint8_t header[kRecordHeader];
-  const std::uint64_t length = payload.size();
-  const std::uint32_t crc = nn::crc32(payload);
-  std::memcpy(header, &length, 8);
-  std::memcpy(header + 8, &crc, 4);
+void TransitionLog::append(const LoggedBatch& record) { append(record.actor, record.sequence, record.stage, record.batch); }
+
+void TransitionLog::append(const std::string& actor, std::uint64_t sequence, std::uint32_t stage, const rl::TransitionBatch& batch) {
   // One buffer, one write: a crash leaves at most one torn record at the end.
-  std::vector<std::uint8_t> bytes(header, header + kRecordHeader);
-  bytes.insert(bytes.end(), payload.begin(), payload.end());
+  std::vector<std::uint8_t> bytes = encode(actor, sequence, stage, batch, kRecordHeader);
+  const std::uint64_t length = bytes.size() - kRecordHeader;
+  const std::uint32_t crc = nn::crc32(std::span<const std::uint8_t>(bytes).subspan(kRecordHeader));
+  std::memcpy(bytes.data(), &length, 8);
+  std::memcpy(bytes.data() + 8, &crc, 4);
   writeAll(fd_, bytes.data(), bytes.size(), path_);
   bytes_ += bytes.size();
   ++records_;

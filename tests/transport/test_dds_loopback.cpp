@@ -106,6 +106,44 @@ TEST(DdsLoopback, EveryTransitionBatchArrivesExactlyOnceAndUnchanged) {
   EXPECT_EQ(pa.published(), static_cast<std::uint64_t>(batches));
 }
 
+// A consumer gives taken batches back (recycle) so that later samples reuse their
+// memory: a recycled batch of another size must never leak into the next one.
+TEST(DdsLoopback, RecycledBatchesOfOtherSizesNeverChangeTheBatchesReceivedIntoThem) {
+  transport::TransportOptions o = testOptions(50);
+  transport::Participant learner_side(o), actor(o);
+  transport::TransitionSubscriber subscriber(learner_side);
+  transport::TransitionPublisher out(actor, "actor-a");
+  ASSERT_TRUE(waitFor([&] { return out.matchedReaders() > 0; }, 10s)) << "no discovery";
+  const int batches = 30;
+  auto sizeOf = [](std::uint64_t k) { return k % 3 == 0 ? 300 : (k % 3 == 1 ? 7 : 64); };  // larger, then smaller
+  std::thread writer([&] {
+    for (int k = 0; k < batches; ++k) out.publish(makeBatch(sizeOf(static_cast<std::uint64_t>(k)), static_cast<std::uint64_t>(k)));
+  });
+  int received = 0, recycled = 0;
+  const auto deadline = std::chrono::steady_clock::now() + 30s;
+  while (received < batches && std::chrono::steady_clock::now() < deadline) {
+    for (auto& r : subscriber.take(100ms)) {
+      const rl::TransitionBatch expected = makeBatch(sizeOf(r.sequence), r.sequence);
+      EXPECT_EQ(r.batch.size(), expected.size()) << "batch " << r.sequence;
+      EXPECT_EQ(r.batch.obs, expected.obs) << "batch " << r.sequence;
+      EXPECT_EQ(r.batch.next_obs, expected.next_obs);
+      EXPECT_EQ(r.batch.episode, expected.episode);
+      EXPECT_EQ(r.batch.mask, expected.mask);
+      EXPECT_EQ(r.batch.conditions, expected.conditions);
+      EXPECT_EQ(r.batch.policy_version, expected.policy_version);
+      EXPECT_EQ(r.sequence, static_cast<std::uint64_t>(received)) << "in order, once";
+      ++received;
+      if (r.sequence % 2 == 0) {  // half given back, half kept: both paths
+        subscriber.recycle(std::move(r.batch));
+        ++recycled;
+      }
+    }
+  }
+  writer.join();
+  EXPECT_EQ(received, batches);
+  EXPECT_EQ(recycled, batches / 2);
+}
+
 TEST(DdsLoopback, ALateReaderGetsTheNewestWeightsOfEveryNetwork) {
   transport::TransportOptions o = testOptions(100);
   transport::Participant learner(o);

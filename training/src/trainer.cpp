@@ -203,7 +203,7 @@ TrainSummary Trainer::run() {
       stage_env_steps += batch->size();
       dispatch([&, batch, constrained, si] {
         if (dataset_log) {
-          dataset_log->append({"trainer", static_cast<std::uint64_t>(dataset_log->records()), static_cast<std::uint32_t>(si), *batch});
+          dataset_log->append("trainer", static_cast<std::uint64_t>(dataset_log->records()), static_cast<std::uint32_t>(si), *batch);
         }
         if (!run.feasibility) return;
         run.feasibility->add(*batch);

@@ -298,34 +298,61 @@ void toMessage(const rl::TransitionBatch& b, const std::string& actor, std::uint
   copyIn(m.estimator_version(), b.estimator_version);
 }
 
-ReceivedTransitions fromMessage(const msg::TransitionBatch& m) {
+// Moves the arrays out of `m` into `b` (the IDL sequences are std::vectors of the
+// same element types): nothing is copied, and `m`'s arrays are left empty.
+void takeBuffers(msg::TransitionBatch& m, rl::TransitionBatch& b) {
+  b.env = std::move(m.env());
+  b.episode = std::move(m.episode());
+  b.node = std::move(m.node());
+  b.obs = std::move(m.obs());
+  b.next_obs = std::move(m.next_obs());
+  b.action = std::move(m.action());
+  b.reward = std::move(m.reward());
+  b.flags = std::move(m.flags());
+  b.mask = std::move(m.mask());
+  b.next_mask = std::move(m.next_mask());
+  b.log_prob = std::move(m.log_prob());
+  b.value = std::move(m.state_value());
+  b.conditions = std::move(m.conditions());
+  b.next_conditions = std::move(m.next_conditions());
+  b.policy_version = std::move(m.policy_version());
+  b.estimator_version = std::move(m.estimator_version());
+}
+
+ReceivedTransitions fromMessage(msg::TransitionBatch&& m) {
   ReceivedTransitions r;
   r.actor = m.actor();
   r.sequence = m.batch_seq();
   r.stage = m.stage();
-  rl::TransitionBatch& b = r.batch;
-  b.observations = static_cast<int>(m.observations());
-  b.mask_words = static_cast<int>(m.mask_words());
-  copyIn(b.env, m.env());
-  copyIn(b.episode, m.episode());
-  copyIn(b.node, m.node());
-  copyIn(b.obs, m.obs());
-  copyIn(b.next_obs, m.next_obs());
-  copyIn(b.action, m.action());
-  copyIn(b.reward, m.reward());
-  copyIn(b.flags, m.flags());
-  copyIn(b.mask, m.mask());
-  copyIn(b.next_mask, m.next_mask());
-  copyIn(b.log_prob, m.log_prob());
-  copyIn(b.value, m.state_value());
-  copyIn(b.conditions, m.conditions());
-  copyIn(b.next_conditions, m.next_conditions());
-  copyIn(b.policy_version, m.policy_version());
-  copyIn(b.estimator_version, m.estimator_version());
+  r.batch.observations = static_cast<int>(m.observations());
+  r.batch.mask_words = static_cast<int>(m.mask_words());
+  takeBuffers(m, r.batch);
   // Not checked here: every consumer puts each sample through its BatchGate
   // (TransitionBatch::problem), which drops a malformed one, names its sender and
   // counts it; a throw here would lose the samples taken with it.
   return r;
+}
+
+// The reverse: a batch's arrays become the message's. The reader lends a recycled
+// batch's, so that deserialising reuses their memory instead of allocating; the
+// writer lends the batch it sends, for the write.
+void lendBuffers(rl::TransitionBatch&& b, msg::TransitionBatch& m) {
+  m.env(std::move(b.env));
+  m.episode(std::move(b.episode));
+  m.node(std::move(b.node));
+  m.obs(std::move(b.obs));
+  m.next_obs(std::move(b.next_obs));
+  m.action(std::move(b.action));
+  m.reward(std::move(b.reward));
+  m.flags(std::move(b.flags));
+  m.mask(std::move(b.mask));
+  m.next_mask(std::move(b.next_mask));
+  m.log_prob(std::move(b.log_prob));
+  m.state_value(std::move(b.value));
+  m.conditions(std::move(b.conditions));
+  m.next_conditions(std::move(b.next_conditions));
+  m.policy_version(std::move(b.policy_version));
+  m.estimator_version(std::move(b.estimator_version));
 }
 
 }  // namespace
@@ -350,7 +377,7 @@ ReceivedTransitions decodeTransitionSample(std::span<const std::uint8_t> seriali
   if (!type.deserialize(&payload, &m)) {
     throw TransportError("a TransitionBatch sample of " + std::to_string(serialized.size()) + " bytes that does not deserialize");
   }
-  return fromMessage(m);
+  return fromMessage(std::move(m));
 }
 
 struct TransitionPublisher::Impl {
@@ -380,6 +407,24 @@ TransitionPublisher::TransitionPublisher(Participant& participant, std::string a
 }
 
 TransitionPublisher::~TransitionPublisher() = default;
+
+void TransitionPublisher::publish(rl::TransitionBatch& b, std::uint32_t stage) {
+  checkTransitionBatch(b, "actor " + impl_->actor + " batch " + std::to_string(impl_->next));
+  msg::TransitionBatch& m = impl_->sample;
+  m.actor(impl_->actor);
+  m.batch_seq(impl_->next);
+  m.stage(stage);
+  m.observations(static_cast<std::uint32_t>(b.observations));
+  m.mask_words(static_cast<std::uint32_t>(b.mask_words));
+  lendBuffers(std::move(b), m);
+  struct GiveBack {  // the arrays go back to the caller's batch, even if the write throws
+    msg::TransitionBatch& m;
+    rl::TransitionBatch& b;
+    ~GiveBack() { takeBuffers(m, b); }
+  } give_back{m, b};
+  writeWithRetry(impl_->writer, m, "actor " + impl_->actor + ": transitions");
+  ++impl_->next;
+}
 
 void TransitionPublisher::publish(const rl::TransitionBatch& b, std::uint32_t stage) {
   checkTransitionBatch(b, "actor " + impl_->actor + " batch " + std::to_string(impl_->next));
@@ -417,6 +462,8 @@ struct TransitionSubscriber::Impl {
   explicit Impl(Participant& p) : in(p, &Participant::Impl::transitions, transitionsReaderQos(p), "transitions") {}
   WaitingReader in;
   msg::TransitionBatch sample;
+  bool sample_has_buffers = false;  ///< false after its arrays were moved into a taken batch
+  std::vector<rl::TransitionBatch> spare;  ///< recycled batches whose memory the next samples reuse
 };
 
 TransitionSubscriber::TransitionSubscriber(Participant& participant) : impl_(std::make_unique<Impl>(participant)) {}
@@ -425,8 +472,27 @@ TransitionSubscriber::~TransitionSubscriber() = default;
 
 std::vector<ReceivedTransitions> TransitionSubscriber::take(std::chrono::milliseconds wait) {
   std::vector<ReceivedTransitions> out;
-  impl_->in.takeAll(impl_->sample, wait, [&](const msg::TransitionBatch& m) { out.push_back(fromMessage(m)); });
+  Impl& i = *impl_;
+  waitUpTo(i.in.waitset, wait);
+  dds::SampleInfo info;
+  for (;;) {
+    if (!i.sample_has_buffers && !i.spare.empty()) {
+      lendBuffers(std::move(i.spare.back()), i.sample);
+      i.spare.pop_back();
+    }
+    i.sample_has_buffers = true;
+    if (i.in.reader->take_next_sample(&i.sample, &info) != ReturnCode_t::RETCODE_OK) break;
+    if (!info.valid_data) continue;
+    out.push_back(fromMessage(std::move(i.sample)));
+    i.sample_has_buffers = false;
+  }
   return out;
+}
+
+void TransitionSubscriber::recycle(rl::TransitionBatch&& batch) {
+  // Enough for a take's worth of batches; beyond it the memory goes back to the heap.
+  constexpr std::size_t kSpareBatches = 64;
+  if (impl_->spare.size() < kSpareBatches) impl_->spare.push_back(std::move(batch));
 }
 
 namespace {

@@ -71,6 +71,8 @@ class TransitionLog {
 
   /// Appends one record (written to the kernel at once: a crash of the process loses nothing).
   void append(const LoggedBatch& record);
+  /// The same without a LoggedBatch to build: the batch is not copied.
+  void append(const std::string& actor, std::uint64_t sequence, std::uint32_t stage, const rl::TransitionBatch& batch);
   /// fdatasync: the records so far survive a crash of the machine too.
   void sync();
 

@@ -123,6 +123,9 @@ class TransitionPublisher {
   ~TransitionPublisher();
   /// Sends one batch, collected in `stage`, with the next sequence number.
   void publish(const rl::TransitionBatch& batch, std::uint32_t stage = 0);
+  /// The same without copying the batch: its arrays are lent to the DDS sample for
+  /// the write and are back, unchanged, when this returns (or throws).
+  void publish(rl::TransitionBatch& batch, std::uint32_t stage = 0);
   std::uint64_t published() const;
   /// Waits until every matched reader acknowledged every batch; false on timeout.
   bool waitForAcknowledgments(std::chrono::milliseconds limit);
@@ -143,6 +146,10 @@ class TransitionSubscriber {
   /// counts a malformed batch under its sender's name). Bytes that are no
   /// TransitionBatch never get here: the reader drops them.
   std::vector<ReceivedTransitions> take(std::chrono::milliseconds wait);
+  /// Gives a taken batch's memory back: later samples are deserialised into its
+  /// arrays instead of newly allocated ones (a reader that frees and allocates
+  /// 16 arrays a batch spends most of its time in page faults; docs/performance.md).
+  void recycle(rl::TransitionBatch&& batch);
   int matchedWriters() const;
 
  private:
