@@ -10,7 +10,7 @@
 # Usage: bash scripts/reproduce-warehouse.sh [OUT=runs/warehouse]
 #   SEEDS="1 2 3" EPISODES=1000 (environment variables); CBTRL_CLI=path runs that
 #   cbtrl binary instead of building ./build/apps/cbtrl (a copy leaves build/ free)
-# The BTRL datasets (feasibility/transitions.log, about 1.7 GB a seed) stay in OUT.
+# The BTRL datasets (feasibility/transitions.log, about 4.7 GB a seed) stay in OUT.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-runs/warehouse}

@@ -21,7 +21,7 @@ stages:
   - controller: Move
     setup: MoveToGoal
     under_tree: false
-    steps: 3000000
+    steps: 10000000
     reward: Move
     node: MoveToGoal
     rehearse: [MoveToItem]
@@ -84,12 +84,13 @@ feasibility:
   action_factors: [25, 5, 5, 5, 2]
   expectile: 0.5
   hard_fraction: 0
+  operating_fraction: 0.5
   ensemble: 1
   pretrain_updates: 20000
   updates_per_collect: 20
   threshold: 0.850000024
   save_dataset: false
-  prior_dataset: runs/warehouse2/btrl/seed1/feasibility/transitions.log
+  prior_dataset: runs/warehouse/btrl/seed1/feasibility/transitions.log
   concurrent: true
 evaluation:
   episodes: 50
