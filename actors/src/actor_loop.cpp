@@ -155,6 +155,7 @@ void ActorLoop::startEpisode(Slot& s, std::uint64_t id) {
   s.episode = EpisodeRecord{};
   s.episode.id = id;
   s.episode.steps_by_node.assign(analysis_.progression().size() + 1, 0);
+  s.episode.mask_fallbacks_by_node.assign(analysis_.progression().size() + 1, 0);
   s.record = id < static_cast<std::uint64_t>(std::max(0, config_.record_trajectories));
   s.idle = false;
   const std::uint64_t slot_part = seed_by_episode_ ? 0 : static_cast<std::uint64_t>(s.index) << 40;
@@ -208,7 +209,10 @@ void ActorLoop::maskSlots(std::span<Slot* const> slots) {
       Slot& s = *group_[j];
       const std::span<const float> q(batch_q_.col(static_cast<Eigen::Index>(j)).data(), static_cast<std::size_t>(spec_.actions));
       s.fallback = rl::feasibilityMask(q, threshold_of_node_[node], s.mask).fallback;
-      if (s.fallback) ++s.episode.mask_fallbacks;
+      if (s.fallback) {
+        ++s.episode.mask_fallbacks;
+        ++s.episode.mask_fallbacks_by_node[node];
+      }
     }
   }
 }

@@ -226,6 +226,30 @@ TEST(Evaluation, CountsTheStepsEachNodeActedAndTheNodeEachEpisodeEndedIn) {
   EXPECT_NE(training::toMarkdown(r).find("| node acting | % of steps |"), std::string::npos);
 }
 
+// by_node's mask_fallback_pct: at a threshold no Q value reaches, every step of a
+// masked node falls back and no step of an unmasked one does; the nodes' shares
+// add up to the run's count.
+TEST(Evaluation, CountsTheMaskFallbacksOfEachNode) {
+  training::EvalOptions options;
+  options.episodes = 4;
+  options.with_pc = true;
+  auto run = training::makeRunContext(shortConfig({"feasibility.threshold=1000"}));
+  const training::EvalResult r = training::evaluate(*run, options);
+  ASSERT_GT(r.mask_fallbacks, 0);
+  double fallbacks = 0;
+  bool masked = false, unmasked = false;
+  for (const auto& n : r.by_node) {
+    const bool has_estimator = n.node == "Goal";  // tests/data/cbtrl_short.yaml masks Goal only
+    EXPECT_DOUBLE_EQ(n.fallback_pct, has_estimator ? 100.0 : 0.0) << n.node;
+    (has_estimator ? masked : unmasked) = true;
+    fallbacks += n.fallback_pct / 100.0 * n.steps_pct / 100.0 * static_cast<double>(r.env_steps);
+  }
+  EXPECT_TRUE(masked && unmasked);
+  EXPECT_NEAR(fallbacks, static_cast<double>(r.mask_fallbacks), 1e-6);
+  EXPECT_TRUE(training::toJson(r)["by_node"]["Goal"].contains("mask_fallback_pct"));
+  EXPECT_NE(training::toMarkdown(r).find("mask empty (% of its steps)"), std::string::npos);
+}
+
 TEST(RunSetup, AThresholdForANodeTheTreeLacksIsAnErrorNamingIt) {
   try {
     training::makeRunContext(shortConfig({"feasibility.node_thresholds.Fly=0.5"}));

@@ -27,10 +27,11 @@ std::vector<NodeOutcome> outcomesByNode(const analysis::ConvergenceAnalysis& a, 
   std::vector<NodeOutcome> nodes(a.progression().size() + 1);
   nodes[0].node = "(none)";
   for (const auto& n : a.progression()) nodes[static_cast<std::size_t>(n.index)].node = n.name;
-  std::vector<long> steps(nodes.size(), 0);
+  std::vector<long> steps(nodes.size(), 0), fallbacks(nodes.size(), 0);
   long total = 0;
   for (const auto& e : episodes) {
     for (std::size_t k = 0; k < e.steps_by_node.size() && k < steps.size(); ++k) steps[k] += e.steps_by_node[k];
+    for (std::size_t k = 0; k < e.mask_fallbacks_by_node.size() && k < steps.size(); ++k) fallbacks[k] += e.mask_fallbacks_by_node[k];
     total += e.steps;
     NodeOutcome& end = nodes.at(static_cast<std::size_t>(e.end_node));
     end.successes += e.success;
@@ -41,6 +42,7 @@ std::vector<NodeOutcome> outcomesByNode(const analysis::ConvergenceAnalysis& a, 
   for (std::size_t k = 0; k < nodes.size(); ++k) {
     if (steps[k] == 0 && nodes[k].successes + nodes[k].timeouts + nodes[k].failures == 0) continue;
     nodes[k].steps_pct = total > 0 ? 100.0 * static_cast<double>(steps[k]) / static_cast<double>(total) : 0.0;
+    nodes[k].fallback_pct = steps[k] > 0 ? 100.0 * static_cast<double>(fallbacks[k]) / static_cast<double>(steps[k]) : 0.0;
     out.push_back(nodes[k]);
   }
   return out;
@@ -152,7 +154,8 @@ nlohmann::json toJson(const EvalResult& r) {
   j["env_steps"] = r.env_steps;
   nlohmann::ordered_json nodes = nlohmann::ordered_json::object();
   for (const auto& n : r.by_node) {
-    nodes[n.node] = {{"steps_pct", n.steps_pct}, {"ended_success", n.successes}, {"ended_timeout", n.timeouts}, {"ended_failure", n.failures}};
+    nodes[n.node] = {{"steps_pct", n.steps_pct}, {"ended_success", n.successes}, {"ended_timeout", n.timeouts}, {"ended_failure", n.failures},
+                    {"mask_fallback_pct", n.fallback_pct}};
   }
   j["by_node"] = nodes;
   return j;
@@ -192,9 +195,12 @@ std::string toMarkdown(const EvalResult& r) {
   }
   s << "\n\n" << r.episodes << " episodes; violations as count of transitions (% of episodes with one).\n";
   if (!r.by_node.empty()) {
-    s << "\n| node acting | % of steps | episodes ending there: success | timeout | failure |\n|---|---|---|---|---|\n";
+    s << "\n| node acting | % of steps | episodes ending there: success | timeout | failure |"
+      << (r.with_pc ? " mask empty (% of its steps) |\n|---|---|---|---|---|---|\n" : "\n|---|---|---|---|---|\n");
     for (const auto& n : r.by_node) {
-      s << "| " << n.node << " | " << formatNumber(n.steps_pct, 3) << " | " << n.successes << " | " << n.timeouts << " | " << n.failures << " |\n";
+      s << "| " << n.node << " | " << formatNumber(n.steps_pct, 3) << " | " << n.successes << " | " << n.timeouts << " | " << n.failures << " |";
+      if (r.with_pc) s << ' ' << formatNumber(n.fallback_pct, 3) << " |";
+      s << '\n';
     }
   }
   return s.str();

@@ -85,6 +85,7 @@ struct EpisodeRecord {
   /// Steps each node acted, by 1-based progression index (index 0: none); sized
   /// to the progression plus one.
   std::vector<int> steps_by_node;
+  std::vector<int> mask_fallbacks_by_node;  ///< mask fallbacks, indexed as steps_by_node
   int end_node = 0;  ///< the node that acted at the last step (0: none)
 };
 

@@ -36,6 +36,7 @@ struct NodeOutcome {
   std::string node;
   double steps_pct = 0;  ///< % of all evaluation steps this node acted
   int successes = 0, timeouts = 0, failures = 0;  ///< episodes whose last step it acted
+  double fallback_pct = 0;  ///< % of its steps whose mask allowed no action (it took the estimator's best)
 };
 
 struct EvalResult {
