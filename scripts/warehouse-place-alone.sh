@@ -1,16 +1,17 @@
 #!/usr/bin/env bash
 # The warehouse's Place controller alone, for BTRL and then CBTRL (whose Place
-# estimator is pretrained on BTRL's Place dataset), each 10^6 steps in the Place
+# estimator is pretrained on BTRL's Place dataset), each 10^6 steps (STEPS) in the Place
 # set-up with the other controllers scripted; then each evaluated alone in its
 # set-up, greedy and sampled (200 episodes). About 6 minutes here. What
 # docs/results/warehouse ("Place alone") reports.
 #
 # Usage: bash scripts/warehouse-place-alone.sh [OUT=runs/place-alone]
-#   SEED=1; CBTRL_CLI=path runs that cbtrl binary instead of building ./build/apps/cbtrl
+#   SEED=1; STEPS=1000000 Place steps a method; CBTRL_CLI=path runs that cbtrl binary instead of building ./build/apps/cbtrl
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-runs/place-alone}
 seed=${SEED:-1}
+steps=${STEPS:-1000000}
 cli=${CBTRL_CLI:-./build/apps/cbtrl}
 if [[ -z ${CBTRL_CLI:-} ]]; then
   cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
@@ -20,7 +21,7 @@ rm -rf "$out" && mkdir -p "$out"
 # The table's configs with Place's stage alone: the other controllers stand still
 # (all levels 0, suction off), and the task's evaluation is skipped in effect (it
 # needs them); Place's set-up evaluation is what counts.
-place_alone=(--set 'stages=[{controller: Place, setup: Place, under_tree: false, steps: 1000000}]'
+place_alone=(--set "stages=[{controller: Place, setup: Place, under_tree: false, steps: $steps}]"
              --set 'scripted={SelectNewItem: 1562, Move: 1562, Grasp: 1562}'
              --set evaluation.final_episodes=1)
 "$cli" train configs/warehouse/btrl.yaml "${place_alone[@]}" --seed "$seed" --out "$out/btrl" --quiet
