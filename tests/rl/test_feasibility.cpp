@@ -313,6 +313,69 @@ TEST(FeasibilityEstimator, AFactoredHeadLearnsTheSlopeWorldWithADropFactor) {
   }
 }
 
+TEST(FeasibilityEstimator, AHeadConditionedOnTheLastFactorLearnsOneSetOfOutputsPerItsLevel) {
+  FeasibilityConfig config;
+  config.hidden = {8};
+  config.action_factors = {5, 3, 2};  // a = a0 + 5 (a1 + 3 a2)
+  config.condition_on_last_factor = true;
+  FeasibilityEstimator q(2, 30, config, 7);
+  EXPECT_EQ(q.network().outputs(), 16) << "(5 + 3) outputs for each of the last factor's 2 levels";
+  const std::vector<float> x{0.3f, -0.7f};
+  std::vector<float> values(30);
+  q.qValues(x, values);
+  nn::MlpCache cache;
+  const nn::Matrix head = q.network().forward(Eigen::Map<const nn::Matrix>(x.data(), 2, 1), cache);
+  for (int a = 0; a < 30; ++a) {
+    const int block = 8 * (a / 15);
+    EXPECT_NEAR(values[a], head(block + a % 5, 0) + head(block + 5 + (a / 5) % 3, 0), 1e-5f) << a;
+  }
+  config.action_factors = {30};
+  EXPECT_NE(feasibilityConfigError(config), "");
+  EXPECT_THROW(FeasibilityEstimator(2, 30, config, 7), std::invalid_argument) << "one factor conditions nothing";
+}
+
+// SlopeWorld's three moves times keep (1) or drop (0); a drop is safe only while
+// standing still (move 1: it stays in its cell, as a placement does), and a drop
+// with a move is a violation. A plain sum Q_move + Q_drop fits the drops' targets
+// (-1, +1, -1) with one "drop" output per state: least squares puts the safe drop
+// near 1/3 (row mean + column mean - grand mean), under the warehouse's mask
+// threshold of 0.85, so its mask would forbid it. Conditioned on the drop, the
+// moves' outputs are learned once per level and the safe drop is valued near 1.
+TEST(FeasibilityEstimator, AHeadConditionedOnTheDropLearnsThatADropIsSafeOnlyStandingStill) {
+  const auto truth = exactFeasible();
+  const auto next = [](int s, int a) {
+    const int move = a % 3;
+    if (a / 3 == 1) return SlopeWorld::next(s, move);
+    return move == 1 ? SlopeWorld::next(s, 1) : SlopeWorld::kUnsafe;
+  };
+  const FeasibilityDataset data = slopeWorldData(6, next);
+  constexpr float kThreshold = 0.85f;
+  constexpr int kDropStill = 1;  // move 1, drop
+  for (const bool conditioned : {true, false}) {
+    FeasibilityConfig config = slopeWorldConfig(60);
+    config.action_factors = {3, 2};
+    config.condition_on_last_factor = conditioned;
+    FeasibilityEstimator q(SlopeWorld::kCells, 6, config, 5);
+    std::mt19937_64 rng(2);
+    q.train(data, 3000, rng);
+    std::vector<float> values(6);
+    for (int s = 0; s < SlopeWorld::kCells; ++s) {
+      q.qValues(SlopeWorld::observation(s), values);
+      const bool interior = s <= 4;  // every action of cells 0-4 keeps some way out of the slope
+      if (!conditioned) {
+        if (interior) EXPECT_LT(values[kDropStill], kThreshold) << "plain sum, cell " << s << ": Q = " << values[kDropStill];
+        continue;
+      }
+      for (int a = 0; a < 6; ++a) {
+        const int move = a % 3;
+        const bool feasible = a / 3 == 1 ? truth[s][move] : move == 1 && truth[s][1];
+        EXPECT_EQ(values[a] >= 0, feasible) << "cell " << s << " action " << a << " Q = " << values[a];
+        if (feasible && interior) EXPECT_GE(values[a], kThreshold) << "cell " << s << " action " << a;
+      }
+    }
+  }
+}
+
 TEST(FeasibilityEstimator, TerminalNextStatesAreAbsorbingWithTheirOwnLabel) {
   // One state, two actions: 0 ends in a terminal success (label +1), 1 in a
   // terminal failure (label -1). Targets: (1-g)*1 + g*min(1, +-1).

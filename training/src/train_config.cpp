@@ -431,6 +431,7 @@ TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& so
   f.get("boundary_fraction", c.feasibility.estimator.boundary_fraction, kProbability);
   f.get("double_q", c.feasibility.estimator.double_q);
   f.get("action_factors", c.feasibility.estimator.action_factors, Range{2, 1e6});
+  f.get("condition_on_last_factor", c.feasibility.estimator.condition_on_last_factor);
   f.get("concurrent", c.feasibility.concurrent);
   f.get("expectile", c.feasibility.estimator.expectile, Range{0, 1, true, true});
   f.get("hard_fraction", c.feasibility.estimator.hard_fraction, kProbability);
@@ -564,7 +565,8 @@ std::string toYaml(const TrainConfig& c) {
       << "max_grad_norm" << YAML::Value << f.estimator.max_grad_norm << YAML::Key << "boundary_fraction"
       << YAML::Value << f.estimator.boundary_fraction << YAML::Key << "double_q" << YAML::Value
       << f.estimator.double_q << YAML::Key << "action_factors" << YAML::Value << YAML::Flow
-      << f.estimator.action_factors << YAML::Key << "expectile" << YAML::Value << f.estimator.expectile
+      << f.estimator.action_factors << YAML::Key << "condition_on_last_factor" << YAML::Value
+      << f.estimator.condition_on_last_factor << YAML::Key << "expectile" << YAML::Value << f.estimator.expectile
       << YAML::Key << "hard_fraction" << YAML::Value << f.estimator.hard_fraction << YAML::Key
       << "operating_fraction" << YAML::Value << f.estimator.operating_fraction << YAML::Key << "ensemble"
       << YAML::Value << f.estimator.ensemble

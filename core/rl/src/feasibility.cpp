@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <barrier>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -81,8 +82,14 @@ void FeasibilityDataset::appendLabels(int label, int next_label) {
 
 namespace {
 
-int headOutputs(int actions, const std::vector<int>& factors) {
-  if (factors.empty()) return actions;
+int headOutputs(int actions, const std::vector<int>& factors, bool conditioned) {
+  if (factors.empty()) {
+    if (conditioned) throw std::invalid_argument("FeasibilityConfig::condition_on_last_factor needs action_factors");
+    return actions;
+  }
+  if (conditioned && factors.size() < 2) {
+    throw std::invalid_argument("FeasibilityConfig::condition_on_last_factor needs at least two action_factors");
+  }
   long product = 1;
   int sum = 0;
   for (const int n : factors) {
@@ -94,7 +101,7 @@ int headOutputs(int actions, const std::vector<int>& factors) {
     throw std::invalid_argument("FeasibilityConfig::action_factors: their product is " + std::to_string(product) +
                                 ", the environment has " + std::to_string(actions) + " actions");
   }
-  return sum;
+  return conditioned ? (sum - factors.back()) * factors.back() : sum;
 }
 
 }  // namespace
@@ -106,6 +113,9 @@ std::string feasibilityConfigError(const FeasibilityConfig& config) {
   }
   if (!(config.expectile > 0 && config.expectile < 1)) return "expectile must be in (0, 1)";
   if (config.ensemble < 1) return "ensemble must be at least 1";
+  if (config.condition_on_last_factor && config.action_factors.size() < 2) {
+    return "condition_on_last_factor needs at least two action_factors";
+  }
   return {};
 }
 
@@ -119,17 +129,21 @@ FeasibilityEstimator::FeasibilityEstimator(int observations, int actions, const 
     throw std::invalid_argument("FeasibilityConfig: " + error);
   }
   const nn::MlpSpec spec =
-      nn::mlpSpec(observations, config.hidden, headOutputs(actions, config.action_factors), config.activation, 1.0f);
+      nn::mlpSpec(observations, config.hidden, headOutputs(actions, config.action_factors, config.condition_on_last_factor), config.activation, 1.0f);
   const nn::AdamConfig adam{config.learning_rate, 0.9f, 0.999f, 1e-8f, config.max_grad_norm};
   members_.reserve(static_cast<std::size_t>(config.ensemble));
   // Member 0 takes the seed itself, so that a single estimator is what it always was.
   for (int k = 0; k < config.ensemble; ++k) members_.emplace_back(spec, k == 0 ? seed : seed ^ (0x9E3779B97F4A7C15ull * k), adam);
   scratch_.resize(members_.size());
   factors_ = config_.action_factors.empty() ? std::vector<int>{actions} : config_.action_factors;
-  int offset = 0;
+  if (config_.condition_on_last_factor) {
+    blocks_ = factors_.back();
+    factors_.pop_back();
+  }
+  block_actions_ = actions / blocks_;
   for (const int n : factors_) {
-    factor_offsets_.push_back(offset);
-    offset += n;
+    factor_offsets_.push_back(block_outputs_);
+    block_outputs_ += n;
   }
 }
 
@@ -214,27 +228,50 @@ void FeasibilityEstimator::restoreTrainingState(const std::vector<nn::ParameterS
 }
 
 float FeasibilityEstimator::value(const nn::Matrix& outputs, int a, int j) const {
+  const int base = a / block_actions_ * block_outputs_;
+  a %= block_actions_;
   float v = 0;
   for (std::size_t d = 0; d < factors_.size(); ++d) {
     const int n = factors_[d];
-    v += outputs(factor_offsets_[d] + a % n, j);
+    v += outputs(base + factor_offsets_[d] + a % n, j);
     a /= n;
   }
   return v;
 }
 
 void FeasibilityEstimator::expand(const nn::Matrix& outputs, int j, std::span<float> q) const {
-  // Mixed radix, first factor fastest: fill by multiplying up one factor at a time.
-  std::size_t filled = 1;
-  q[0] = 0;
-  for (std::size_t d = 0; d < factors_.size(); ++d) {
-    const int n = factors_[d];
-    for (int k = n - 1; k >= 0; --k) {
-      const float v = outputs(factor_offsets_[d] + k, j);
-      for (std::size_t i = 0; i < filled; ++i) q[k * filled + i] = q[i] + v;
+  // Mixed radix, first factor fastest: fill each block by multiplying up one factor at a time.
+  for (int b = 0; b < blocks_; ++b) {
+    const std::span<float> block = q.subspan(static_cast<std::size_t>(b) * static_cast<std::size_t>(block_actions_),
+                                             static_cast<std::size_t>(block_actions_));
+    const int base = b * block_outputs_;
+    std::size_t filled = 1;
+    block[0] = 0;
+    for (std::size_t d = 0; d < factors_.size(); ++d) {
+      const int n = factors_[d];
+      for (int k = n - 1; k >= 0; --k) {
+        const float v = outputs(base + factor_offsets_[d] + k, j);
+        for (std::size_t i = 0; i < filled; ++i) block[k * filled + i] = block[i] + v;
+      }
+      filled *= static_cast<std::size_t>(n);
     }
-    filled *= static_cast<std::size_t>(n);
   }
+}
+
+float FeasibilityEstimator::maxValue(const nn::Matrix& choose, const nn::Matrix& value_of, int j) const {
+  // The sum's max is the sum of the factors' maxes within a block; the best block wins.
+  float best_choice = -std::numeric_limits<float>::infinity(), best_value = 0;
+  for (int b = 0; b < blocks_; ++b) {
+    float choice = 0, v = 0;
+    for (std::size_t d = 0; d < factors_.size(); ++d) {
+      const Eigen::Index first = b * block_outputs_ + factor_offsets_[d];
+      Eigen::Index k = 0;
+      choice += choose.col(j).segment(first, factors_[d]).maxCoeff(&k);
+      v += value_of(first + k, j);
+    }
+    if (choice > best_choice) best_choice = choice, best_value = v;
+  }
+  return best_value;
 }
 
 float FeasibilityEstimator::gamma() const {
@@ -353,14 +390,8 @@ float FeasibilityEstimator::trainStep(Member& m, Scratch& s, const FeasibilityDa
   for (int j = 0; j < b; ++j) {
     const int i = idx[j];
     const float l = static_cast<float>(data.label(i));
-    // max_u' Q(x', u'), factor by factor (the sum's max is the sum of the maxes);
-    // double-Q picks with the online network and values with the target.
-    float v_bootstrap = 0;
-    for (std::size_t d = 0; d < factors_.size(); ++d) {
-      Eigen::Index k = 0;
-      (q_next_online ? *q_next_online : q_next).col(j).segment(factor_offsets_[d], factors_[d]).maxCoeff(&k);
-      v_bootstrap += q_next(factor_offsets_[d] + k, j);
-    }
+    // max_u' Q(x', u'); double-Q picks with the online network and values with the target.
+    const float v_bootstrap = maxValue(q_next_online ? *q_next_online : q_next, q_next, j);
     // A terminal x' is absorbing: its value is the fixed point of the target, its label.
     // Otherwise the bootstrap is capped by x''s own label: the exact V satisfies
     // V(x') <= l(x'), so a step out of C gets its target -1 + 2(1 - gamma) at once
@@ -374,9 +405,11 @@ float FeasibilityEstimator::trainStep(Member& m, Scratch& s, const FeasibilityDa
     if (from_hard > 0 && y < 0 && q_a > 0 && !is_hard_[i]) s.found_hard.push_back(i);
     const float w = 2 * (diff > 0 ? config_.expectile : 1 - config_.expectile);
     loss += w * diff * diff;
-    int rest = a;  // the gradient reaches one output per factor
+    // The gradient reaches one output per factor, in the block of a's last factor.
+    const int base = a / block_actions_ * block_outputs_;
+    int rest = a % block_actions_;
     for (std::size_t d = 0; d < factors_.size(); ++d) {
-      s.d_q(factor_offsets_[d] + rest % factors_[d], j) = 2 * w * diff / static_cast<float>(b);
+      s.d_q(base + factor_offsets_[d] + rest % factors_[d], j) = 2 * w * diff / static_cast<float>(b);
       rest /= factors_[d];
     }
   }

@@ -46,6 +46,12 @@ struct FeasibilityConfig {
   /// those of one action out of prod n_d; max_a Q = sum_d max Q_d. Empty: one output
   /// per action. The product must be the number of actions.
   std::vector<int> action_factors = {};
+  /// With action_factors: the other factors' outputs are learned once per level of
+  /// the last factor, Q(x, a) = sum_{d<D} Q_d(x, a_d | a_D) (n_D * sum_{d<D} n_d
+  /// outputs), so the last factor's feasibility may depend on what every other one
+  /// does in the same step. The warehouse's suction: a release places the item
+  /// only while the cup is nearly still, which the plain sum cannot say.
+  bool condition_on_last_factor = false;
   /// Asymmetric least squares (an expectile, Newey & Powell 1987): the squared
   /// error is weighted by 2 * expectile where Q is above its target and by
   /// 2 * (1 - expectile) where it is below. 0.5 is the plain mean; above 0.5 a fit
@@ -236,10 +242,17 @@ class FeasibilityEstimator {
 
   FeasibilityConfig config_;
   int actions_;
-  /// The head's factors: config.action_factors, or one factor of all actions (one
-  /// output per action), so that both heads share every code path.
+  /// The head's factors: config.action_factors (without the last when the others
+  /// are conditioned on it), or one factor of all actions (one output per action),
+  /// so that every head shares every code path.
   std::vector<int> factors_;
-  std::vector<int> factor_offsets_;  ///< first output of each factor
+  std::vector<int> factor_offsets_;  ///< first output of each factor within a block
+  /// One block of factors_' outputs per level of the conditioning factor (1 block
+  /// when there is none): block b holds outputs [b * block_outputs_, (b + 1) * block_outputs_).
+  int blocks_ = 1, block_outputs_ = 0, block_actions_ = 0;
+  /// max_a Q(x, a) of column j (choosing with `choose`, valuing with `value_of`,
+  /// as double-Q does; both the same matrix otherwise).
+  float maxValue(const nn::Matrix& choose, const nn::Matrix& value_of, int j) const;
   std::vector<Member> members_;
   long updates_ = 0;
   std::vector<Scratch> scratch_;  // one per member
