@@ -30,7 +30,8 @@ ppo:
   normalise_rewards: true        # the rewards are 1e-3 a step beside 0.1 hits and 0.5 arrivals
 feasibility:
   hidden: [128, 128]
-  action_factors: [25, 5, 5, 5, 2]   # both wheels jointly (25), pitch, yaw, extension, suction: Q's sum of 42 outputs
+  action_factors: [25, 5, 5, 5, 2]   # both wheels jointly (25), pitch, yaw, extension, suction
+  condition_on_last_factor: true     # the motion terms once per suction level (80 outputs): a release is safe only with the cup still; CBTRL Place alone 71.5% -> 99.5% (docs/results/warehouse)
   pretrain_updates: 20000        # 200 target copies: a value has to travel back along a whole episode
   updates_per_collect: 20
   gamma_start: 0.9

@@ -360,7 +360,7 @@ TEST(Warehouse, TheEvaluationLayoutIsNotTheTrainingLayout) {
 }
 
 TEST(Warehouse, GraspAndPlaceStartInTheirRegionsHalfAtTheTableHalfWhereMoveHandsOver) {
-  int grasp_reach = 0, place_reach = 0;
+  int grasp_reach = 0, place_reach = 0, place_at_edge = 0, place_table_behind = 0, place_item_beside = 0, grasp_item_behind = 0;
   const int n = 200;
   for (std::uint64_t seed = 0; seed < n; ++seed) {
     Episode g("Grasp", seed);
@@ -374,7 +374,27 @@ TEST(Warehouse, GraspAndPlaceStartInTheirRegionsHalfAtTheTableHalfWhereMoveHands
     const Vec2 t = p.env.target();
     // The cup above the placing point with the item (held 0.17 below it) just over the table.
     place_reach += armFor(p.env, {t.x, t.y, WarehouseLayout::kTableHeight + C::kItemSize + 0.03})[2] <= C::kExtMax;
+    const double half = WarehouseLayout::kTableSize / 2;
+    const auto b = p.env.base();
+    place_at_edge += distanceToRectangle({b.x, b.y}, t, 0, half, half) >= C::kAtGoal - 0.15;
+    place_table_behind += std::cos(std::atan2(t.y - b.y, t.x - b.x) - b.yaw) < 0;
+    const auto cup = p.env.endEffector(), held = p.env.item();
+    place_item_beside += held[2] > cup[2] - C::kItemSize / 2;  // not hanging below the cup
+    EXPECT_EQ(p.env.carriedItemPenetration(), 0.0) << "Place seed " << seed;
+    const auto gb = g.env.base();
+    grasp_item_behind += std::cos(std::atan2(item[1] - gb.y, item[0] - gb.x) - gb.yaw) < 0;
   }
+  // As Move hands over under the tree: a quarter of the Place starts at AtGoal's
+  // edge, and Move may back in (the table or the item behind the base); Grasp may
+  // have attached the item by a side.
+  EXPECT_GT(place_at_edge, n * 15 / 100);
+  EXPECT_LT(place_at_edge, n * 35 / 100);
+  EXPECT_GT(place_table_behind, n * 15 / 100);
+  EXPECT_LT(place_table_behind, n * 35 / 100);
+  EXPECT_GT(grasp_item_behind, n * 15 / 100);
+  EXPECT_LT(grasp_item_behind, n * 35 / 100);
+  EXPECT_GT(place_item_beside, n * 25 / 100);
+  EXPECT_LT(place_item_beside, n * 50 / 100);
   // The starts at the table are within reach (about half); the handed-over ones mostly not.
   EXPECT_GT(grasp_reach, n * 4 / 10);
   EXPECT_LT(grasp_reach, n * 9 / 10);

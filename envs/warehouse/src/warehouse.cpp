@@ -349,8 +349,11 @@ void Warehouse::startEpisode() {
   const bool at_pick = setup_ == Setup::Grasp || from_grasp, at_delivery = setup_ == Setup::Place;
   // Half the Grasp and Place starts are where Move hands over under the tree:
   // anywhere the item is within reach (NearItem) or the base within AtGoal's
-  // region, so the controller learns to close in as well as to finish.
+  // region, at any heading, so the controller learns to close in as well as to finish.
   const bool handed_over = (setup_ == Setup::Grasp || at_delivery) && unit(rng_) < 0.5;
+  // Move to goal hands over the step the base enters AtGoal's region, within a
+  // step's travel (0.1) of its edge: half of Place's handed-over starts are there.
+  const bool at_edge = at_delivery && handed_over && unit(rng_) < 0.5;
   for (int attempt = 0;; ++attempt) {
     if (attempt == 10000) throw std::logic_error("warehouse: no free start position");
     if (handed_over) {
@@ -360,8 +363,14 @@ void Warehouse::startEpisode() {
       const double r = at_pick ? 0.8 + 1.4 * unit(rng_) : T / 2 + 0.35 + C::kAtGoal * unit(rng_);
       start.x = aim.x + r * std::cos(angle);
       start.y = aim.y + r * std::sin(angle);
-      start.yaw = wrap(std::atan2(aim.y - start.y, aim.x - start.x) + (unit(rng_) * 2 - 1) * 0.8);
-      const bool in_region = at_pick ? true : distanceToRectangle({start.x, start.y}, table, 0, T / 2, T / 2) <= C::kAtGoal - 0.05;
+      // At any heading: under the tree (CBTRL seed 1) Move backed into AtGoal's
+      // region with the table behind the base at 12,728 of 12,730 hand-overs to
+      // Place, and reached the item with it behind or beside the base at 74% of those
+      // to Grasp; from starts facing the table, both estimators allowed no action
+      // there (docs/results/warehouse).
+      start.yaw = wrap(std::atan2(aim.y - start.y, aim.x - start.x) + (unit(rng_) * 2 - 1) * kPi);
+      const double to_table = at_pick ? 0.0 : distanceToRectangle({start.x, start.y}, table, 0, T / 2, T / 2);
+      const bool in_region = at_pick || (at_edge ? to_table >= C::kAtGoal - 0.15 && to_table <= C::kAtGoal - 0.01 : to_table <= C::kAtGoal - 0.05);
       if (!in_region || !clear(start.x, start.y, 0.45)) continue;
       if (!at_pick) break;
       // NearItem depends on where the (random) arm puts the cup: draw it here,
@@ -428,6 +437,16 @@ void Warehouse::startEpisode() {
     // starts too, its stage learned four times slower (BTRL seed 1, 10^7 steps:
     // 12% against 48% training success at 4.6M; docs/results/warehouse).
     const bool arm_anywhere = setup_ == Setup::Place && handed_over;
+    // And the item held where Grasp attached it: the cup on its top, its near side
+    // or a lateral side (in the arm's frame), up to the suction's reach off the
+    // surface. Under the tree (CBTRL seed 1) the item hung beside the cup.
+    if (arm_anywhere) {
+      const double half = C::kItemSize / 2, gap = C::kSuctionReach * unit(rng_);
+      const int face = static_cast<int>(rng_() % 4);
+      const double u = (unit(rng_) * 2 - 1) * (half - 0.02), v = (unit(rng_) * 2 - 1) * (half - 0.02), out = half + gap;
+      const V3 cup = face == 0 ? V3{u, v, out} : face == 1 ? V3{-out, u, v} : V3{u, face == 2 ? out : -out, v};  // from the item's centre
+      carry_offset_ = {-cup[0], -cup[1], -cup[2]};
+    }
     for (int attempt = 0; arm_anywhere && attempt < 1000; ++attempt) {
       const double yaw = (unit(rng_) * 2 - 1) * C::kYawMax, pitch = C::kPitchMin + (C::kPitchMax - C::kPitchMin) * unit(rng_);
       const double ext = C::kExtMin + (C::kExtMax - C::kExtMin) * unit(rng_);
