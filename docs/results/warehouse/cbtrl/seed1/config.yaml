@@ -82,6 +82,7 @@ feasibility:
   boundary_fraction: 0.25
   double_q: true
   action_factors: [25, 5, 5, 5, 2]
+  condition_on_last_factor: true
   expectile: 0.5
   hard_fraction: 0
   operating_fraction: 0.5
