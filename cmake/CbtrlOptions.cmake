@@ -49,17 +49,21 @@ if(CBTRL_SANITIZE)
   # Eigen's matrix-product kernels, instrumented, ran 20-45x slower than in Release
   # (ASan and UBSan check every load of the packed panels): the goal-reach launch
   # tests' learner and feasibility trainer took most of the suite's time. Under the
-  # sanitizers the products go to a serial OpenBLAS instead, uninstrumented and
-  # single-threaded (deterministic). For every target in the tree, not through
-  # cbtrl_options: a product compiled two ways in one program is an ODR violation
-  # (an Eigen matrix freed by the other allocation path was one, measured).
-  find_library(CBTRL_OPENBLAS openblas PATHS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/openblas-serial NO_DEFAULT_PATH)
-  if(NOT CBTRL_OPENBLAS)
-    message(FATAL_ERROR "cbtrl: CBTRL_SANITIZE needs the serial OpenBLAS (libopenblas-serial-dev; scripts/install-deps.sh)")
+  # sanitizers the products go to OpenBLAS instead, uninstrumented; scripts/test.sh
+  # runs it on one thread (OPENBLAS_NUM_THREADS=1, deterministic). The pthreads
+  # build, not the serial one: the serial build is not safe to call from two
+  # threads at once (an estimator ensemble's members train in parallel), and
+  # FeasibilityEstimator.ALoadedEstimatorTrainsAgainstTheLoadedValues... failed
+  # with it on two cores and passed pinned to one. For every target in the tree,
+  # not through cbtrl_options: a product compiled two ways in one program is an
+  # ODR violation (an Eigen matrix freed by the other allocation path was one, measured).
+  find_library(CBTRL_OPENBLAS_THREADSAFE openblas PATHS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/openblas-pthread NO_DEFAULT_PATH)
+  if(NOT CBTRL_OPENBLAS_THREADSAFE)
+    message(FATAL_ERROR "cbtrl: CBTRL_SANITIZE needs OpenBLAS's pthreads build (libopenblas-pthread-dev; scripts/install-deps.sh)")
   endif()
   add_compile_definitions(EIGEN_USE_BLAS)
-  link_libraries(${CBTRL_OPENBLAS})
-  message(STATUS "cbtrl: sanitized build, matrix products in ${CBTRL_OPENBLAS}")
+  link_libraries(${CBTRL_OPENBLAS_THREADSAFE})
+  message(STATUS "cbtrl: sanitized build, matrix products in ${CBTRL_OPENBLAS_THREADSAFE}")
 endif()
 if(CBTRL_FUZZ_ENGINE STREQUAL "libfuzzer")
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")

@@ -11,7 +11,7 @@ packages=(
   libtinyxml2-dev libyaml-cpp-dev libcli11-dev libspdlog-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libpng-dev
-  libopenblas-serial-dev       # the sanitized test build's matrix products (cmake/CbtrlOptions.cmake)
+  libopenblas-pthread-dev      # the sanitized test build's matrix products (cmake/CbtrlOptions.cmake)
   libcpp-httplib-dev           # the live view's HTTP server (cbtrl view, --serve)
   chromium                     # the live view's page test (headless); skipped with a message without it
   openssl                      # scripts/make-certs.sh (DDS Security)
