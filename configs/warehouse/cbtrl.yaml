@@ -31,7 +31,7 @@ ppo:
 feasibility:
   hidden: [128, 128]
   action_factors: [25, 5, 5, 5, 2]   # both wheels jointly (25), pitch, yaw, extension, suction
-  condition_on_last_factor: true     # the motion terms once per suction level (80 outputs): a release is safe only with the cup still; CBTRL Place alone 71.5% -> 99.5% (docs/results/warehouse)
+  condition_on_last_factor: true     # the motion terms once per suction level (80 outputs): a release is safe only with the cup still (CBTRL Place alone, seed 1: 71.5% -> 99.5%; docs/results/warehouse, change 9)
   pretrain_updates: 20000        # 200 target copies: a value has to travel back along a whole episode
   updates_per_collect: 20
   gamma_start: 0.9

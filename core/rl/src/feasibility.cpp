@@ -82,14 +82,9 @@ void FeasibilityDataset::appendLabels(int label, int next_label) {
 
 namespace {
 
+// `conditioned` with fewer than two factors is refused by feasibilityConfigError first.
 int headOutputs(int actions, const std::vector<int>& factors, bool conditioned) {
-  if (factors.empty()) {
-    if (conditioned) throw std::invalid_argument("FeasibilityConfig::condition_on_last_factor needs action_factors");
-    return actions;
-  }
-  if (conditioned && factors.size() < 2) {
-    throw std::invalid_argument("FeasibilityConfig::condition_on_last_factor needs at least two action_factors");
-  }
+  if (factors.empty()) return actions;
   long product = 1;
   int sum = 0;
   for (const int n : factors) {
