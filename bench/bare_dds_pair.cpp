@@ -42,15 +42,15 @@ struct Side {
   }
 };
 
-}  // namespace
-
-double bareDdsTransitionRate(int domain, int transitions, int batches, const std::string& profiles_file) {
-  auto* factory = fdds::DomainParticipantFactory::get_instance();
-  if (factory->load_XML_profiles_file(profiles_file) != ReturnCode_t::RETCODE_OK) {
+void loadProfiles(const std::string& profiles_file) {
+  if (fdds::DomainParticipantFactory::get_instance()->load_XML_profiles_file(profiles_file) != ReturnCode_t::RETCODE_OK) {
     throw std::runtime_error("bare DDS: cannot load " + profiles_file);
   }
-  Side writer_side(domain), reader_side(domain);
-  fdds::Publisher* publisher = writer_side.participant->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+}
+
+// The transport's transitions QoS: reliable, keep-all, the writer's history 64 batches.
+fdds::DataWriter* makeWriter(Side& side) {
+  fdds::Publisher* publisher = side.participant->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   fdds::DataWriterQos wq = publisher->get_default_datawriter_qos();
   wq.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
   wq.reliability().max_blocking_time = {1, 0};
@@ -58,18 +58,30 @@ double bareDdsTransitionRate(int domain, int transitions, int batches, const std
   wq.resource_limits().max_samples = 64;
   wq.resource_limits().max_instances = 1;
   wq.resource_limits().max_samples_per_instance = 64;
-  fdds::DataWriter* writer = publisher->create_datawriter(writer_side.topic, wq);
-  fdds::Subscriber* subscriber = reader_side.participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+  fdds::DataWriter* writer = publisher->create_datawriter(side.topic, wq);
+  if (!writer) throw std::runtime_error("bare DDS: no writer");
+  return writer;
+}
+
+fdds::DataReader* makeReader(Side& side) {
+  fdds::Subscriber* subscriber = side.participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
   fdds::DataReaderQos rq = subscriber->get_default_datareader_qos();
   rq.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
   rq.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
-  fdds::DataReader* reader = subscriber->create_datareader(reader_side.topic, rq);
-  if (!writer || !reader) throw std::runtime_error("bare DDS: no writer or reader");
+  fdds::DataReader* reader = subscriber->create_datareader(side.topic, rq);
+  if (!reader) throw std::runtime_error("bare DDS: no reader");
+  return reader;
+}
+
+void waitForReader(fdds::DataWriter* writer) {
   for (fdds::PublicationMatchedStatus s; writer->get_publication_matched_status(s), s.current_count == 0;) {
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
+}
 
-  cbtrl::msg::TransitionBatch m;  // filled once: the bare pair pays no conversion
+// Filled once: the bare pair pays no conversion.
+cbtrl::msg::TransitionBatch sampleOf(int transitions) {
+  cbtrl::msg::TransitionBatch m;
   const auto n = static_cast<std::size_t>(transitions);
   m.actor("bare");
   m.observations(4);
@@ -90,26 +102,60 @@ double bareDdsTransitionRate(int domain, int transitions, int batches, const std
   m.next_conditions().assign(n, 1);
   m.policy_version().assign(n, 1);
   m.estimator_version().assign(n, 1);
+  return m;
+}
 
-  fdds::WaitSet waitset;
-  reader->get_statuscondition().set_enabled_statuses(fdds::StatusMask::data_available());
-  waitset.attach_condition(reader->get_statuscondition());
-  int received = 0;
-  std::thread taker([&] {
-    cbtrl::msg::TransitionBatch in;
-    fdds::SampleInfo info;
-    fdds::ConditionSeq active;
-    while (received < batches) {
-      waitset.wait(active, eprosima::fastrtps::Duration_t(0, 100000000));
-      while (reader->take_next_sample(&in, &info) == ReturnCode_t::RETCODE_OK) received += info.valid_data;
-    }
-  });
-  const auto start = std::chrono::steady_clock::now();
+void writeAll(fdds::DataWriter* writer, cbtrl::msg::TransitionBatch& m, int batches) {
   for (int k = 0; k < batches; ++k) {
     m.batch_seq(static_cast<std::uint64_t>(k));
     while (!writer->write(&m)) std::this_thread::sleep_for(std::chrono::milliseconds(1));  // full history: retry
   }
+}
+
+void takeAll(fdds::DataReader* reader, int batches) {
+  fdds::WaitSet waitset;
+  reader->get_statuscondition().set_enabled_statuses(fdds::StatusMask::data_available());
+  waitset.attach_condition(reader->get_statuscondition());
+  cbtrl::msg::TransitionBatch in;
+  fdds::SampleInfo info;
+  fdds::ConditionSeq active;
+  for (int received = 0; received < batches;) {
+    waitset.wait(active, eprosima::fastrtps::Duration_t(0, 100000000));
+    while (reader->take_next_sample(&in, &info) == ReturnCode_t::RETCODE_OK) received += info.valid_data;
+  }
+}
+
+}  // namespace
+
+double bareDdsTransitionRate(int domain, int transitions, int batches, const std::string& profiles_file) {
+  loadProfiles(profiles_file);
+  Side writer_side(domain), reader_side(domain);
+  fdds::DataWriter* writer = makeWriter(writer_side);
+  fdds::DataReader* reader = makeReader(reader_side);
+  waitForReader(writer);
+  cbtrl::msg::TransitionBatch m = sampleOf(transitions);
+  std::thread taker([&] { takeAll(reader, batches); });
+  const auto start = std::chrono::steady_clock::now();
+  writeAll(writer, m, batches);
   taker.join();
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return batches / s;
+}
+
+void bareDdsWriter(int domain, int transitions, int batches, const std::string& profiles_file,
+                   const std::function<void()>& started) {
+  loadProfiles(profiles_file);
+  Side side(domain);
+  fdds::DataWriter* writer = makeWriter(side);
+  waitForReader(writer);
+  cbtrl::msg::TransitionBatch m = sampleOf(transitions);
+  started();
+  writeAll(writer, m, batches);
+  writer->wait_for_acknowledgments({60, 0});
+}
+
+void bareDdsReader(int domain, int batches, const std::string& profiles_file) {
+  loadProfiles(profiles_file);
+  Side side(domain);
+  takeAll(makeReader(side), batches);
 }

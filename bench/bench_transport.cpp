@@ -2,7 +2,7 @@
 // throughput actor -> learner over the local-only transport, and the latency of
 // one policy-weights broadcast of the warehouse network size (37-256-256-6250).
 // Baselines: the same messages through a bare Fast DDS pair (bare_dds_pair.cpp),
-// and the transport between two processes instead of two threads.
+// and the transport and the bare pair between two processes instead of two threads.
 // A plain program rather than Google Benchmark: each figure needs two DDS
 // participants and a receiver thread or process.
 #include <sys/wait.h>
@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <functional>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -99,49 +100,86 @@ void transitionThroughput(int domain, int batch_transitions, int batches) {
               batches * bytesOf(batch) / s / 1e6, 100 * publish_s / s);
 }
 
-// The publisher in a child process, the subscriber here: the rate from the child's
-// first write to the last batch received here. The child sends its start time down
-// a pipe (steady_clock is CLOCK_MONOTONIC, one clock for every process here).
-// Timing from the first take() that returned data instead once gave 2.9e10
-// batches/s: a single take can return every batch at once.
-void transitionThroughputAcrossProcesses(int domain, int batch_transitions, int batches) {
-  int start_pipe[2];
-  if (::pipe(start_pipe) != 0) throw std::runtime_error("pipe failed");
-  const pid_t child = ::fork();
-  if (child == 0) {
-    ::close(start_pipe[0]);
-    transport::TransportOptions o;
-    o.domain_id = domain;
-    transport::Participant actor_side(o);
-    transport::TransitionPublisher out(actor_side, "bench");
-    while (out.matchedReaders() == 0) std::this_thread::sleep_for(5ms);
-    rl::TransitionBatch batch = goalReachBatch(batch_transitions);  // lent to each write, as an actor does
-    const std::int64_t started = Clock::now().time_since_epoch().count();
-    if (::write(start_pipe[1], &started, sizeof(started)) != sizeof(started)) ::_exit(1);
-    for (int k = 0; k < batches; ++k) out.publish(batch);
-    out.waitForAcknowledgments(60s);
-    ::_exit(0);
-  }
-  ::close(start_pipe[1]);
-  transport::TransportOptions o;
-  o.domain_id = domain;
-  transport::Participant learner_side(o);
-  transport::TransitionSubscriber in(learner_side);
-  int received = 0;
-  while (received < batches) {
-    for (auto& r : in.take(100ms)) {
-      ++received;
-      in.recycle(std::move(r.batch));
+// Batches per second between two processes: `write` runs in one child, `read` in
+// another, and the rate is from the writer's first write (`started`) to the
+// reader's last take. Each child sends its time down a pipe (steady_clock is
+// CLOCK_MONOTONIC, one clock for every process here). The parent holds no DDS
+// entity, so each child starts from a clean fork. Timing from the first take()
+// that returned data instead once gave 2.9e10 batches/s: a single take can return
+// every batch at once.
+double acrossProcesses(int batches, const std::function<void(const std::function<void()>&)>& write,
+                       const std::function<void()>& read) {
+  auto child = [](int fd, const std::function<void(const std::function<void()>&)>& body) {
+    const pid_t pid = ::fork();
+    if (pid != 0) return pid;
+    auto stamp = [fd] {
+      const std::int64_t now = Clock::now().time_since_epoch().count();
+      if (::write(fd, &now, sizeof(now)) != sizeof(now)) ::_exit(1);
+    };
+    try {
+      body(stamp);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "bench_transport: %s\n", e.what());
+      ::_exit(1);
     }
-  }
-  const auto end = Clock::now();
-  std::int64_t started = 0;
-  if (::read(start_pipe[0], &started, sizeof(started)) != sizeof(started)) throw std::runtime_error("the publisher sent no start time");
-  ::close(start_pipe[0]);
-  const double s = std::chrono::duration<double>(end - Clock::time_point(Clock::duration(started))).count();
-  ::waitpid(child, nullptr, 0);
+    ::_exit(0);
+  };
+  int start_pipe[2], end_pipe[2];
+  if (::pipe(start_pipe) != 0 || ::pipe(end_pipe) != 0) throw std::runtime_error("pipe failed");
+  const pid_t writer = child(start_pipe[1], write);
+  const pid_t reader = child(end_pipe[1], [&](const std::function<void()>& stamp) {
+    read();
+    stamp();
+  });
+  std::int64_t started = 0, ended = 0;
+  const bool got = ::read(start_pipe[0], &started, sizeof(started)) == sizeof(started) &&
+                   ::read(end_pipe[0], &ended, sizeof(ended)) == sizeof(ended);
+  int writer_status = 0, reader_status = 0;
+  ::waitpid(writer, &writer_status, 0);
+  ::waitpid(reader, &reader_status, 0);
+  for (const int fd : {start_pipe[0], start_pipe[1], end_pipe[0], end_pipe[1]}) ::close(fd);
+  if (!got || writer_status != 0 || reader_status != 0) throw std::runtime_error("a process of the pair failed");
+  return batches / std::chrono::duration<double>(Clock::duration(ended - started)).count();
+}
+
+void transitionThroughputAcrossProcesses(int domain, int batch_transitions, int batches) {
+  const double rate = acrossProcesses(
+      batches,
+      [&](const std::function<void()>& started) {
+        transport::TransportOptions o;
+        o.domain_id = domain;
+        transport::Participant actor_side(o);
+        transport::TransitionPublisher out(actor_side, "bench");
+        while (out.matchedReaders() == 0) std::this_thread::sleep_for(5ms);
+        rl::TransitionBatch batch = goalReachBatch(batch_transitions);  // lent to each write, as an actor does
+        started();
+        for (int k = 0; k < batches; ++k) out.publish(batch);
+        out.waitForAcknowledgments(60s);
+      },
+      [&] {
+        transport::TransportOptions o;
+        o.domain_id = domain;
+        transport::Participant learner_side(o);
+        transport::TransitionSubscriber in(learner_side);
+        for (int received = 0; received < batches;) {
+          for (auto& r : in.take(100ms)) {
+            ++received;
+            in.recycle(std::move(r.batch));
+          }
+        }
+      });
   std::printf("transitions, separate processes: %d batches of %d: %.0f batches/s, %.2fM transitions/s\n", batches,
-              batch_transitions, batches / s, batches * static_cast<double>(batch_transitions) / s / 1e6);
+              batch_transitions, rate, rate * batch_transitions / 1e6);
+}
+
+void bareTransitionThroughputAcrossProcesses(int domain, int batch_transitions, int batches) {
+  const std::string profiles = CBTRL_SOURCE_DIR "/deploy/fastdds/local_profiles.xml";
+  const double rate = acrossProcesses(
+      batches,
+      [&](const std::function<void()>& started) { bareDdsWriter(domain, batch_transitions, batches, profiles, started); },
+      [&] { bareDdsReader(domain, batches, profiles); });
+  std::printf("bare Fast DDS pair, separate processes: %d batches of %d: %.0f batches/s, %.2fM transitions/s\n", batches,
+              batch_transitions, rate, rate * batch_transitions / 1e6);
 }
 
 void weightsLatency(int domain, int repeats) {
@@ -169,11 +207,13 @@ void weightsLatency(int domain, int repeats) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  // Optional: the one figure to measure (processes, transitions, weights, bare), e.g. under perf.
+  // Optional: the one figure to measure (processes, bare-processes, transitions, weights, bare), e.g. under perf.
   const std::string only = argc > 1 ? argv[1] : "";
   auto wanted = [&](const char* name) { return only.empty() || only == name; };
   const int domain = 230 + static_cast<int>(::getpid() % 2);  // and domain + 1 (<= 232)
-  if (wanted("processes")) transitionThroughputAcrossProcesses(domain, 512, 2000);  // first: fork before any DDS thread
+  // First: these fork, and a fork must come before this process starts any DDS thread.
+  if (wanted("processes")) transitionThroughputAcrossProcesses(domain, 512, 2000);
+  if (wanted("bare-processes")) bareTransitionThroughputAcrossProcesses(domain + 1, 512, 2000);
   if (wanted("transitions")) {
     transitionThroughput(domain, 512, 2000);
     transitionThroughput(domain, 64, 5000);
