@@ -48,6 +48,11 @@ dds::DomainParticipantQos localParticipantQos(const std::string& name, bool shar
   // so that a process joining a running run (a restart, a late actor) is found
   // within a second. A few hundred bytes a participant each time, on this host.
   qos.wire_protocol().builtin.discovery_config.leaseDuration_announcementperiod = eprosima::fastrtps::Duration_t(0, 500'000'000);
+  // A participant that stops announcing (a killed process) is dropped after 5 s
+  // (10 missed announcements), not the default 20 s: until then a reliable
+  // writer's full history waits on the dead reader's acknowledgments, and an
+  // actor stalled that long when its learner was killed and restarted.
+  qos.wire_protocol().builtin.discovery_config.leaseDuration = eprosima::fastrtps::Duration_t(5, 0);
   qos.transport().use_builtin_transports = false;
   if (shared_memory) {
     auto shm = std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>();
@@ -583,6 +588,7 @@ void ControlPublisher::publish(const RunControl& c) {
     m.controllers().push_back(controller);
     m.policy_versions().push_back(version);
   }
+  m.learner_incarnation(c.learner_incarnation);
   writeWithRetry(impl_->writer, m, "run control");
 }
 
@@ -614,6 +620,7 @@ std::vector<RunControl> ControlSubscriber::take(std::chrono::milliseconds wait) 
     c.stage = m.stage();
     c.learning_controller = m.learning_controller();
     c.stop = m.stop();
+    c.learner_incarnation = m.learner_incarnation();
     for (std::size_t i = 0; i < m.controllers().size(); ++i) c.policy_versions.emplace_back(m.controllers()[i], m.policy_versions()[i]);
     out.push_back(std::move(c));
   });
