@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -39,8 +40,9 @@ int runLaunch(const LaunchCommandOptions& options, const char* argv0, std::ostre
     o.profiles = options.profiles;
     o.security_dir = options.security.empty() ? "" : std::filesystem::absolute(options.security).string();
     o.stall_seconds = options.stall_seconds;
-    o.feasibility_restarts = options.feasibility_restarts;
-    o.actor_restarts = options.actor_restarts;
+    o.feasibility_restarts = std::max(options.feasibility_restarts, options.restarts);
+    o.actor_restarts = std::max(options.actor_restarts, options.restarts);
+    o.learner_restarts = std::max(options.learner_restarts, options.restarts);
     o.bin_dir = ownDirectory(argv0);
     o.progress = !options.quiet;
     o.shared_memory = !options.no_shared_memory;

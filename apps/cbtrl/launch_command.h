@@ -23,6 +23,8 @@ struct LaunchCommandOptions {
   int stall_seconds = 300;  ///< the learner's limit on a stage without transitions (0: none)
   int feasibility_restarts = 0;  ///< restarts of a feasibility trainer that dies
   int actor_restarts = 0;        ///< restarts of each actor that dies (under a new id)
+  int learner_restarts = 0;      ///< restarts of a learner that dies (from its last finished stage)
+  int restarts = 0;              ///< at least this many for every role
   bool quiet = false;
   bool no_shared_memory = false;  ///< every process on UDP over 127.0.0.1
   ServeRequest serve;  ///< --serve PORT: the live view while the run goes

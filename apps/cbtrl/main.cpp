@@ -70,6 +70,15 @@ int main(int argc, char** argv) {
                          "Start each actor that dies again, up to this many times, as <id>.r<k>: the consumers stop waiting "
                          "for the dead one, whose unsent batches are lost (default 0: its death ends the run)")
       ->check(CLI::NonNegativeNumber);
+  launch_cmd->add_option("--learner-restarts", launch.learner_restarts,
+                         "Start a learner that dies again, up to this many times; it goes on from the last finished "
+                         "stage (progress.json and the checkpoints) and trains the stage it died in again from its start "
+                         "(default 0: its death ends the run)")
+      ->check(CLI::NonNegativeNumber);
+  launch_cmd->add_option("--restarts", launch.restarts,
+                         "At least this many restarts for every role: --learner-restarts, --feasibility-restarts and "
+                         "--actor-restarts each take the larger of theirs and this")
+      ->check(CLI::NonNegativeNumber);
   launch_cmd->add_option("--set", launch.overrides, "Override a config value (repeatable): KEY=VALUE with dotted keys and list indices, e.g. --set ppo.learning_rate=1e-4 --set stages[1].steps=50000; checked like the file's keys and kept in the run's config.yaml")->allow_extra_args(false);
   launch_cmd->add_option("--seed", launch_seed, "Override the config's seed");
   launch_cmd->add_option("--out", launch.out_dir, "Run directory (default runs/<env>/<method>-seed<N>-distributed)");

@@ -85,6 +85,7 @@ int runActor(const ProcessOptions& o) {
   std::optional<transport::RunControl> control;
   std::unique_ptr<actors::ActorLoop> actor;
   std::uint32_t acting_stage = 0;
+  std::uint32_t learner_incarnation = 0;  // of the learner whose control this actor follows
   transport::ProcessStats stats;
   stats.process = o.id;
   stats.run = o.run_id;
@@ -203,8 +204,14 @@ int runActor(const ProcessOptions& o) {
       wait(why, 5ms);
       continue;
     }
-    if (!actor || acting_stage != control->stage) {
+    // A restarted learner begins its stage again: so does the actor, with its pacing.
+    if (!actor || acting_stage != control->stage || learner_incarnation != control->learner_incarnation) {
       if (actor) countEpisodes(actor->takeUnfinishedEpisodes());  // the old stage's episodes, cut where they stand
+      if (actor && learner_incarnation != control->learner_incarnation) {
+        std::cout << o.id << ": the learner restarted (incarnation " << control->learner_incarnation << "): stage "
+                  << control->stage << " begins again" << std::endl;
+      }
+      learner_incarnation = control->learner_incarnation;
       acting_stage = control->stage;
       counted_version = ~std::uint64_t{0};
       own_steps_in_stage = 0;

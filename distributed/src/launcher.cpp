@@ -203,6 +203,7 @@ int launch(const LaunchOptions& o) {
   sigaction(SIGTERM, &sa, nullptr);
 
   add("learner", Role::Learner, {"--actors", std::to_string(o.actors), "--stall-timeout", std::to_string(o.stall_seconds)});
+  children.back().restarts_left = o.learner_restarts;
   if (has_feasibility) {
     add("feasibility", Role::Feasibility, {"--actors", std::to_string(o.actors)});
     children.back().restarts_left = o.feasibility_restarts;
@@ -341,6 +342,9 @@ int launch(const LaunchOptions& o) {
         // An actor comes back under a new id that supersedes the dead one: its
         // batches are counted apart (sequence numbers from 0 again), and the
         // consumers stop waiting for its predecessor, whose last batches died with it.
+        // A learner comes back as the run's next incarnation: it goes on from the
+        // last finished stage, with versions above its predecessors'.
+        if (c.role == Role::Learner) setArgument(c.args, "--incarnation", std::to_string(++c.incarnation));
         if (c.role == Role::Actor) {
           const std::string dead = c.name;
           c.name = c.base_name + ".r" + std::to_string(++c.incarnation);

@@ -10,6 +10,7 @@
 #include "cbtrl/distributed/network_exchange.h"
 #include "cbtrl/distributed/process.h"
 #include "cbtrl/distributed/run_end.h"
+#include "cbtrl/training/run_progress.h"
 #include "cbtrl/training/run_recorder.h"
 #include "cbtrl/training/stage_loop.h"
 #include "cbtrl/training/trainer.h"
@@ -20,13 +21,39 @@ namespace {
 using Clock = std::chrono::steady_clock;
 using namespace std::chrono_literals;
 
-transport::RunControl controlFor(const training::RunContext& run, const std::string& run_id, std::uint32_t stage) {
+// A restarted learner's policy versions begin at incarnation * this, above any its
+// predecessors made, so that the actors adopt them (they take only newer versions)
+// and PPO drops every batch acted with a predecessor's policy as stale.
+constexpr std::uint64_t kVersionsPerIncarnation = 1'000'000'000;
+
+transport::RunControl controlFor(const training::RunContext& run, const std::string& run_id, std::uint32_t stage,
+                                 int incarnation) {
   transport::RunControl c;
   c.run = run_id;
+  c.learner_incarnation = static_cast<std::uint32_t>(incarnation);
   c.stage = stage;
   c.learning_controller = run.config.stages.at(stage).controller;
   for (const auto& [id, l] : run.learners) c.policy_versions.emplace_back(id, l->version());
   return c;
+}
+
+// A restart goes on after the last stage its predecessors finished: their
+// summaries and checkpoints (policies, and the estimators as they then were), and
+// versions above theirs. Returns where to go on from.
+training::RunProgress resumeRun(training::RunContext& run, const ProcessOptions& o) {
+  std::optional<training::RunProgress> done = training::readRunProgress(o.run_dir, run.config);
+  if (done && done->stages_done > 0) training::loadCheckpoints(run, o.run_dir);
+  const std::uint64_t first_version = static_cast<std::uint64_t>(o.incarnation) * kVersionsPerIncarnation;
+  for (auto& [id, l] : run.learners) {
+    std::vector<nn::ParameterSnapshot> snapshots = l->snapshots();
+    for (auto& s : snapshots) s.version = first_version + s.version % kVersionsPerIncarnation;
+    l->load(snapshots);
+  }
+  const training::RunProgress from = done.value_or(training::RunProgress{});
+  std::cout << "learner: restart " << o.incarnation << " of this run: going on from stage " << from.stages_done
+            << (from.stages_done > 0 ? " with the checkpoints of the stages before it" : " (no stage had finished)")
+            << "; policy versions from " << first_version << std::endl;
+  return from;
 }
 }  // namespace
 
@@ -34,7 +61,9 @@ int runLearner(const ProcessOptions& o) {
   const training::TrainConfig config = loadProcessConfig(o);
   auto ctx = training::makeRunContext(config);
   training::RunContext& run = *ctx;
-  training::RunRecorder recorder(run.config, o.run_dir, run.spec.observation_names);
+  const std::optional<training::RunProgress> resumed =
+      o.incarnation > 0 ? std::optional<training::RunProgress>(resumeRun(run, o)) : std::nullopt;
+  training::RunRecorder recorder(run.config, o.run_dir, run.spec.observation_names, resumed ? &*resumed : nullptr);
 
   transport::Participant participant(transportOptions(o));
   transport::TransitionSubscriber transitions(participant);
@@ -45,7 +74,9 @@ int runLearner(const ProcessOptions& o) {
   transport::StatsSubscriber stats_in(participant);
   Rejections bad_weights("learner", std::cerr), bad_stats("learner", std::cerr);
   NetworkInbox estimators(run, {.controllers = false, .estimators = true}, bad_weights);
-  DeliveryLedger ledger;
+  // A restarted learner misses what its predecessor received; the feasibility
+  // trainer's log is where every batch is kept exactly once.
+  DeliveryLedger ledger = resumed ? DeliveryLedger::joiningLate() : DeliveryLedger{};
   BatchGate gate(shapeOf(run), "learner", std::cerr);
   ActorRoster roster(shapeOf(run), bad_stats);
 
@@ -53,7 +84,8 @@ int runLearner(const ProcessOptions& o) {
   transport::ProcessStats stats;
   stats.process = "learner";
   stats.run = o.run_id;
-  long total_env_steps = 0, stale_stage_batches = 0;
+  long total_env_steps = resumed ? resumed->env_steps : 0;
+  long stale_stage_batches = resumed ? resumed->batches_from_an_earlier_stage : 0;
   auto last_stats = Clock::now() - 1s;
 
   std::deque<transport::ReceivedTransitions> received;  // taken, not yet learned from (kept across stages)
@@ -99,7 +131,13 @@ int runLearner(const ProcessOptions& o) {
     control_out.publish(stage_control);
     last_stats = Clock::now();
   };
-  std::size_t si = 0;
+  // A predecessor's batch given again from the actors' history: in the totals already.
+  auto countedBefore = [&](const transport::ReceivedTransitions& r) {
+    if (!resumed) return false;
+    const auto it = resumed->batches_counted.find(r.actor);
+    return it != resumed->batches_counted.end() && r.sequence < it->second;
+  };
+  std::size_t si = resumed ? resumed->stages_done : 0;
   training::StageHooks hooks;
   hooks.restore_kept = [&](const training::BestPolicy& kept, learner::ControllerLearner& learner) {
     if (stopRequested() || !kept.restorePolicy(learner)) return false;
@@ -111,7 +149,7 @@ int runLearner(const ProcessOptions& o) {
     const training::StageConfig& stage = config.stages[si];
     // Published again with the statistics: the control topic has one instance for
     // every writer, so a reader that missed it (or had it displaced) hears it again.
-    const transport::RunControl stage_control = controlFor(run, o.run_id, static_cast<std::uint32_t>(si));
+    const transport::RunControl stage_control = controlFor(run, o.run_id, static_cast<std::uint32_t>(si), o.incarnation);
     control_out.publish(stage_control);
     std::cout << "learner: stage " << si << " (" << stage.controller << ", " << stage.steps << " steps)" << std::endl;
     training::StageLoop loop(run, recorder, si, hooks);
@@ -139,7 +177,8 @@ int runLearner(const ProcessOptions& o) {
         transport::ReceivedTransitions r = std::move(received.front());
         received.pop_front();
         const rl::TransitionBatch& batch = r.batch;
-        total_env_steps += batch.size();
+        const bool counted_before = countedBefore(r);
+        if (!counted_before) total_env_steps += batch.size();
         if (batch.size() > 0) ledger.noteVersions(r.actor, batch.policy_version.back(), batch.estimator_version.back());
         if (r.stage == si) {
           stage_env_steps += batch.size();
@@ -152,7 +191,7 @@ int runLearner(const ProcessOptions& o) {
           reported = now;
           loop.addEpisodes(since);
           loop.record(ls, total_env_steps);
-        } else {
+        } else if (!counted_before) {
           ++stale_stage_batches;  // collected before the actor saw this stage: kept by the feasibility trainer only
         }
         transitions.recycle(std::move(r.batch));
@@ -167,9 +206,11 @@ int runLearner(const ProcessOptions& o) {
     if (interrupted) training::writeInterruption(o.run_dir, *interrupted);
     training::saveCheckpoints(run, o.run_dir);
     if (interrupted) break;
+    training::writeRunProgress(o.run_dir, recorder.progress(si + 1, total_env_steps, stale_stage_batches, ledger.contiguous()));
   }
 
-  transport::RunControl stop = controlFor(run, o.run_id, static_cast<std::uint32_t>(std::min(si, config.stages.size() - 1)));
+  transport::RunControl stop =
+      controlFor(run, o.run_id, static_cast<std::uint32_t>(std::min(si, config.stages.size() - 1)), o.incarnation);
   stop.stop = true;
   control_out.publish(stop);
   const std::string missing = drainActors(transitions, stats_in, gate, ledger, roster, o.actors,

@@ -133,6 +133,10 @@ int processMain(Role role, int argc, char** argv) {
     app.add_option("--stall-timeout", o.stall_seconds,
                    "seconds a stage may go without transitions before the run ends with an error (0: no limit)")
         ->check(CLI::NonNegativeNumber);
+    app.add_option("--incarnation", o.incarnation,
+                   "k > 0: the learner's k-th restart in this run: it goes on from the run directory's last finished stage "
+                   "(progress.json and the checkpoints), its policy versions from k * 10^9")
+        ->check(CLI::Range(0, 1000));
   }
   try {
     app.parse(argc, argv);

@@ -24,6 +24,7 @@
 #include "cbtrl/distributed/launcher.h"
 #include "cbtrl/distributed/process.h"
 #include "cbtrl/feasibility/transition_log.h"
+#include "cbtrl/training/run_files.h"
 #include "cbtrl/training/run_setup.h"
 #include "cbtrl/transport/transport.h"
 
@@ -318,6 +319,95 @@ TEST(Launch, AnActorThatDiesComesBackUnderANewIdAndTheRunFinishesWithEveryDelive
   for (const auto& [id, a] : trainer["actors"].items()) received += a["received"].get<long>();
   EXPECT_EQ(trainer["log_records"].get<long>(), received);
   EXPECT_TRUE(fs::exists(dir / "eval.json"));
+  fs::remove_all(dir);
+  fs::remove(log);
+}
+
+TEST(Launch, ALearnerKilledInAStageIsRestartedFromTheLastFinishedStageAndTheRunFinishesWithEveryBatchLoggedOnce) {
+  // --learner-restarts 1: a learner that dies comes back as the run's incarnation
+  // 1. It goes on from the last finished stage (progress.json, the checkpoints),
+  // trains the stage it died in again from its start with versions from 10^9, and
+  // the actors begin that stage again with it.
+  const fs::path dir = freshDir("learner-restart");
+  const int domain = testDomain(10);
+  const std::string cmd = std::string(CBTRL_CLI) + " launch " + CBTRL_SOURCE_DIR + "/tests/data/cbtrl_short.yaml --actors 2 --domain " +
+                          std::to_string(domain) + " --learner-restarts 1 --set evaluation.final_episodes=5"
+                          // delivery and resumption are under test, not learning: little of it
+                          " --set ppo.epochs=2 --set feasibility.pretrain_updates=200 --set feasibility.updates_per_collect=5"
+                          " --set stages[1].steps=32000 --out " + dir.string();
+  const fs::path log = dir.string() + ".log";
+  int code = -1;
+  std::thread launcher([&] { code = run(cmd, log); });
+  // Kill it as soon as it has finished stage 0 (a stage-1 row may be there or not):
+  // the whole of stage 1 is the margin before it would publish the run's stop.
+  pid_t killed = -1;
+  long stage0_rows = 0;
+  for (const auto deadline = std::chrono::steady_clock::now() + 120s; std::chrono::steady_clock::now() < deadline && killed < 0;) {
+    std::this_thread::sleep_for(10ms);
+    if (!fs::exists(dir / "progress.json")) continue;
+    std::ifstream metrics(dir / "metrics.csv");
+    for (std::string line; std::getline(metrics, line);) stage0_rows += line.starts_with("0,");
+    killed = readJson(dir / "launch.json")["processes"]["learner"]["pid"].get<pid_t>();
+    ::kill(killed, SIGKILL);
+  }
+  launcher.join();
+  ASSERT_GT(killed, 0) << "the learner never reached stage 1: " << slurp(log);
+  ASSERT_EQ(code, 0) << slurp(log);
+  EXPECT_NE(slurp(log).find("learner (pid " + std::to_string(killed) + ") died: killed by signal 9 (SIGKILL); restarting it"),
+            std::string::npos)
+      << slurp(log);
+  const std::string learner_log = slurp(dir / "logs" / "learner.log");
+  EXPECT_NE(learner_log.find("learner: restart 1 of this run: going on from stage 1 with the checkpoints of the stages before it"),
+            std::string::npos)
+      << learner_log;
+  for (const std::string actor : {"actor-0", "actor-1"}) {
+    const std::string actor_log = slurp(dir / "logs" / (actor + ".log"));
+    EXPECT_NE(actor_log.find(actor + ": the learner restarted (incarnation 1): stage 1 begins again"), std::string::npos) << actor_log;
+  }
+
+  // Every batch is in the trainer's log once; the restarted learner got every
+  // batch from its joining on, and the actors acted with its versions.
+  const auto trainer = readJson(dir / "delivery" / "feasibility.json");
+  const auto learner = readJson(dir / "delivery" / "learner.json");
+  EXPECT_TRUE(trainer["complete"].get<bool>()) << trainer.dump();
+  EXPECT_TRUE(learner["complete"].get<bool>()) << learner.dump();
+  EXPECT_EQ(trainer["duplicates"].get<long>(), 0);
+  EXPECT_EQ(learner["duplicates"].get<long>(), 0);
+  long published = 0;
+  for (const std::string actor : {"actor-0", "actor-1"}) {
+    published += readJson(dir / "actors" / (actor + ".json"))["batches_published"].get<long>();
+    EXPECT_TRUE(learner["actors"][actor].contains("joined_at")) << learner.dump();
+    EXPECT_GE(learner["actors"][actor]["max_policy_version_used"].get<std::uint64_t>(), 1'000'000'000u) << actor;
+  }
+  EXPECT_EQ(trainer["log_records"].get<long>(), published);
+
+  // The run's files: stage 0's rows as they were, stage 1's from the restarted
+  // learner alone (its steps and the wall time never go back), both stages summarised.
+  std::ifstream metrics(dir / "metrics.csv");
+  std::string line;
+  std::getline(metrics, line);
+  long rows0 = 0, last_steps = -1;
+  double last_wall = -1;
+  for (; std::getline(metrics, line);) {
+    const auto fields = cbtrl::training::splitCsvLine(line);
+    ASSERT_EQ(fields.size(), 18u) << line;
+    const double wall = std::stod(fields[4]);
+    EXPECT_GE(wall, last_wall) << line;
+    last_wall = wall;
+    if (fields[0] == "0") ++rows0;
+    if (fields[0] != "1") continue;
+    const long steps = std::stol(fields[3]);
+    EXPECT_GE(steps, last_steps) << "a row of the dead learner's stage 1 is left: " << line;
+    last_steps = steps;
+    EXPECT_GE(std::stoull(fields[10]), 1'000'000'000u) << line;
+  }
+  EXPECT_EQ(rows0, stage0_rows);
+  const auto summary = readJson(dir / "train_summary.json");
+  EXPECT_GE(summary["controllers"]["Safety"]["controller_steps"].get<long>(), 16000);
+  EXPECT_GE(summary["controllers"]["Goal"]["controller_steps"].get<long>(), 32000);
+  EXPECT_EQ(readJson(dir / "progress.json")["stages_done"].get<long>(), 2);
+  EXPECT_TRUE(fs::exists(dir / "eval.json"));
+  EXPECT_TRUE(shmPortSegments(domain).empty());
   fs::remove_all(dir);
   fs::remove(log);
 }

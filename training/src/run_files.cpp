@@ -83,6 +83,12 @@ CsvWriter::CsvWriter(const std::filesystem::path& path, std::vector<std::string>
   out_.flush();
 }
 
+CsvWriter CsvWriter::appending(const std::filesystem::path& path, std::vector<std::string> columns) {
+  std::ofstream out(path, std::ios::app);
+  if (!out) throw std::runtime_error("cannot write " + path.string());
+  return CsvWriter(std::move(out), columns.size());
+}
+
 void CsvWriter::row(const std::vector<std::string>& values) {
   if (values.size() != columns_) throw std::logic_error("CsvWriter::row: wrong number of values");
   for (std::size_t i = 0; i < values.size(); ++i) out_ << (i ? "," : "") << values[i];

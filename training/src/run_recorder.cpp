@@ -3,28 +3,90 @@
 #include <algorithm>
 #include <cmath>
 
+#include "cbtrl/io/bounded_file.h"
 #include "cbtrl/report/tensorboard.h"
 
 namespace cbtrl::training {
 
+namespace {
+
+const std::vector<std::string>& metricsColumns() {
+  static const std::vector<std::string> columns = {
+      "stage",         "controller",        "env_steps",          "controller_steps", "wall_seconds",   "episodes",
+      "episode_return", "success_rate",     "violations",         "eval_success_rate", "policy_version", "estimator_version",
+      "estimator_loss", "feasibility_gamma", "approx_kl",         "entropy",          "clip_fraction",  "mask_fallbacks"};
+  return columns;
+}
+
+// A resumed run's metrics.csv: the rows of its finished stages, written back
+// without those of the stage its predecessor died in. Returns the kept rows.
+std::vector<std::vector<std::string>> keepMetricsOfFinishedStages(const std::filesystem::path& path, std::size_t stages_done) {
+  std::vector<std::vector<std::string>> kept;
+  std::string text = std::filesystem::exists(path) ? io::readRegularFile(path, 1ull << 30, "a run's metrics") : "";
+  std::string out;
+  std::size_t line_no = 0;
+  for (std::size_t at = 0; at < text.size();) {
+    const std::size_t end = std::min(text.find('\n', at), text.size());
+    const std::string_view line(text.data() + at, end - at);
+    at = end + 1;
+    ++line_no;
+    std::vector<std::string> fields = splitCsvLine(line);
+    if (line_no == 1) {
+      if (fields != metricsColumns()) throw std::runtime_error(path.string() + ":1: not the header of a run's metrics");
+      continue;
+    }
+    if (fields.size() != metricsColumns().size()) continue;  // a row torn by the predecessor's death
+    std::size_t stage = 0;
+    try {
+      stage = std::stoul(fields[0]);
+    } catch (const std::exception&) {
+      throw std::runtime_error(path.string() + ":" + std::to_string(line_no) + ": stage \"" + fields[0] + "\" is not a number");
+    }
+    if (stage >= stages_done) continue;
+    out.append(line).append("\n");
+    kept.push_back(std::move(fields));
+  }
+  std::string header;
+  for (std::size_t i = 0; i < metricsColumns().size(); ++i) header += (i ? "," : "") + metricsColumns()[i];
+  writeFileAtomically(path, header + "\n" + out);
+  return kept;
+}
+
+double numberOr(const std::string& field, double empty) { return field.empty() ? empty : std::stod(field); }
+
+}  // namespace
+
 RunRecorder::RunRecorder(const TrainConfig& config, std::filesystem::path run_dir,
-                         std::vector<std::string> observation_names)
+                         std::vector<std::string> observation_names, const RunProgress* resume)
     : config_(config),
       run_dir_((std::filesystem::create_directories(run_dir), std::move(run_dir))),
       start_(std::chrono::steady_clock::now()),
-      metrics_(run_dir_ / "metrics.csv",
-               {"stage", "controller", "env_steps", "controller_steps", "wall_seconds", "episodes", "episode_return",
-                "success_rate", "violations", "eval_success_rate", "policy_version", "estimator_version",
-                "estimator_loss", "feasibility_gamma", "approx_kl", "entropy", "clip_fraction", "mask_fallbacks"}),
       violations_(run_dir_ / "violations.csv", std::move(observation_names)),
       tensorboard_(std::make_unique<report::TensorBoardWriter>(run_dir_ / "tensorboard")) {
+  const std::filesystem::path metrics = run_dir_ / "metrics.csv";
+  if (!resume) {
+    metrics_.emplace(metrics, metricsColumns());
+  } else {
+    for (const auto& row : keepMetricsOfFinishedStages(metrics, resume->stages_done)) {
+      const std::string name = stageName(config_, std::stoul(row[0]));
+      if (curves_.empty() || curves_.back().controller != name) beginStage(name);
+      try {
+        curves_.back().points.push_back({std::stol(row[3]), numberOr(row[6], std::nan("")), numberOr(row[9], -1), std::stol(row[8])});
+      } catch (const std::exception&) {
+        throw std::runtime_error(metrics.string() + ": a row of stage " + row[0] + " whose steps, return or violations are not numbers");
+      }
+    }
+    metrics_.emplace(CsvWriter::appending(metrics, metricsColumns()));
+    summary_.stages = resume->stages;
+    earlier_seconds_ = resume->wall_seconds;
+  }
   writeFileAtomically(run_dir_ / "config.yaml", toYaml(config_));
 }
 
 RunRecorder::~RunRecorder() = default;
 
 double RunRecorder::elapsedSeconds() const {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  return earlier_seconds_ + std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
 }
 
 EpisodeTotals EpisodeTotals::of(const std::vector<actors::EpisodeRecord>& episodes) {
@@ -57,7 +119,7 @@ void RunRecorder::record(const StepRecord& step) {
   const bool has_eval = step.eval_success >= 0;
   curves_.back().points.push_back({step.controller_steps, n ? ret / per : std::nan(""), step.eval_success, step.violations});
   const bool updated = step.learner && step.learner->updated;
-  metrics_.row({std::to_string(step.stage), controller, std::to_string(step.env_steps), std::to_string(step.controller_steps),
+  metrics_->row({std::to_string(step.stage), controller, std::to_string(step.env_steps), std::to_string(step.controller_steps),
                 formatNumber(elapsedSeconds()), std::to_string(n), n ? formatNumber(ret / per) : "",
                 n ? formatNumber(successes / per) : "", std::to_string(step.violations),
                 has_eval ? formatNumber(step.eval_success) : "", std::to_string(step.policy_version),
@@ -86,6 +148,18 @@ void RunRecorder::record(const StepRecord& step) {
 void RunRecorder::endStage(const StageSummary& stage) {
   summary_.stages.push_back(stage);
   tensorboard_->flush();
+}
+
+RunProgress RunRecorder::progress(std::size_t stages_done, long env_steps, long batches_from_an_earlier_stage,
+                                  std::map<std::string, std::uint64_t> batches_counted) const {
+  RunProgress p;
+  p.batches_counted = std::move(batches_counted);
+  p.stages_done = stages_done;
+  p.env_steps = env_steps;
+  p.wall_seconds = elapsedSeconds();
+  p.batches_from_an_earlier_stage = batches_from_an_earlier_stage;
+  p.stages.assign(summary_.stages.begin(), summary_.stages.begin() + static_cast<std::ptrdiff_t>(std::min(stages_done, summary_.stages.size())));
+  return p;
 }
 
 void RunRecorder::setStageViolations(std::size_t stage, long violations) { summary_.stages.at(stage).violations = violations; }

@@ -29,6 +29,10 @@ struct LaunchOptions {
   /// Times each actor that dies is started again, under a new id (<id>.r<k>) that
   /// supersedes the dead one; 0: an actor's death ends the run.
   int actor_restarts = 0;
+  /// Times a learner that dies is started again (--incarnation k): it goes on from
+  /// the run's last finished stage, which it trains again from its start; 0: its
+  /// death ends the run.
+  int learner_restarts = 0;
   std::filesystem::path bin_dir;  ///< where cbtrl-actor, cbtrl-learner, cbtrl-feasibility are
   bool progress = true;           ///< one progress line a second on stderr
   bool shared_memory = true;      ///< false: every process talks UDP on 127.0.0.1 only (the network path, measured on one host)

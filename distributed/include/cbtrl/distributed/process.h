@@ -42,6 +42,9 @@ struct ProcessOptions {
   /// Learner: a stage that receives no transitions for this long ends the run with
   /// an error naming what the actors last reported (0: wait for ever).
   int stall_seconds = 300;
+  /// Learner: 0 for the run's first learner; k for its k-th restart (the
+  /// launcher's), which resumes the run from its last finished stage.
+  int incarnation = 0;
   /// Actor, feasibility trainer: a peer unmatched for this long (the actor: a reader
   /// of its transitions, a writer of networks or of control; the trainer: the run
   /// control) makes the process join again as a new participant (0: never). Under

@@ -24,10 +24,14 @@ std::vector<nn::ParameterSnapshot> loadNetworks(const std::filesystem::path& pat
 class CsvWriter {
  public:
   CsvWriter(const std::filesystem::path& path, std::vector<std::string> columns);
+  /// Goes on writing rows after those already in `path` (whose header is `columns`: a
+  /// resumed run; the caller has checked it).
+  static CsvWriter appending(const std::filesystem::path& path, std::vector<std::string> columns);
   /// One value per column, already formatted.
   void row(const std::vector<std::string>& values);
 
  private:
+  CsvWriter(std::ofstream out, std::size_t columns) : out_(std::move(out)), columns_(columns) {}
   std::ofstream out_;
   std::size_t columns_;
 };

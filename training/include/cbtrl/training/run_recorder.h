@@ -15,6 +15,7 @@
 #include "cbtrl/learner/controller_learner.h"
 #include "cbtrl/training/figures.h"
 #include "cbtrl/training/run_files.h"
+#include "cbtrl/training/run_progress.h"
 #include "cbtrl/training/trainer.h"
 #include "cbtrl/training/violation_log.h"
 
@@ -59,8 +60,12 @@ struct StepRecord {
 class RunRecorder {
  public:
   /// Creates run_dir, writes config.yaml and opens metrics.csv; violations.csv
-  /// rows carry the environment's observation names.
-  RunRecorder(const TrainConfig& config, std::filesystem::path run_dir, std::vector<std::string> observation_names);
+  /// rows carry the environment's observation names. With `resume` (a restarted
+  /// learner) it goes on from the finished stages: their metrics rows, learning
+  /// curves, summaries and wall time are kept, the rows of any later stage (the
+  /// one its predecessor died in) are dropped from metrics.csv.
+  RunRecorder(const TrainConfig& config, std::filesystem::path run_dir, std::vector<std::string> observation_names,
+              const RunProgress* resume = nullptr);
   ~RunRecorder();
   const std::filesystem::path& runDir() const { return run_dir_; }
   double elapsedSeconds() const;
@@ -78,6 +83,10 @@ class RunRecorder {
   /// The final evaluation of the run's controllers, then train_summary.json,
   /// eval.json, eval.md and the plots.
   TrainSummary finish(RunContext& run, long env_steps);
+  /// What a restarted learner needs to go on after `stages_done` stages (the
+  /// summaries of those stages, the wall time so far).
+  RunProgress progress(std::size_t stages_done, long env_steps, long batches_from_an_earlier_stage,
+                       std::map<std::string, std::uint64_t> batches_counted = {}) const;
   /// train_summary.json then says what the prior dataset added.
   void notePrior(const PriorDataset& prior) { summary_.prior = prior; }
 
@@ -85,7 +94,8 @@ class RunRecorder {
   TrainConfig config_;
   std::filesystem::path run_dir_;
   std::chrono::steady_clock::time_point start_;
-  CsvWriter metrics_;
+  double earlier_seconds_ = 0;  ///< wall time of the run before a restart
+  std::optional<CsvWriter> metrics_;
   ViolationLog violations_;
   std::unique_ptr<report::TensorBoardWriter> tensorboard_;
   std::vector<StageCurve> curves_;

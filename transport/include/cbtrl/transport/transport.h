@@ -199,6 +199,9 @@ struct RunControl {
   bool stop = false;  ///< every stage is done: actors finish and report
   /// Policy versions an actor must hold before it collects in this stage.
   std::vector<std::pair<std::string, std::uint64_t>> policy_versions;
+  /// 0 for the run's first learner, k after its k-th restart: an actor that sees
+  /// it change begins the stage again with the new learner.
+  std::uint32_t learner_incarnation = 0;
 };
 
 /// Reliable, TRANSIENT_LOCAL, KEEP_LAST 1: a late process gets the current stage.
