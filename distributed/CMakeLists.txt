@@ -5,7 +5,7 @@ cbtrl_add_library(cbtrl_distributed
   SOURCES src/process.cpp src/delivery_ledger.cpp src/rejections.cpp src/batch_gate.cpp src/message_checks.cpp src/network_exchange.cpp src/run_end.cpp src/actor_process.cpp
           src/learner_process.cpp src/feasibility_process.cpp src/launcher.cpp src/live_status.cpp src/progress_line.cpp
   PUBLIC_DEPS cbtrl::training cbtrl::transport nlohmann_json::nlohmann_json
-  PRIVATE_DEPS CLI11::CLI11)
+  PRIVATE_DEPS CLI11::CLI11 cbtrl::io)
 add_library(cbtrl::distributed ALIAS cbtrl_distributed)
 
 # Next to the cbtrl binary (build/apps), where `cbtrl launch` looks for them.

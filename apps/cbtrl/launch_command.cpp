@@ -26,16 +26,25 @@ std::filesystem::path ownDirectory(const char* argv0) {
 
 int runLaunch(const LaunchCommandOptions& options, const char* argv0, std::ostream& out, std::ostream& err) {
   try {
-    const training::TrainConfig config = training::loadTrainConfig(options.config_path, options.overrides);
-    const std::uint64_t seed = options.seed.value_or(config.seed);
+    if (options.config_path.empty() == options.resume.empty()) {
+      throw std::runtime_error("cbtrl launch: give either a config or --resume RUN");
+    }
+    const bool resume = !options.resume.empty();
     distributed::LaunchOptions o;
+    o.resume = resume;
     o.config_path = options.config_path;
     o.overrides = options.overrides;
     o.actors = options.actors;
     o.seed = options.seed;
-    o.run_dir = options.out_dir.empty()
-                    ? "runs/" + config.env + "/" + training::toString(config.method) + "-seed" + std::to_string(seed) + "-distributed"
-                    : options.out_dir;
+    if (resume) {
+      o.run_dir = options.resume;  // the launcher checks it holds a stopped run, then reads its config
+    } else {
+      const training::TrainConfig config = training::loadTrainConfig(options.config_path, options.overrides);
+      const std::uint64_t seed = options.seed.value_or(config.seed);
+      o.run_dir = options.out_dir.empty()
+                      ? "runs/" + config.env + "/" + training::toString(config.method) + "-seed" + std::to_string(seed) + "-distributed"
+                      : options.out_dir;
+    }
     o.domain = options.domain.value_or(distributed::domainFor(o.run_dir));
     o.profiles = options.profiles;
     o.security_dir = options.security.empty() ? "" : std::filesystem::absolute(options.security).string();
@@ -47,7 +56,7 @@ int runLaunch(const LaunchCommandOptions& options, const char* argv0, std::ostre
     o.progress = !options.quiet;
     o.shared_memory = !options.no_shared_memory;
     // The launch refuses a run directory that holds files; the view's is created empty.
-    if (options.serve.port && std::filesystem::exists(o.run_dir) && !std::filesystem::is_empty(o.run_dir)) {
+    if (!resume && options.serve.port && std::filesystem::exists(o.run_dir) && !std::filesystem::is_empty(o.run_dir)) {
       return distributed::launch(o);  // says what is there
     }
     const auto live_view = startLiveView(options.serve, o.run_dir.string(), "cbtrl launch", err);

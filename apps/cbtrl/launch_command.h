@@ -25,6 +25,7 @@ struct LaunchCommandOptions {
   int actor_restarts = 0;        ///< restarts of each actor that dies (under a new id)
   int learner_restarts = 0;      ///< restarts of a learner that dies (from its last finished stage)
   int restarts = 0;              ///< at least this many for every role
+  std::string resume;            ///< a stopped run's directory to go on with (instead of config_path)
   bool quiet = false;
   bool no_shared_memory = false;  ///< every process on UDP over 127.0.0.1
   ServeRequest serve;  ///< --serve PORT: the live view while the run goes

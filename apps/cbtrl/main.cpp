@@ -52,7 +52,12 @@ int main(int argc, char** argv) {
   auto* launch_cmd = app.add_subcommand(
       "launch", "Train a run with the distributed system on this machine: a learner, a feasibility trainer and N actors "
                 "as separate processes on one DDS domain");
-  launch_cmd->add_option("config", launch.config_path, "Config file")->required()->check(CLI::ExistingFile);
+  auto* launch_config = launch_cmd->add_option("config", launch.config_path, "Config file (not with --resume)")->check(CLI::ExistingFile);
+  auto* launch_resume = launch_cmd->add_option("--resume", launch.resume,
+                         "Go on with the stopped run in this directory (Ctrl-C, a failure): its config.yaml, the learner "
+                         "from the last finished stage, the trainer from its log, actors under new ids")
+      ->check(CLI::ExistingDirectory);
+  launch_config->excludes(launch_resume);
   launch_cmd->add_option("--actors", launch.actors, "Actor processes")->check(CLI::Range(1, 64));
   launch_cmd->add_option("--domain", launch.domain,
                          "DDS domain id, 0..232 (default: one of 1..232 derived from the run directory, not 0, the "

@@ -26,6 +26,7 @@
 #include "cbtrl/analysis/convergence.h"
 #include "cbtrl/btxml/xml_loader.h"
 #include "cbtrl/distributed/live_status.h"
+#include "cbtrl/io/bounded_file.h"
 #include "cbtrl/distributed/message_checks.h"
 #include "cbtrl/distributed/process.h"
 #include "cbtrl/distributed/progress_line.h"
@@ -156,20 +157,70 @@ extern "C" void onLauncherSignal(int) { g_interrupted = 1; }
 
 }  // namespace
 
+namespace {
+
+// What a resumed launch takes over from the launch before it (its launch.json).
+struct PreviousLaunch {
+  int launch = 0;                      ///< 0: the run's first launch
+  int learner_incarnation = 0;         ///< of its last learner
+  std::map<int, std::string> actors;   ///< actor index -> the id it last ran under
+};
+
+PreviousLaunch readPreviousLaunch(const std::filesystem::path& run_dir) {
+  const std::filesystem::path file = run_dir / "launch.json";
+  if (!std::filesystem::is_regular_file(file) || !std::filesystem::is_regular_file(run_dir / "config.yaml")) {
+    throw std::runtime_error(run_dir.string() + " holds no launch (launch.json and config.yaml): nothing to resume");
+  }
+  if (std::filesystem::exists(run_dir / "train_summary.json")) {
+    throw std::runtime_error(run_dir.string() + " holds a finished run (train_summary.json): nothing to resume");
+  }
+  PreviousLaunch p;
+  try {
+    const auto j = nlohmann::json::parse(io::readRegularFile(file, 1 << 20, "a launch record"));
+    p.launch = j.value("launch", 0);
+    p.learner_incarnation = j.value("learner_incarnation", 0);
+    for (const auto& [name, process] : j.at("processes").items()) {
+      if (!name.starts_with("actor-")) continue;
+      p.actors[std::stoi(name.substr(6))] = name;  // actor-<index>[.suffix]
+    }
+  } catch (const std::exception& e) {
+    throw std::runtime_error(file.string() + ": not a launch record: " + e.what());
+  }
+  return p;
+}
+
+}  // namespace
+
 int domainFor(const std::filesystem::path& run_dir) {
   return 1 + static_cast<int>(stableHash(std::filesystem::absolute(run_dir).lexically_normal().string()) % 232);
 }
 
-int launch(const LaunchOptions& o) {
+int launch(const LaunchOptions& options) {
+  LaunchOptions o = options;
+  PreviousLaunch previous;
+  if (o.resume) {
+    // The run's own resolved config (the first launch's overrides and seed are in it).
+    previous = readPreviousLaunch(o.run_dir);
+    o.config_path = (o.run_dir / "config.yaml").string();
+    o.overrides.clear();
+    o.seed.reset();
+  }
   const training::TrainConfig config = training::loadTrainConfig(o.config_path, o.overrides);
   const bool has_feasibility = config.method != training::Method::Standard;
   const int nodes = static_cast<int>(
       analysis::ConvergenceAnalysis(btxml::loadTreeFile(training::resolvePath(config.tree, config.source))).progression().size());
   if (o.actors < 1) throw std::runtime_error("cbtrl launch: --actors must be at least 1");
-  if (std::filesystem::exists(o.run_dir) && !std::filesystem::is_empty(o.run_dir)) {
+  if (!o.resume && std::filesystem::exists(o.run_dir) && !std::filesystem::is_empty(o.run_dir)) {
     throw std::runtime_error(o.run_dir.string() + " already holds files (" +
                              std::filesystem::directory_iterator(o.run_dir)->path().filename().string() +
-                             ", ...): a launch needs a new run directory, or remove that one");
+                             ", ...): a launch needs a new run directory, or remove that one (or --resume it)");
+  }
+  if (o.resume) {
+    // The stop it resumes from is over; the launch before may have died without cleaning up.
+    std::filesystem::remove(o.run_dir / "interrupted.json");
+    cleanSharedMemory(o.domain);
+    std::cerr << "cbtrl launch: resuming " << o.run_dir.string() << " (launch " << previous.launch + 1 << " of this run)"
+              << std::endl;
   }
   std::filesystem::create_directories(o.run_dir / "logs");
   const std::string run_id = std::filesystem::absolute(o.run_dir).lexically_normal().string();
@@ -191,7 +242,11 @@ int launch(const LaunchOptions& o) {
     c.log = o.run_dir / "logs" / (name + ".log");
     c.args = common;
     c.args.insert(c.args.end(), extra.begin(), extra.end());
-    c.pid = spawn(c.binary, c.args, c.log);
+    if (o.resume) {
+      std::ofstream mark(c.log, std::ios::app);
+      mark << "---- cbtrl launch: resumed (launch " << previous.launch + 1 << " of this run) ----" << std::endl;
+    }
+    c.pid = spawn(c.binary, c.args, c.log, o.resume);
     c.running = true;
     children.push_back(std::move(c));
   };
@@ -202,14 +257,25 @@ int launch(const LaunchOptions& o) {
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
 
-  add("learner", Role::Learner, {"--actors", std::to_string(o.actors), "--stall-timeout", std::to_string(o.stall_seconds)});
+  // A resumed run's learner is its next incarnation: it goes on from the last finished stage.
+  std::vector<std::string> learner_args = {"--actors", std::to_string(o.actors), "--stall-timeout", std::to_string(o.stall_seconds)};
+  if (o.resume) learner_args.insert(learner_args.end(), {"--incarnation", std::to_string(previous.learner_incarnation + 1)});
+  add("learner", Role::Learner, learner_args);
   children.back().restarts_left = o.learner_restarts;
+  children.back().incarnation = o.resume ? previous.learner_incarnation + 1 : 0;
   if (has_feasibility) {
     add("feasibility", Role::Feasibility, {"--actors", std::to_string(o.actors)});
     children.back().restarts_left = o.feasibility_restarts;
   }
   for (int i = 0; i < o.actors; ++i) {
-    add("actor-" + std::to_string(i), Role::Actor, {"--id", "actor-" + std::to_string(i), "--index", std::to_string(i), "--actors", std::to_string(o.actors)});
+    // A resumed run's actors are new senders (their sequence numbers start at 0
+    // again, and the trainer's log holds their predecessors' batches), so new ids.
+    const std::string id = "actor-" + std::to_string(i) + (o.resume ? ".resume" + std::to_string(previous.launch + 1) : "");
+    std::vector<std::string> actor_args = {"--id", id, "--index", std::to_string(i), "--actors", std::to_string(o.actors)};
+    if (const auto before = previous.actors.find(i); o.resume && before != previous.actors.end()) {
+      actor_args.insert(actor_args.end(), {"--supersedes", before->second});
+    }
+    add(id, Role::Actor, actor_args);
     children.back().restarts_left = o.actor_restarts;
     children.back().base_name = children.back().name;
   }
@@ -218,6 +284,8 @@ int launch(const LaunchOptions& o) {
     j["config"] = o.config_path;
     j["domain"] = o.domain;
     j["run_id"] = run_id;
+    j["launch"] = o.resume ? previous.launch + 1 : 0;
+    j["learner_incarnation"] = children.front().incarnation;
     for (const auto& c : children) {
       j["processes"][c.name] = {{"pid", c.pid}, {"binary", c.binary}, {"log", c.log.string()}};
       if (c.cpu_seconds > 0) j["processes"][c.name]["cpu_seconds"] = c.cpu_seconds;

@@ -412,6 +412,78 @@ TEST(Launch, ALearnerKilledInAStageIsRestartedFromTheLastFinishedStageAndTheRunF
   fs::remove(log);
 }
 
+TEST(Launch, ARunStoppedByCtrlCIsResumedAndFinishesWithEveryBatchLoggedOnceAndAFinishedRunIsNotResumed) {
+  // cbtrl launch --resume RUN: the run's own config, its learner as incarnation 1
+  // from the last finished stage, its trainer from its log, actors under new ids.
+  const fs::path dir = freshDir("resume");
+  const int domain = testDomain(11);
+  const fs::path pid_file = dir.string() + ".pid";
+  const std::string cmd = "sh -c 'echo $$ > " + pid_file.string() + "; exec " + CBTRL_CLI + " launch " + CBTRL_SOURCE_DIR +
+                          "/tests/data/cbtrl_short.yaml --actors 2 --domain " + std::to_string(domain) +
+                          " --set evaluation.final_episodes=5 --set ppo.epochs=2 --set feasibility.pretrain_updates=200"
+                          " --set feasibility.updates_per_collect=5 --set stages[1].steps=32000 --out " + dir.string() + "'";
+  const fs::path log = dir.string() + ".log";
+  int code = -1;
+  std::thread launcher([&] { code = run(cmd, log); });
+  bool interrupted = false;
+  for (const auto deadline = std::chrono::steady_clock::now() + 120s; std::chrono::steady_clock::now() < deadline && !interrupted;) {
+    std::this_thread::sleep_for(10ms);
+    if (!fs::exists(dir / "progress.json") || !fs::exists(pid_file)) continue;
+    ::kill(std::stoi(slurp(pid_file)), SIGINT);  // stage 0 is done, stage 1 is far from it
+    interrupted = true;
+  }
+  launcher.join();
+  ASSERT_TRUE(interrupted) << "stage 0 never finished: " << slurp(log);
+  ASSERT_EQ(code, 130) << slurp(log);
+  ASSERT_TRUE(fs::exists(dir / "interrupted.json"));
+
+  const std::string resume = std::string(CBTRL_CLI) + " launch --resume " + dir.string() + " --actors 2 --domain " + std::to_string(domain);
+  ASSERT_EQ(run(resume, log), 0) << slurp(log);
+  EXPECT_NE(slurp(log).find("cbtrl launch: resuming " + dir.string() + " (launch 1 of this run)"), std::string::npos) << slurp(log);
+  EXPECT_FALSE(fs::exists(dir / "interrupted.json")) << "the run is no longer interrupted";
+  const std::string learner_log = slurp(dir / "logs" / "learner.log");
+  EXPECT_NE(learner_log.find("learner: restart 1 of this run: going on from stage 1"), std::string::npos) << learner_log;
+  const auto launch = readJson(dir / "launch.json");
+  EXPECT_EQ(launch["launch"].get<int>(), 1);
+  EXPECT_EQ(launch["learner_incarnation"].get<int>(), 1);
+  EXPECT_TRUE(launch["processes"].contains("actor-0.resume1")) << launch.dump();
+
+  // Every batch of both launches is in the trainer's log once; the new actors'
+  // batches all reached the learner.
+  const auto trainer = readJson(dir / "delivery" / "feasibility.json");
+  const auto learner = readJson(dir / "delivery" / "learner.json");
+  EXPECT_TRUE(trainer["complete"].get<bool>()) << trainer.dump();
+  EXPECT_TRUE(learner["complete"].get<bool>()) << learner.dump();
+  EXPECT_EQ(trainer["duplicates"].get<long>(), 0);
+  long published = 0;
+  for (const std::string actor : {"actor-0", "actor-1", "actor-0.resume1", "actor-1.resume1"}) {
+    const long p = readJson(dir / "actors" / (actor + ".json"))["batches_published"].get<long>();
+    published += p;
+    EXPECT_EQ(trainer["actors"][actor]["received"].get<long>(), p) << actor;
+  }
+  EXPECT_EQ(trainer["log_records"].get<long>(), published);
+  for (const std::string actor : {"actor-0.resume1", "actor-1.resume1"}) {
+    EXPECT_EQ(learner["actors"][actor]["received"].get<long>(),
+              readJson(dir / "actors" / (actor + ".json"))["batches_published"].get<long>())
+        << actor;
+  }
+  const auto summary = readJson(dir / "train_summary.json");
+  EXPECT_GE(summary["controllers"]["Safety"]["controller_steps"].get<long>(), 16000);
+  EXPECT_GE(summary["controllers"]["Goal"]["controller_steps"].get<long>(), 32000);
+  EXPECT_TRUE(fs::exists(dir / "eval.json"));
+  EXPECT_TRUE(shmPortSegments(domain).empty());
+
+  // A finished run is not resumed, and is left as it was.
+  const std::string eval_before = slurp(dir / "eval.json");
+  EXPECT_EQ(run(resume, log), 1);
+  EXPECT_NE(slurp(log).find(dir.string() + " holds a finished run (train_summary.json): nothing to resume"), std::string::npos)
+      << slurp(log);
+  EXPECT_EQ(slurp(dir / "eval.json"), eval_before);
+  fs::remove_all(dir);
+  fs::remove(log);
+  fs::remove(pid_file);
+}
+
 TEST(Launch, ALearnerThatHearsFromNoActorEndsWithAStallErrorInsteadOfWaitingForEver) {
   // An actor that never comes (a wrong domain, a crashed pod) must not hang the run.
   const fs::path dir = freshDir("stall");
@@ -697,6 +769,12 @@ TEST(Launch, AUsedRunDirectoryIsRefusedAndLeftAsItWas) {
   EXPECT_NE(out.find(dir.string() + " already holds files (feasibility, ...): a launch needs a new run directory"), std::string::npos)
       << out;
   EXPECT_FALSE(fs::exists(dir / "logs")) << "nothing was started in it";
+  EXPECT_EQ(slurp(dir / "feasibility" / "transitions.log"), "another run's");
+  // Nor is it a run to resume: it holds no launch.
+  EXPECT_EQ(run(std::string(CBTRL_CLI) + " launch --resume " + dir.string() + " --domain " + std::to_string(testDomain(6)), log), 1);
+  EXPECT_NE(slurp(log).find(dir.string() + " holds no launch (launch.json and config.yaml): nothing to resume"), std::string::npos)
+      << slurp(log);
+  EXPECT_FALSE(fs::exists(dir / "logs"));
   EXPECT_EQ(slurp(dir / "feasibility" / "transitions.log"), "another run's");
   fs::remove_all(dir);
   fs::remove(log);

@@ -36,11 +36,18 @@ struct LaunchOptions {
   std::filesystem::path bin_dir;  ///< where cbtrl-actor, cbtrl-learner, cbtrl-feasibility are
   bool progress = true;           ///< one progress line a second on stderr
   bool shared_memory = true;      ///< false: every process talks UDP on 127.0.0.1 only (the network path, measured on one host)
+  /// run_dir holds a run that stopped before its end (Ctrl-C, a failure): go on
+  /// with it. Its own config.yaml is the config (config_path, overrides and seed are
+  /// not used); the learner is its next incarnation, from the last finished stage;
+  /// the feasibility trainer goes on from its log; actors run under new ids
+  /// (actor-<i>.resume<n>) that supersede the last ones.
+  bool resume = false;
 };
 
 /// Returns the exit code: 0 when the run finished, 1 when a process failed, 130 when
 /// interrupted. A run directory that already holds files is refused (another run's
-/// log would be taken for this run's restart): give a new one or remove it.
+/// log would be taken for this run's restart): give a new one, remove it, or resume
+/// the run in it (`resume`; a finished run, or a directory without a launch, is refused).
 int launch(const LaunchOptions& options);
 
 /// The default DDS domain of a launch into `run_dir`: 1..232 from a hash of its
