@@ -24,8 +24,17 @@ class DqnControllerLearner final : public ControllerLearner {
     for (int i = 0; i < batch.size(); ++i) {
       if (!nodes_.count(batch.node[i])) continue;
       ++stats.transitions;
-      dqn_.observe(batch.observation(i), batch.action[i], batch.reward[i], batch.nextObservation(i), batch.terminated(i),
-                   batch.nextMaskOf(i), rng_);
+      const std::optional<rl::DqnStats> step = dqn_.observe(batch.observation(i), batch.action[i], batch.reward[i],
+                                                            batch.nextObservation(i), batch.terminated(i), batch.nextMaskOf(i), rng_);
+      if (!step) continue;
+      ++stats.dqn_steps;
+      stats.dqn.loss += step->loss;
+      stats.dqn.mean_q += step->mean_q;
+      stats.dqn.grad_norm += step->grad_norm;
+    }
+    if (stats.dqn_steps > 0) {
+      const float n = static_cast<float>(stats.dqn_steps);
+      stats.dqn.loss /= n, stats.dqn.mean_q /= n, stats.dqn.grad_norm /= n;
     }
     // One version per batch consumed, whether it held own transitions or a
     // gradient step was taken (before learning_starts): the version counts the

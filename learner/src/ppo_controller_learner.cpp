@@ -105,7 +105,7 @@ class PpoControllerLearner final : public ControllerLearner {
       }
       pending_.observations = Eigen::Map<const nn::Matrix>(pending_obs_.data(), learner_.model().observations(), pending_.size());
       stats.ppo = learner_.update(pending_);
-      stats.updated = true;
+      stats.updated = stats.ppo_updated = true;
       ++version_;
       resetPending();
     }

@@ -1,12 +1,14 @@
 // `cbtrl train / eval / rollout / env-info` run as a user runs them, on a tiny budget.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <chrono>
 #include <thread>
 #include <csignal>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <sstream>
 
 #include "../support/run_command.h"
@@ -75,6 +77,39 @@ class CliTraining : public ::testing::Test {
   fs::path dir;
 };
 
+TEST_F(CliTraining, ADqnRunRecordsItsTdLossAndQValuesAndNoPpoStatistics) {
+  // Before, a DQN learner's gradient steps reached no metric, and its rows carried
+  // PPO's approx_kl, entropy and clip fraction as zeros.
+  const fs::path run = dir / "dqn";
+  const auto r = runCommand(kCli + " train " + tinyConfig(dir, "cbtrl").string() + " --set algorithm=dqn --quiet --out " + run.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::istringstream csv(slurp(run / "metrics.csv"));
+  std::string line;
+  std::getline(csv, line);
+  std::vector<std::string> header;
+  for (std::stringstream h(line); std::getline(h, line, ',');) header.push_back(line);
+  auto column = [&](const std::string& name) { return static_cast<std::size_t>(std::find(header.begin(), header.end(), name) - header.begin()); };
+  for (const char* name : {"td_loss", "q_values", "approx_kl", "value_loss"}) ASSERT_LT(column(name), header.size()) << name;
+  long with_td_loss = 0, rows = 0;
+  while (std::getline(csv, line)) {
+    std::vector<std::string> cells;
+    std::stringstream row(line);
+    for (std::string cell; std::getline(row, cell, ',');) cells.push_back(cell);
+    cells.resize(header.size());
+    ++rows;
+    with_td_loss += !cells[column("td_loss")].empty();
+    EXPECT_EQ(cells[column("td_loss")].empty(), cells[column("q_values")].empty()) << line;
+    EXPECT_TRUE(cells[column("approx_kl")].empty() && cells[column("value_loss")].empty()) << line;
+  }
+  EXPECT_GT(with_td_loss, rows / 2) << "most batches hold a gradient step (train_frequency 4, 128 steps a batch)";
+  std::set<std::string> tags;
+  for (const auto& e : fs::directory_iterator(run / "tensorboard")) {
+    for (const auto& ev : cbtrl::test::readEvents(e.path())) tags.insert(ev.tag);
+  }
+  EXPECT_TRUE(tags.count("losses/td_loss") && tags.count("losses/q_values"));
+  EXPECT_FALSE(tags.count("losses/approx_kl"));
+}
+
 TEST_F(CliTraining, TrainWritesACompleteRunDirectoryAndEvalReproducesIt) {
   const fs::path run = dir / "run";
   // --set overrides the file (repeatable) and the run's config.yaml keeps it.
@@ -105,14 +140,22 @@ TEST_F(CliTraining, TrainWritesACompleteRunDirectoryAndEvalReproducesIt) {
   EXPECT_GT(summary["wall_seconds"].get<double>(), 0.0);
   const std::string header = slurp(run / "metrics.csv").substr(0, 80);
   EXPECT_EQ(header.rfind("stage,controller,env_steps,controller_steps,wall_seconds,episodes,episode_return", 0), 0u);
-  // TensorBoard gets the same scalars: a Goal/violations event per metrics.csv row of the Goal stage, same values.
+  // TensorBoard gets the same scalars: a violations/Goal event per metrics.csv row of the Goal stage, same values,
+  // and PPO's losses under CleanRL's names.
   std::vector<fs::path> event_files;
   for (const auto& e : fs::directory_iterator(run / "tensorboard")) event_files.push_back(e.path());
   ASSERT_EQ(event_files.size(), 1u);
   std::vector<std::pair<long, double>> tb_violations;
+  std::set<std::string> tags;
   for (const auto& e : cbtrl::test::readEvents(event_files.front())) {
-    if (e.tag == "Goal/violations") tb_violations.emplace_back(e.step, e.value);
+    tags.insert(e.tag);
+    if (e.tag == "violations/Goal") tb_violations.emplace_back(e.step, e.value);
   }
+  for (const char* tag : {"charts/episodic_return", "charts/stage", "eval/success_rate", "losses/approx_kl", "losses/value_loss",
+                          "losses/policy_loss", "losses/entropy", "losses/clipfrac", "feasibility/estimator_loss"}) {
+    EXPECT_TRUE(tags.count(tag)) << tag;
+  }
+  EXPECT_FALSE(tags.count("losses/td_loss")) << "a PPO run has no DQN statistics";
   std::vector<std::pair<long, double>> csv_violations;
   {
     std::istringstream csv(slurp(run / "metrics.csv"));

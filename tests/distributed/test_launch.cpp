@@ -390,7 +390,7 @@ TEST(Launch, ALearnerKilledInAStageIsRestartedFromTheLastFinishedStageAndTheRunF
   double last_wall = -1;
   for (; std::getline(metrics, line);) {
     const auto fields = cbtrl::training::splitCsvLine(line);
-    ASSERT_EQ(fields.size(), 18u) << line;
+    ASSERT_EQ(fields.size(), 23u) << line;
     const double wall = std::stod(fields[4]);
     EXPECT_GE(wall, last_wall) << line;
     last_wall = wall;

@@ -14,7 +14,8 @@ const std::vector<std::string>& metricsColumns() {
   static const std::vector<std::string> columns = {
       "stage",         "controller",        "env_steps",          "controller_steps", "wall_seconds",   "episodes",
       "episode_return", "success_rate",     "violations",         "eval_success_rate", "policy_version", "estimator_version",
-      "estimator_loss", "feasibility_gamma", "approx_kl",         "entropy",          "clip_fraction",  "mask_fallbacks"};
+      "estimator_loss", "feasibility_gamma", "approx_kl",         "entropy",          "clip_fraction",  "mask_fallbacks",
+      "policy_loss",    "value_loss",        "explained_variance", "td_loss",          "q_values"};
   return columns;
 }
 
@@ -118,30 +119,50 @@ void RunRecorder::record(const StepRecord& step) {
   const double per = static_cast<double>(std::max(1L, n));
   const bool has_eval = step.eval_success >= 0;
   curves_.back().points.push_back({step.controller_steps, n ? ret / per : std::nan(""), step.eval_success, step.violations});
-  const bool updated = step.learner && step.learner->updated;
+  const bool ppo = step.learner && step.learner->ppo_updated;
+  const bool dqn = step.learner && step.learner->dqn_steps > 0;
+  // Empty where the algorithm did not update on this batch (or is the other one).
+  auto ppoField = [&](float rl::PpoStats::*f) { return ppo ? formatNumber(step.learner->ppo.*f) : std::string(); };
+  auto dqnField = [&](float rl::DqnStats::*f) { return dqn ? formatNumber(step.learner->dqn.*f) : std::string(); };
   metrics_->row({std::to_string(step.stage), controller, std::to_string(step.env_steps), std::to_string(step.controller_steps),
-                formatNumber(elapsedSeconds()), std::to_string(n), n ? formatNumber(ret / per) : "",
-                n ? formatNumber(successes / per) : "", std::to_string(step.violations),
-                has_eval ? formatNumber(step.eval_success) : "", std::to_string(step.policy_version),
-                std::to_string(step.estimator_version), step.estimator ? formatNumber(step.estimator->loss) : "",
-                step.estimator ? formatNumber(step.estimator->gamma) : "",
-                updated ? formatNumber(step.learner->ppo.approx_kl) : "", updated ? formatNumber(step.learner->ppo.entropy) : "",
-                updated ? formatNumber(step.learner->ppo.clip_fraction) : "", std::to_string(fallbacks)});
-  // The same scalars for TensorBoard, one tag group per stage, against env steps.
+                 formatNumber(elapsedSeconds()), std::to_string(n), n ? formatNumber(ret / per) : "",
+                 n ? formatNumber(successes / per) : "", std::to_string(step.violations),
+                 has_eval ? formatNumber(step.eval_success) : "", std::to_string(step.policy_version),
+                 std::to_string(step.estimator_version), step.estimator ? formatNumber(step.estimator->loss) : "",
+                 step.estimator ? formatNumber(step.estimator->gamma) : "", ppoField(&rl::PpoStats::approx_kl),
+                 ppoField(&rl::PpoStats::entropy), ppoField(&rl::PpoStats::clip_fraction),
+                 std::to_string(fallbacks), ppoField(&rl::PpoStats::policy_loss),
+                 ppoField(&rl::PpoStats::value_loss), ppoField(&rl::PpoStats::explained_variance),
+                 dqnField(&rl::DqnStats::loss), dqnField(&rl::DqnStats::mean_q)});
+  // The same scalars for TensorBoard against the run's env steps, under the names
+  // CleanRL and Stable-Baselines3 write (charts/episodic_return, losses/approx_kl,
+  // losses/td_loss, ...), so that runs compare with theirs; the stages follow one
+  // another on that axis, and charts/stage says which one a point is of.
   auto& tb = *tensorboard_;
-  const std::string prefix = name + "/";
+  tb.scalar("charts/stage", step.env_steps, static_cast<double>(step.stage));
   if (n) {
-    tb.scalar(prefix + "episode_return", step.env_steps, ret / per);
-    tb.scalar(prefix + "success_rate", step.env_steps, successes / per);
-    tb.scalar(prefix + "mask_fallbacks_per_episode", step.env_steps, static_cast<double>(fallbacks) / per);
+    tb.scalar("charts/episodic_return", step.env_steps, ret / per);
+    tb.scalar("charts/success_rate", step.env_steps, successes / per);
+    tb.scalar("charts/mask_fallbacks_per_episode", step.env_steps, static_cast<double>(fallbacks) / per);
   }
-  tb.scalar(prefix + "violations", step.env_steps, static_cast<double>(step.violations));
-  if (has_eval) tb.scalar(prefix + "eval_success_rate", step.env_steps, step.eval_success);
-  if (step.estimator) tb.scalar(prefix + "estimator_loss", step.env_steps, step.estimator->loss);
-  if (updated) {
-    tb.scalar(prefix + "approx_kl", step.env_steps, step.learner->ppo.approx_kl);
-    tb.scalar(prefix + "entropy", step.env_steps, step.learner->ppo.entropy);
-    tb.scalar(prefix + "clip_fraction", step.env_steps, step.learner->ppo.clip_fraction);
+  tb.scalar("violations/" + name, step.env_steps, static_cast<double>(step.violations));  // cumulative in the stage
+  if (has_eval) tb.scalar("eval/success_rate", step.env_steps, step.eval_success);
+  if (step.estimator) {
+    tb.scalar("feasibility/estimator_loss", step.env_steps, step.estimator->loss);
+    tb.scalar("feasibility/gamma", step.env_steps, step.estimator->gamma);
+  }
+  if (ppo) {
+    const rl::PpoStats& p = step.learner->ppo;
+    tb.scalar("losses/policy_loss", step.env_steps, p.policy_loss);
+    tb.scalar("losses/value_loss", step.env_steps, p.value_loss);
+    tb.scalar("losses/entropy", step.env_steps, p.entropy);
+    tb.scalar("losses/approx_kl", step.env_steps, p.approx_kl);
+    tb.scalar("losses/clipfrac", step.env_steps, p.clip_fraction);
+    tb.scalar("losses/explained_variance", step.env_steps, p.explained_variance);
+  }
+  if (dqn) {
+    tb.scalar("losses/td_loss", step.env_steps, step.learner->dqn.loss);
+    tb.scalar("losses/q_values", step.env_steps, step.learner->dqn.mean_q);
   }
 }
 

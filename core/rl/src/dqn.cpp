@@ -106,16 +106,13 @@ void DqnLearner::updateTarget() {
   for (std::size_t i = 0; i < dst.size(); ++i) dst[i] = tau * src[i] + (1 - tau) * dst[i];
 }
 
-bool DqnLearner::observe(std::span<const float> observation, int action, float reward,
-                         std::span<const float> next_observation, bool terminated,
-                         std::span<const std::uint64_t> next_mask, std::mt19937_64& rng) {
+std::optional<DqnStats> DqnLearner::observe(std::span<const float> observation, int action, float reward,
+                                            std::span<const float> next_observation, bool terminated,
+                                            std::span<const std::uint64_t> next_mask, std::mt19937_64& rng) {
   replay_.add(observation, action, reward, next_observation, terminated, next_mask);
   ++steps_;
-  bool trained = false;
-  if (steps_ > config_.learning_starts && steps_ % config_.train_frequency == 0) {
-    train(rng);
-    trained = true;
-  }
+  std::optional<DqnStats> trained;
+  if (steps_ > config_.learning_starts && steps_ % config_.train_frequency == 0) trained = train(rng);
   if (steps_ % config_.target_update_interval == 0) updateTarget();
   return trained;
 }

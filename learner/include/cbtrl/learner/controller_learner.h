@@ -20,7 +20,9 @@ struct LearnerStats {
   int transitions = 0;       ///< of this controller in the batch
   int dropped_stale = 0;     ///< older than max_policy_lag versions
   bool updated = false;      ///< a new version was made
+  bool ppo_updated = false;  ///< a PPO update ran: `ppo` holds its statistics
   rl::PpoStats ppo;
+  int dqn_steps = 0;         ///< DQN gradient steps on this batch: `dqn` holds their mean
   rl::DqnStats dqn;
 };
 

@@ -5,6 +5,7 @@
 // actions allowed at x' (forgetting the next-state mask is the classic bug).
 
 #include <cstdint>
+#include <optional>
 #include <random>
 #include <span>
 #include <vector>
@@ -62,8 +63,8 @@ class DqnLearner {
   void updateTarget();
 
   /// Records one environment step and trains / syncs on the configured cadence.
-  /// Returns true if a gradient step ran.
-  bool observe(std::span<const float> observation, int action, float reward, std::span<const float> next_observation,
+  /// Returns the gradient step's statistics if one ran.
+  std::optional<DqnStats> observe(std::span<const float> observation, int action, float reward, std::span<const float> next_observation,
                bool terminated, std::span<const std::uint64_t> next_mask, std::mt19937_64& rng);
   long steps() const { return steps_; }
 
