@@ -142,12 +142,13 @@ double acrossProcesses(int batches, const std::function<void(const std::function
   return batches / std::chrono::duration<double>(Clock::duration(ended - started)).count();
 }
 
-void transitionThroughputAcrossProcesses(int domain, int batch_transitions, int batches) {
+void transitionThroughputAcrossProcesses(int domain, int batch_transitions, int batches, bool shared_memory) {
   const double rate = acrossProcesses(
       batches,
       [&](const std::function<void()>& started) {
         transport::TransportOptions o;
         o.domain_id = domain;
+        o.shared_memory = shared_memory;
         transport::Participant actor_side(o);
         transport::TransitionPublisher out(actor_side, "bench");
         while (out.matchedReaders() == 0) std::this_thread::sleep_for(5ms);
@@ -159,6 +160,7 @@ void transitionThroughputAcrossProcesses(int domain, int batch_transitions, int 
       [&] {
         transport::TransportOptions o;
         o.domain_id = domain;
+        o.shared_memory = shared_memory;
         transport::Participant learner_side(o);
         transport::TransitionSubscriber in(learner_side);
         for (int received = 0; received < batches;) {
@@ -168,8 +170,8 @@ void transitionThroughputAcrossProcesses(int domain, int batch_transitions, int 
           }
         }
       });
-  std::printf("transitions, separate processes: %d batches of %d: %.0f batches/s, %.2fM transitions/s\n", batches,
-              batch_transitions, rate, rate * batch_transitions / 1e6);
+  std::printf("transitions, separate processes%s: %d batches of %d: %.0f batches/s, %.2fM transitions/s\n",
+              shared_memory ? "" : " (UDP only)", batches, batch_transitions, rate, rate * batch_transitions / 1e6);
 }
 
 void bareTransitionThroughputAcrossProcesses(int domain, int batch_transitions, int batches) {
@@ -207,13 +209,15 @@ void weightsLatency(int domain, int repeats) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  // Optional: the one figure to measure (processes, bare-processes, transitions, weights, bare), e.g. under perf.
+  // Optional: the one figure to measure (processes, processes-udp, bare-processes, transitions, weights, bare), e.g. under perf.
   const std::string only = argc > 1 ? argv[1] : "";
   auto wanted = [&](const char* name) { return only.empty() || only == name; };
   const int domain = 230 + static_cast<int>(::getpid() % 2);  // and domain + 1 (<= 232)
   // First: these fork, and a fork must come before this process starts any DDS thread.
-  if (wanted("processes")) transitionThroughputAcrossProcesses(domain, 512, 2000);
-  if (wanted("bare-processes")) bareTransitionThroughputAcrossProcesses(domain + 1, 512, 2000);
+  // 20000 batches: 2000 took 0.2-0.6 s, where a slow start weighed too much.
+  if (wanted("processes")) transitionThroughputAcrossProcesses(domain, 512, 20000, true);
+  if (wanted("processes-udp")) transitionThroughputAcrossProcesses(domain, 512, 20000, false);
+  if (wanted("bare-processes")) bareTransitionThroughputAcrossProcesses(domain + 1, 512, 20000);
   if (wanted("transitions")) {
     transitionThroughput(domain, 512, 2000);
     transitionThroughput(domain, 64, 5000);
