@@ -3,7 +3,7 @@
 # actors/process, learner/process and feasibility/process.
 cbtrl_add_library(cbtrl_distributed
   SOURCES src/process.cpp src/delivery_ledger.cpp src/rejections.cpp src/batch_gate.cpp src/message_checks.cpp src/network_exchange.cpp src/run_end.cpp src/actor_process.cpp
-          src/learner_process.cpp src/feasibility_process.cpp src/launcher.cpp src/live_status.cpp src/progress_line.cpp
+          src/learner_process.cpp src/feasibility_process.cpp src/launcher.cpp src/live_status.cpp src/progress_line.cpp src/trainer_restart_state.cpp
   PUBLIC_DEPS cbtrl::training cbtrl::transport nlohmann_json::nlohmann_json
   PRIVATE_DEPS CLI11::CLI11 cbtrl::io)
 add_library(cbtrl::distributed ALIAS cbtrl_distributed)

@@ -12,6 +12,7 @@
 #include "cbtrl/distributed/network_exchange.h"
 #include "cbtrl/distributed/process.h"
 #include "cbtrl/distributed/run_end.h"
+#include "cbtrl/distributed/trainer_restart_state.h"
 #include "cbtrl/feasibility/transition_log.h"
 #include "cbtrl/training/run_files.h"
 
@@ -21,43 +22,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 using namespace std::chrono_literals;
 constexpr int kMaxUpdatesPerRound = 5000;  // stay responsive to control while catching up
-
-// What a restarted trainer needs besides its dataset: the stage it trained for,
-// the newest version it published of each node (actors ignore versions at or
-// below the one they hold, so numbering must go on from there), and the nodes
-// whose kept estimator came back in that stage. Rewritten at every publication;
-// the weights themselves are checkpointed once a second.
-struct RestartState {
-  long stage = -1;
-  std::map<int, std::uint64_t> versions;
-  std::set<int> held;
-  long checkpoint_stage = -1;  ///< the stage the estimator checkpoints were last saved in
-};
-
-void writeRestartState(const std::filesystem::path& path, const RestartState& st) {
-  nlohmann::ordered_json j;
-  j["stage"] = st.stage;
-  for (const auto& [node, v] : st.versions) j["versions"][std::to_string(node)] = v;
-  j["held"] = st.held;
-  j["checkpoint_stage"] = st.checkpoint_stage;
-  training::writeFileAtomically(path, j.dump() + "\n");
-}
-
-RestartState readRestartState(const std::filesystem::path& path) {
-  RestartState st;
-  std::ifstream in(path);
-  if (!in) return st;
-  try {
-    const auto j = nlohmann::json::parse(in);
-    st.stage = j.at("stage").get<long>();
-    for (const auto& [node, v] : j.at("versions").items()) st.versions[std::stoi(node)] = v.get<std::uint64_t>();
-    for (const auto& node : j.at("held")) st.held.insert(node.get<int>());
-    st.checkpoint_stage = j.at("checkpoint_stage").get<long>();
-  } catch (const std::exception& e) {
-    throw std::runtime_error(path.string() + ": not a feasibility trainer's restart state: " + e.what());
-  }
-  return st;
-}
 
 // The trainer's DDS endpoints, made and dropped together (a rejoin makes them again).
 struct TrainerEndpoints {

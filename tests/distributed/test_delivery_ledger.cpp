@@ -1,7 +1,15 @@
-// The exactly-once bookkeeping of the learner and the feasibility trainer.
+// The exactly-once bookkeeping of the learner and the feasibility trainer, and the
+// trainer's restart state.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <set>
+
 #include "cbtrl/distributed/delivery_ledger.h"
+#include "cbtrl/distributed/trainer_restart_state.h"
 
 using cbtrl::distributed::DeliveryLedger;
 
@@ -49,4 +57,34 @@ TEST(DeliveryLedger, AConsumerJoiningLateBeginsEachActorsRecordAtItsFirstArrival
   DeliveryLedger from_start;
   from_start.record("a", 0);
   EXPECT_FALSE(from_start.toJson()["a"].contains("joined_at"));
+}
+
+TEST(TrainerRestartState, AStateWrittenBeforeTheFirstPublicationReadsBackAndAMalformedOneIsNamed) {
+  // A trainer killed in stage 0, before it had published an estimator, wrote
+  // state.json without "versions", and every restart then died reading it
+  // (found by scripts/chaos-launch.sh).
+  namespace fs = std::filesystem;
+  const fs::path path = fs::temp_directory_path() / ("cbtrl_trainer_state_" + std::to_string(::getpid()) + ".json");
+  cbtrl::distributed::RestartState st;
+  st.checkpoint_stage = 0;
+  cbtrl::distributed::writeRestartState(path, st);
+  const auto back = cbtrl::distributed::readRestartState(path);
+  EXPECT_EQ(back.stage, -1);
+  EXPECT_TRUE(back.versions.empty());
+  EXPECT_EQ(back.checkpoint_stage, 0);
+  st.stage = 1;
+  st.versions = {{2, 41}};
+  st.held = {2};
+  cbtrl::distributed::writeRestartState(path, st);
+  EXPECT_EQ(cbtrl::distributed::readRestartState(path).versions.at(2), 41u);
+  EXPECT_EQ(cbtrl::distributed::readRestartState(path).held, std::set<int>{2});
+  { std::ofstream(path) << R"({"stage": 1})"; }
+  try {
+    cbtrl::distributed::readRestartState(path);
+    ADD_FAILURE() << "a malformed state was read";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(path.string() + ": not a feasibility trainer's restart state"), std::string::npos) << e.what();
+  }
+  fs::remove(path);
+  EXPECT_EQ(cbtrl::distributed::readRestartState(path).stage, -1) << "no file: a first start";
 }
