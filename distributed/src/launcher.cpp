@@ -26,11 +26,11 @@
 #include "cbtrl/analysis/convergence.h"
 #include "cbtrl/btxml/xml_loader.h"
 #include "cbtrl/distributed/live_status.h"
-#include "cbtrl/io/bounded_file.h"
 #include "cbtrl/distributed/message_checks.h"
 #include "cbtrl/distributed/process.h"
 #include "cbtrl/distributed/progress_line.h"
 #include "cbtrl/distributed/run_end.h"
+#include "cbtrl/io/bounded_file.h"
 #include "cbtrl/training/run_files.h"
 #include "cbtrl/training/run_setup.h"
 #include "cbtrl/training/violation_log.h"
@@ -154,10 +154,6 @@ void cleanSharedMemory(int domain) {
 
 volatile std::sig_atomic_t g_interrupted = 0;
 extern "C" void onLauncherSignal(int) { g_interrupted = 1; }
-
-}  // namespace
-
-namespace {
 
 // What a resumed launch takes over from the launch before it (its launch.json).
 struct PreviousLaunch {
