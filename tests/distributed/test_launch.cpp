@@ -38,7 +38,8 @@ namespace {
 // Derived from pids, two tests ctest ran at once once shared one: the DQN test's
 // actor received the PPO test's weights and the PPO test hung. Each run is now in a
 // partition of its own as well (its run id), so a shared domain is harmless to the
-// run; the shared-memory check below still needs the domain to itself.
+// run; the shared-memory check below still needs the domain to itself. Taken:
+// 210-221 here, 225 Security.ASecuredRun..., 226 LiveView, 7 MultiHost.
 int testDomain(int k) { return 210 + k; }
 
 nlohmann::json readJson(const fs::path& p) {

@@ -43,7 +43,7 @@ TEST(LiveView, ALaunchServesItsProcessesTreeAndCurvesWhileItRuns) {
   const std::string budget = "--set stages[0].steps=32000 --set stages[1].steps=96000 ";
 #endif
   const std::string cmd = std::string(CBTRL_CLI) + " launch " + CBTRL_SOURCE_DIR +
-                          "/tests/data/cbtrl_short.yaml --actors 2 --domain 217 --serve 0 " + budget + "--set ppo.epochs=2 --set evaluation.episodes=2 "
+                          "/tests/data/cbtrl_short.yaml --actors 2 --domain 226 --serve 0 " + budget + "--set ppo.epochs=2 --set evaluation.episodes=2 "
                           "--set evaluation.final_episodes=5 --set feasibility.pretrain_updates=200 --set feasibility.updates_per_collect=5 "
                           "--out " + dir.string() + " > " + log.string() + " 2>&1";
   auto launch = std::async(std::launch::async, [&] {

@@ -86,7 +86,7 @@ TEST(Security, AMissingFileIsNamed) {
 TEST(Security, ASecuredRunFinishesAndAStrangerWithoutCredentialsMatchesNothingOfIt) {
   const fs::path dir = fs::temp_directory_path() / ("cbtrl-secured-" + std::to_string(::getpid()));
   fs::remove_all(dir);
-  const int domain = 217;
+  const int domain = 225;  // its own: with ctest -j a shared domain mixes runs and their shared-memory checks
   const fs::path log = dir.string() + ".log";
   const std::string cmd = std::string(CBTRL_CLI) + " launch " + CBTRL_SOURCE_DIR + "/tests/data/cbtrl_short.yaml --actors 2 --domain " +
                           std::to_string(domain) + " --security " + credentials().string() +
