@@ -16,6 +16,7 @@ endif()
 option(CBTRL_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(CBTRL_BUILD_BENCH "Build the Google Benchmark binaries" ON)
 option(CBTRL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(CBTRL_WERROR "Treat warnings as errors (CI: scripts/test.sh); off by default, so that a newer compiler's new warnings do not stop a user's build" OFF)
 set(CBTRL_FUZZ_ENGINE "replay" CACHE STRING
     "Fuzz targets: replay (a driver the test suite runs over seeds and mutations) or libfuzzer (Clang; scripts/fuzz.sh)")
 set(CBTRL_ARCH "auto" CACHE STRING

@@ -12,6 +12,9 @@ add_library(cbtrl::abi ALIAS cbtrl_abi)
 target_link_libraries(cbtrl_options INTERFACE cbtrl_abi)
 target_compile_options(cbtrl_options INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
                        -Wno-sign-conversion)
+if(CBTRL_WERROR)
+  target_compile_options(cbtrl_options INTERFACE -Werror)
+endif()
 # No implicit fused multiply-adds in our scalar code: gcc's default (fast) lets
 # inlining decisions change rounding, so an unrelated edit changed a seeded RL
 # run's numbers. Eigen's kernels use explicit FMA instructions either way.

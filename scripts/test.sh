@@ -9,7 +9,7 @@ bash scripts/install-deps.sh
 jobs=$(nproc)
 run_suite() {
   local dir=$1; shift
-  cmake -S . -B "$dir" -G Ninja -DCBTRL_BUILD_BENCH=ON "$@" >/dev/null
+  cmake -S . -B "$dir" -G Ninja -DCBTRL_BUILD_BENCH=ON -DCBTRL_WERROR=ON "$@" >/dev/null  # a warning fails CI
   cmake --build "$dir" -j "$jobs"
   ctest --test-dir "$dir" --output-on-failure -j "$jobs" --timeout 600
 }
