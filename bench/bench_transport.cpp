@@ -142,13 +142,22 @@ double acrossProcesses(int batches, const std::function<void(const std::function
   return batches / std::chrono::duration<double>(Clock::duration(ended - started)).count();
 }
 
-void transitionThroughputAcrossProcesses(int domain, int batch_transitions, int batches, bool shared_memory) {
+// The transport's participants: its built-in local settings (with or without
+// shared memory), or those of an XML profile (`profiles`, as the bare pair's).
+struct Settings {
+  bool shared_memory = true;
+  std::string profiles;
+  std::string label;
+};
+
+void transitionThroughputAcrossProcesses(int domain, int batch_transitions, int batches, const Settings& settings) {
   const double rate = acrossProcesses(
       batches,
       [&](const std::function<void()>& started) {
         transport::TransportOptions o;
         o.domain_id = domain;
-        o.shared_memory = shared_memory;
+        o.shared_memory = settings.shared_memory;
+        o.profiles_file = settings.profiles;
         transport::Participant actor_side(o);
         transport::TransitionPublisher out(actor_side, "bench");
         while (out.matchedReaders() == 0) std::this_thread::sleep_for(5ms);
@@ -160,7 +169,8 @@ void transitionThroughputAcrossProcesses(int domain, int batch_transitions, int 
       [&] {
         transport::TransportOptions o;
         o.domain_id = domain;
-        o.shared_memory = shared_memory;
+        o.shared_memory = settings.shared_memory;
+        o.profiles_file = settings.profiles;
         transport::Participant learner_side(o);
         transport::TransitionSubscriber in(learner_side);
         for (int received = 0; received < batches;) {
@@ -171,11 +181,10 @@ void transitionThroughputAcrossProcesses(int domain, int batch_transitions, int 
         }
       });
   std::printf("transitions, separate processes%s: %d batches of %d: %.0f batches/s, %.2fM transitions/s\n",
-              shared_memory ? "" : " (UDP only)", batches, batch_transitions, rate, rate * batch_transitions / 1e6);
+              settings.label.c_str(), batches, batch_transitions, rate, rate * batch_transitions / 1e6);
 }
 
-void bareTransitionThroughputAcrossProcesses(int domain, int batch_transitions, int batches) {
-  const std::string profiles = CBTRL_SOURCE_DIR "/deploy/fastdds/local_profiles.xml";
+void bareTransitionThroughputAcrossProcesses(int domain, int batch_transitions, int batches, const std::string& profiles) {
   const double rate = acrossProcesses(
       batches,
       [&](const std::function<void()>& started) { bareDdsWriter(domain, batch_transitions, batches, profiles, started); },
@@ -209,22 +218,27 @@ void weightsLatency(int domain, int repeats) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  // Optional: the one figure to measure (processes, processes-udp, bare-processes, transitions, weights, bare), e.g. under perf.
+  // Optional: the one figure to measure (processes, processes-udp, processes-profile, bare-processes, transitions,
+  // weights, bare), e.g. under perf.
   const std::string only = argc > 1 ? argv[1] : "";
   auto wanted = [&](const char* name) { return only.empty() || only == name; };
   const int domain = 230 + static_cast<int>(::getpid() % 2);  // and domain + 1 (<= 232)
   // First: these fork, and a fork must come before this process starts any DDS thread.
   // 20000 batches: 2000 took 0.2-0.6 s, where a slow start weighed too much.
-  if (wanted("processes")) transitionThroughputAcrossProcesses(domain, 512, 20000, true);
-  if (wanted("processes-udp")) transitionThroughputAcrossProcesses(domain, 512, 20000, false);
-  if (wanted("bare-processes")) bareTransitionThroughputAcrossProcesses(domain + 1, 512, 20000);
+  const std::string profiles = CBTRL_SOURCE_DIR "/deploy/fastdds/local_profiles.xml";
+  if (wanted("processes")) transitionThroughputAcrossProcesses(domain, 512, 20000, {});
+  if (wanted("processes-udp")) transitionThroughputAcrossProcesses(domain, 512, 20000, {false, "", " (UDP only)"});
+  if (wanted("processes-profile")) {
+    transitionThroughputAcrossProcesses(domain, 512, 20000, {true, profiles, " (the shipped XML profile)"});
+  }
+  if (wanted("bare-processes")) bareTransitionThroughputAcrossProcesses(domain + 1, 512, 20000, profiles);
   if (wanted("transitions")) {
     transitionThroughput(domain, 512, 2000);
     transitionThroughput(domain, 64, 5000);
   }
   if (wanted("weights")) weightsLatency(domain, 20);
   if (wanted("bare")) {  // last: loading the XML profile changes the factory's default participant QoS
-    const double bare = bareDdsTransitionRate(domain + 1, 512, 2000, CBTRL_SOURCE_DIR "/deploy/fastdds/local_profiles.xml");
+    const double bare = bareDdsTransitionRate(domain + 1, 512, 2000, profiles);
     std::printf("bare Fast DDS pair: 2000 batches of 512: %.0f batches/s, %.2fM transitions/s\n", bare, bare * 512 / 1e6);
   }
   return 0;

@@ -46,7 +46,7 @@ std::map<std::string, std::uint64_t> DeliveryLedger::contiguous() const {
 nlohmann::json DeliveryLedger::toJson() const {
   nlohmann::json j = nlohmann::json::object();
   for (const auto& [id, a] : actors_) {
-    j[id] = {{"received", a.contiguous - a.joined_at + a.ahead.size()},
+    j[id] = {{"received", received(id)},
              {"contiguous", a.contiguous},
              {"duplicates", a.duplicates},
              {"first_missing", a.ahead.empty() ? nlohmann::json(nullptr) : nlohmann::json(a.contiguous)},

@@ -155,6 +155,11 @@ void cleanSharedMemory(int domain) {
 volatile std::sig_atomic_t g_interrupted = 0;
 extern "C" void onLauncherSignal(int) { g_interrupted = 1; }
 
+// A line in a child's log where a new process of that name begins writing to it.
+void markLog(const std::filesystem::path& log, const std::string& what) {
+  std::ofstream(log, std::ios::app) << "---- cbtrl launch: " << what << " ----" << std::endl;
+}
+
 // What a resumed launch takes over from the launch before it (its launch.json).
 struct PreviousLaunch {
   int launch = 0;                      ///< 0: the run's first launch
@@ -238,10 +243,7 @@ int launch(const LaunchOptions& options) {
     c.log = o.run_dir / "logs" / (name + ".log");
     c.args = common;
     c.args.insert(c.args.end(), extra.begin(), extra.end());
-    if (o.resume) {
-      std::ofstream mark(c.log, std::ios::app);
-      mark << "---- cbtrl launch: resumed (launch " << previous.launch + 1 << " of this run) ----" << std::endl;
-    }
+    if (o.resume) markLog(c.log, "resumed (launch " + std::to_string(previous.launch + 1) + " of this run)");
     c.pid = spawn(c.binary, c.args, c.log, o.resume);
     c.running = true;
     children.push_back(std::move(c));
@@ -394,10 +396,7 @@ int launch(const LaunchOptions& options) {
         std::cerr << "cbtrl launch: " << c.name << " (pid " << c.pid << ") died: " << describeExit(c.status)
                   << "; restarting it (" << c.restarts_left << " restarts left)" << std::endl;
         restarted_after_a_signal = restarted_after_a_signal || WIFSIGNALED(c.status);
-        {
-          std::ofstream mark(c.log, std::ios::app);
-          mark << "---- cbtrl launch: restarted after " << describeExit(c.status) << " ----" << std::endl;
-        }
+        markLog(c.log, "restarted after " + describeExit(c.status));
         // Its predecessor may have died inside a write to a peer's shared-memory
         // port, which Fast DDS 2.9 does not recover: the new one talks over UDP.
         if (WIFSIGNALED(c.status) && std::find(c.args.begin(), c.args.end(), "--no-shared-memory") == c.args.end()) {

@@ -78,6 +78,12 @@ std::vector<std::string> shmPortSegments(int domain) {
   return found;
 }
 
+// For the tests of delivery and restarts, not of learning: little of it (the
+// actor-restart test took 22 s alone under ASan with the full short config).
+const std::string kLittleLearning =
+    " --set evaluation.final_episodes=5 --set ppo.epochs=2 --set feasibility.pretrain_updates=200"
+    " --set feasibility.updates_per_collect=5";
+
 // Waits until the launch in `dir` has written `rows` lines of metrics.csv, then
 // kills its process `name` with SIGKILL. Returns launch.json as it was then, or
 // null if that never happened within `limit`.
@@ -292,10 +298,7 @@ TEST(Launch, AnActorThatDiesComesBackUnderANewIdAndTheRunFinishesWithEveryDelive
   const fs::path dir = freshDir("actor-restart");
   const int domain = testDomain(9);
   const std::string cmd = std::string(CBTRL_CLI) + " launch " + CBTRL_SOURCE_DIR + "/tests/data/cbtrl_short.yaml --actors 2 --domain " +
-                          std::to_string(domain) + " --actor-restarts 1 --set evaluation.final_episodes=5"
-                          // delivery is under test, not learning: little of it (under ASan 22 s alone; 66 s in the suite before)
-                          " --set ppo.epochs=2 --set feasibility.pretrain_updates=200 --set feasibility.updates_per_collect=5"
-                          " --out " + dir.string();
+                          std::to_string(domain) + " --actor-restarts 1" + kLittleLearning + " --out " + dir.string();
   const fs::path log = dir.string() + ".log";
   int code = -1;
   std::thread launcher([&] { code = run(cmd, log); });
@@ -332,10 +335,8 @@ TEST(Launch, ALearnerKilledInAStageIsRestartedFromTheLastFinishedStageAndTheRunF
   const fs::path dir = freshDir("learner-restart");
   const int domain = testDomain(10);
   const std::string cmd = std::string(CBTRL_CLI) + " launch " + CBTRL_SOURCE_DIR + "/tests/data/cbtrl_short.yaml --actors 2 --domain " +
-                          std::to_string(domain) + " --learner-restarts 1 --set evaluation.final_episodes=5"
-                          // delivery and resumption are under test, not learning: little of it
-                          " --set ppo.epochs=2 --set feasibility.pretrain_updates=200 --set feasibility.updates_per_collect=5"
-                          " --set stages[1].steps=32000 --out " + dir.string();
+                          std::to_string(domain) + " --learner-restarts 1" + kLittleLearning + " --set stages[1].steps=32000 --out " +
+                          dir.string();
   const fs::path log = dir.string() + ".log";
   int code = -1;
   std::thread launcher([&] { code = run(cmd, log); });
@@ -370,17 +371,15 @@ TEST(Launch, ALearnerKilledInAStageIsRestartedFromTheLastFinishedStageAndTheRunF
   // batch from its joining on, and the actors acted with its versions.
   const auto trainer = readJson(dir / "delivery" / "feasibility.json");
   const auto learner = readJson(dir / "delivery" / "learner.json");
-  EXPECT_TRUE(trainer["complete"].get<bool>()) << trainer.dump();
+  std::map<std::string, nlohmann::json> actors;
+  for (const std::string actor : {"actor-0", "actor-1"}) actors[actor] = readJson(dir / "actors" / (actor + ".json"));
+  cbtrl::testing::expectEveryBatchLoggedOnce(trainer, actors);
   EXPECT_TRUE(learner["complete"].get<bool>()) << learner.dump();
-  EXPECT_EQ(trainer["duplicates"].get<long>(), 0);
   EXPECT_EQ(learner["duplicates"].get<long>(), 0);
-  long published = 0;
-  for (const std::string actor : {"actor-0", "actor-1"}) {
-    published += readJson(dir / "actors" / (actor + ".json"))["batches_published"].get<long>();
+  for (const auto& [actor, own] : actors) {
     EXPECT_TRUE(learner["actors"][actor].contains("joined_at")) << learner.dump();
     EXPECT_GE(learner["actors"][actor]["max_policy_version_used"].get<std::uint64_t>(), 1'000'000'000u) << actor;
   }
-  EXPECT_EQ(trainer["log_records"].get<long>(), published);
 
   // The run's files: stage 0's rows as they were, stage 1's from the restarted
   // learner alone (its steps and the wall time never go back), both stages summarised.
@@ -420,9 +419,8 @@ TEST(Launch, ARunStoppedByCtrlCIsResumedAndFinishesWithEveryBatchLoggedOnceAndAF
   const int domain = testDomain(11);
   const fs::path pid_file = dir.string() + ".pid";
   const std::string cmd = "sh -c 'echo $$ > " + pid_file.string() + "; exec " + CBTRL_CLI + " launch " + CBTRL_SOURCE_DIR +
-                          "/tests/data/cbtrl_short.yaml --actors 2 --domain " + std::to_string(domain) +
-                          " --set evaluation.final_episodes=5 --set ppo.epochs=2 --set feasibility.pretrain_updates=200"
-                          " --set feasibility.updates_per_collect=5 --set stages[1].steps=32000 --out " + dir.string() + "'";
+                          "/tests/data/cbtrl_short.yaml --actors 2 --domain " + std::to_string(domain) + kLittleLearning +
+                          " --set stages[1].steps=32000 --out " + dir.string() + "'";
   const fs::path log = dir.string() + ".log";
   int code = -1;
   std::thread launcher([&] { code = run(cmd, log); });
@@ -451,23 +449,13 @@ TEST(Launch, ARunStoppedByCtrlCIsResumedAndFinishesWithEveryBatchLoggedOnceAndAF
 
   // Every batch of both launches is in the trainer's log once; the new actors'
   // batches all reached the learner.
-  const auto trainer = readJson(dir / "delivery" / "feasibility.json");
-  const auto learner = readJson(dir / "delivery" / "learner.json");
-  EXPECT_TRUE(trainer["complete"].get<bool>()) << trainer.dump();
-  EXPECT_TRUE(learner["complete"].get<bool>()) << learner.dump();
-  EXPECT_EQ(trainer["duplicates"].get<long>(), 0);
-  long published = 0;
-  for (const std::string actor : {"actor-0", "actor-1", "actor-0.resume1", "actor-1.resume1"}) {
-    const long p = readJson(dir / "actors" / (actor + ".json"))["batches_published"].get<long>();
-    published += p;
-    EXPECT_EQ(trainer["actors"][actor]["received"].get<long>(), p) << actor;
-  }
-  EXPECT_EQ(trainer["log_records"].get<long>(), published);
-  for (const std::string actor : {"actor-0.resume1", "actor-1.resume1"}) {
-    EXPECT_EQ(learner["actors"][actor]["received"].get<long>(),
-              readJson(dir / "actors" / (actor + ".json"))["batches_published"].get<long>())
-        << actor;
-  }
+  std::map<std::string, nlohmann::json> first, resumed;
+  for (const std::string actor : {"actor-0", "actor-1"}) first[actor] = readJson(dir / "actors" / (actor + ".json"));
+  for (const std::string actor : {"actor-0.resume1", "actor-1.resume1"}) resumed[actor] = readJson(dir / "actors" / (actor + ".json"));
+  std::map<std::string, nlohmann::json> every = first;
+  every.insert(resumed.begin(), resumed.end());
+  cbtrl::testing::expectEveryBatchLoggedOnce(readJson(dir / "delivery" / "feasibility.json"), every);
+  cbtrl::testing::expectEveryBatchOnceAt(readJson(dir / "delivery" / "learner.json"), resumed);
   const auto summary = readJson(dir / "train_summary.json");
   EXPECT_GE(summary["controllers"]["Safety"]["controller_steps"].get<long>(), 16000);
   EXPECT_GE(summary["controllers"]["Goal"]["controller_steps"].get<long>(), 32000);

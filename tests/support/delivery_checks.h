@@ -11,28 +11,37 @@
 
 namespace cbtrl::testing {
 
-/// `learner`, `trainer`: RUN/delivery/{learner,feasibility}.json; `actors`: each
-/// actor's RUN/actors/<id>.json by id. Returns the batches the actors published.
-inline long expectEveryBatchOnce(const nlohmann::json& learner, const nlohmann::json& trainer,
-                                 const std::map<std::string, nlohmann::json>& actors) {
-  EXPECT_TRUE(learner["complete"].get<bool>()) << learner.dump();
-  EXPECT_TRUE(trainer["complete"].get<bool>()) << trainer.dump();
-  EXPECT_EQ(learner["duplicates"].get<long>(), 0);
-  EXPECT_EQ(trainer["duplicates"].get<long>(), 0);
+/// Every batch of each actor reached this consumer once, in order; `report`:
+/// RUN/delivery/<consumer>.json, `actors`: each actor's RUN/actors/<id>.json by id.
+/// Returns the batches the actors published.
+inline long expectEveryBatchOnceAt(const nlohmann::json& report, const std::map<std::string, nlohmann::json>& actors) {
+  EXPECT_TRUE(report["complete"].get<bool>()) << report.dump();
+  EXPECT_EQ(report["duplicates"].get<long>(), 0) << report["consumer"];
   long published_total = 0;
-  for (const auto& [actor, report] : actors) {
-    const long published = report["batches_published"].get<long>();
+  for (const auto& [actor, own] : actors) {
+    const long published = own["batches_published"].get<long>();
     published_total += published;
-    EXPECT_TRUE(report["acknowledged"].get<bool>()) << actor;
-    for (const nlohmann::json* consumer : {&learner, &trainer}) {
-      const auto& got = (*consumer)["actors"][actor];
-      EXPECT_EQ(got["received"].get<long>(), published) << actor << " -> " << (*consumer)["consumer"];
-      EXPECT_EQ(got["contiguous"].get<long>(), published) << actor << ": sequence numbers 0.." << published - 1;
-      EXPECT_EQ(got["duplicates"].get<long>(), 0) << actor;
-    }
+    EXPECT_TRUE(own["acknowledged"].get<bool>()) << actor;
+    const auto& got = report["actors"][actor];
+    EXPECT_EQ(got["received"].get<long>(), published) << actor << " -> " << report["consumer"];
+    EXPECT_EQ(got["contiguous"].get<long>(), published) << actor << ": sequence numbers 0.." << published - 1;
+    EXPECT_EQ(got["duplicates"].get<long>(), 0) << actor;
   }
+  return published_total;
+}
+
+/// The feasibility trainer got every batch once and its on-disk log holds each once.
+inline long expectEveryBatchLoggedOnce(const nlohmann::json& trainer, const std::map<std::string, nlohmann::json>& actors) {
+  const long published_total = expectEveryBatchOnceAt(trainer, actors);
   EXPECT_EQ(trainer["log_records"].get<long>(), published_total) << "every batch is in the on-disk dataset once";
   return published_total;
+}
+
+/// `learner`, `trainer`: RUN/delivery/{learner,feasibility}.json: both got every batch once.
+inline long expectEveryBatchOnce(const nlohmann::json& learner, const nlohmann::json& trainer,
+                                 const std::map<std::string, nlohmann::json>& actors) {
+  expectEveryBatchOnceAt(learner, actors);
+  return expectEveryBatchLoggedOnce(trainer, actors);
 }
 
 }  // namespace cbtrl::testing
