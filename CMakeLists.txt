@@ -60,3 +60,22 @@ endif()
 if(CBTRL_BUILD_TRANSPORT)
   add_subdirectory(fuzz)  # after enable_testing(): its short runs are tests
 endif()
+
+# A sanitized build's executables carry the sanitizer options the suite needs
+# (cmake/sanitizer_defaults.cpp), every one of them, those added later included.
+if(CBTRL_SANITIZE)
+  function(cbtrl_sanitizer_defaults dir)
+    get_property(targets DIRECTORY ${dir} PROPERTY BUILDSYSTEM_TARGETS)
+    foreach(t IN LISTS targets)
+      get_target_property(type ${t} TYPE)
+      if(type STREQUAL "EXECUTABLE")
+        target_sources(${t} PRIVATE ${PROJECT_SOURCE_DIR}/cmake/sanitizer_defaults.cpp)
+      endif()
+    endforeach()
+    get_property(subdirs DIRECTORY ${dir} PROPERTY SUBDIRECTORIES)
+    foreach(d IN LISTS subdirs)
+      cbtrl_sanitizer_defaults(${d})
+    endforeach()
+  endfunction()
+  cbtrl_sanitizer_defaults(${PROJECT_SOURCE_DIR})
+endif()

@@ -21,10 +21,9 @@ if [[ "${CBTRL_SKIP_SANITIZERS:-0}" != 1 ]]; then
   echo "== AddressSanitizer + UndefinedBehaviorSanitizer build and tests"
   # -O1 -g1 (line tables): what ASan recommends, and 5.2 min to build here
   # against 7.7 min at RelWithDebInfo's -O2 -g, for about 20 s more test time.
-  # new_delete_type_mismatch=0: Fast DDS 2.9 itself deletes RTPSWriter with a
-  # mismatched size (RTPSWriter::~RTPSWriter); our code is checked by the rest.
-  OPENBLAS_NUM_THREADS=1 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:new_delete_type_mismatch=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-    run_suite build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1" \
+  # The sanitizer options and one OpenBLAS thread are built into every executable
+  # of this build (cmake/sanitizer_defaults.cpp), so a bare ctest there runs alike.
+  run_suite build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1" \
       -DCBTRL_SANITIZE=ON -DCBTRL_BUILD_BENCH=OFF \
       -DCBTRL_ARCH=portable  # a second ISA, and no false warnings from gcc 12's AVX-512 headers under ASan
 fi
