@@ -282,6 +282,18 @@ void Warehouse::reset(std::uint64_t seed, std::span<float> observation) {
 
 void Warehouse::startEpisode() {
   world_ = std::make_unique<World>();
+  buildStaticGeometry();
+  const Vec2 item_offset = spawnBodies();
+  const StartKind kind = drawStartKind();
+  const Pose start = drawStart(kind, item_offset);
+  placeBase(start.x, start.y, start.yaw);
+  poseArmAndItem(kind);
+  ee_velocity_ = ee_angular_ = {0, 0, 0};
+  hit_forklift_ = hit_static_ = arrived_ = touched_forklift_ = touched_static_ = false;
+  steps_ = 0;
+}
+
+void Warehouse::buildStaticGeometry() {
   World& w = *world_;
   const double X = WarehouseLayout::kFloorX, Y = WarehouseLayout::kFloorY, H = WarehouseLayout::kWallHeight;
   const int static_mask = kGroupBase | kGroupItem;
@@ -296,7 +308,11 @@ void Warehouse::startEpisode() {
   const double T = WarehouseLayout::kTableSize, TH = WarehouseLayout::kTableHeight;
   for (const auto& t : layout_.pick_tables) w.addBox(t.x, t.y, TH / 2, T, T, TH, 0, kGroupStatic, static_mask);
   for (const auto& t : layout_.delivery_tables) w.addBox(t.x, t.y, TH / 2, T, T, TH, 0, kGroupStatic, static_mask);
+}
 
+Vec2 Warehouse::spawnBodies() {
+  World& w = *world_;
+  const double TH = WarehouseLayout::kTableHeight;
   std::uniform_real_distribution<double> unit(0, 1);
   pick_table_ = static_cast<int>(rng_() % 3);
   target_table_ = static_cast<int>(rng_() % 3);
@@ -325,32 +341,40 @@ void Warehouse::startEpisode() {
                     C::kItemMass, kGroupItem, kGroupGround | kGroupStatic | kGroupForklift);
   w.item->getCollisionShape()->calculateLocalInertia(static_cast<btScalar>(C::kItemMass), w.item_inertia);
 
-  // Where the base starts: its set-up's region, clear of static geometry and of the forklift.
-  auto clear = [&](double x, double y, double table_clearance) {
-    const Vec2 p{x, y};
-    if (x < 0.6 || x > X - 0.6 || y < 0.6 || y > Y - 0.6) return false;
-    for (const auto& s : layout_.shelves) {
-      if (distanceToRectangle(p, {s.x, s.y}, 0, s.size_x / 2, s.size_y / 2) < 0.5) return false;
+  return {ox, oy};
+}
+
+// Where the base may start: clear of the walls, shelves and tables, and of the forklift.
+bool Warehouse::clearForStart(double x, double y, double table_clearance) const {
+  const double X = WarehouseLayout::kFloorX, Y = WarehouseLayout::kFloorY, T = WarehouseLayout::kTableSize;
+  const Vec2 p{x, y};
+  if (x < 0.6 || x > X - 0.6 || y < 0.6 || y > Y - 0.6) return false;
+  for (const auto& s : layout_.shelves) {
+    if (distanceToRectangle(p, {s.x, s.y}, 0, s.size_x / 2, s.size_y / 2) < 0.5) return false;
+  }
+  for (const auto* tables : {&layout_.pick_tables, &layout_.delivery_tables}) {
+    for (const auto& t : *tables) {
+      if (distanceToRectangle(p, t, 0, T / 2, T / 2) < table_clearance) return false;
     }
-    for (const auto* tables : {&layout_.pick_tables, &layout_.delivery_tables}) {
-      for (const auto& t : *tables) {
-        if (distanceToRectangle(p, t, 0, T / 2, T / 2) < table_clearance) return false;
-      }
-    }
-    return forklift_->distanceTo(p) > C::kSafeDistance + 0.5;
-  };
-  Pose start;
+  }
+  return forklift_->distanceTo(p) > C::kSafeDistance + 0.5;
+}
+
+Warehouse::StartKind Warehouse::drawStartKind() {
+  std::uniform_real_distribution<double> unit(0, 1);
   // Half the MoveToGoal starts are where Grasp hands over under the tree: next to
   // the item's table, as a Grasp start. From the free floor alone, Move never
   // learned to leave a pick table in line with a shelf row: under the tree (CBTRL
   // seed 1, training layout) it pressed against the shelf's end for the rest of
   // the episode.
   const bool from_grasp = setup_ == Setup::MoveToGoal && unit(rng_) < 0.5;
-  const bool at_pick = setup_ == Setup::Grasp || from_grasp, at_delivery = setup_ == Setup::Place;
+  StartKind k;
+  k.at_pick = setup_ == Setup::Grasp || from_grasp;
+  k.at_delivery = setup_ == Setup::Place;
   // Half the Grasp and Place starts are where Move hands over under the tree:
   // anywhere the item is within reach (NearItem) or the base within AtGoal's
   // region, at any heading, so the controller learns to close in as well as to finish.
-  const bool handed_over = (setup_ == Setup::Grasp || at_delivery) && unit(rng_) < 0.5;
+  k.handed_over = (setup_ == Setup::Grasp || k.at_delivery) && unit(rng_) < 0.5;
   // Move hands over the step its goal's condition turns true, within a step's
   // travel of the region's edge: half of the handed-over starts are there. For
   // Place, the base within 0.15 of AtGoal's edge; for Grasp, the cup within 0.15
@@ -358,12 +382,22 @@ void Warehouse::startEpisode() {
   // (CBTRL seed 1) its mask was empty at 90.9% of its steps, the cup 1.75-1.95
   // from an item behind the base: Move and Grasp took turns at the edge until the
   // episode timed out (docs/results/warehouse).
-  const bool at_edge = handed_over && unit(rng_) < 0.5;
+  k.at_edge = k.handed_over && unit(rng_) < 0.5;
+  return k;
+}
+
+Warehouse::Pose Warehouse::drawStart(const StartKind& kind, Vec2 item_offset) {
+  const double X = WarehouseLayout::kFloorX, Y = WarehouseLayout::kFloorY, T = WarehouseLayout::kTableSize;
+  std::uniform_real_distribution<double> unit(0, 1);
+  const bool at_pick = kind.at_pick, at_delivery = kind.at_delivery, handed_over = kind.handed_over, at_edge = kind.at_edge;
+  const Vec2 pick = layout_.pick_tables[static_cast<std::size_t>(pick_table_)];
+  const double ox = item_offset.x, oy = item_offset.y;
   // Inside a region whose condition holds within `edge`: in the band 0.01-0.15
   // inside it for an edge start, else at least 0.05 inside.
   auto insideForStart = [at_edge](double distance, double edge) {
     return at_edge ? distance >= edge - 0.15 && distance <= edge - 0.01 : distance <= edge - 0.05;
   };
+  Pose start;
   for (int attempt = 0;; ++attempt) {
     if (attempt == 10000) throw std::logic_error("warehouse: no free start position");
     if (handed_over) {
@@ -381,7 +415,7 @@ void Warehouse::startEpisode() {
       start.yaw = wrap(std::atan2(aim.y - start.y, aim.x - start.x) + (unit(rng_) * 2 - 1) * kPi);
       const double to_table = at_pick ? 0.0 : distanceToRectangle({start.x, start.y}, table, 0, T / 2, T / 2);
       const bool in_region = at_pick || insideForStart(to_table, C::kAtGoal);
-      if (!in_region || !clear(start.x, start.y, 0.45)) continue;
+      if (!in_region || !clearForStart(start.x, start.y, 0.45)) continue;
       if (!at_pick) break;
       // NearItem depends on where the (random) arm puts the cup: draw it here,
       // anywhere in the joints' ranges, as Move may leave it (under the tree it
@@ -421,9 +455,15 @@ void Warehouse::startEpisode() {
       start.yaw = (unit(rng_) * 2 - 1) * kPi;
     }
     // Next to a table the base's centre is 0.33-0.43 from it; elsewhere keep 0.45.
-    if (clear(start.x, start.y, at_pick || at_delivery ? 0.3 : 0.45)) break;
+    if (clearForStart(start.x, start.y, at_pick || at_delivery ? 0.3 : 0.45)) break;
   }
-  placeBase(start.x, start.y, start.yaw);
+  return start;
+}
+
+void Warehouse::poseArmAndItem(const StartKind& kind) {
+  World& w = *world_;
+  std::uniform_real_distribution<double> unit(0, 1);
+  const bool at_pick = kind.at_pick, handed_over = kind.handed_over;
   if (!(at_pick && handed_over)) {  // a handed-over Grasp start drew its arm above
     arm_yaw_ = 0;
     arm_pitch_ = 0;
@@ -473,9 +513,6 @@ void Warehouse::startEpisode() {
     w.item->setWorldTransform(t);
     w.item->getMotionState()->setWorldTransform(t);
   }
-  ee_velocity_ = ee_angular_ = {0, 0, 0};
-  hit_forklift_ = hit_static_ = arrived_ = touched_forklift_ = touched_static_ = false;
-  steps_ = 0;
 }
 
 void Warehouse::placeBase(double x, double y, double yaw) {
@@ -542,26 +579,49 @@ bt::Valuation Warehouse::conditions() const {
 StepResult Warehouse::step(int action, std::span<float> observation, std::span<float> rewards) {
   if (rewards.size() != spec_.reward_channels.size()) throw std::invalid_argument("warehouse: rewards span has the wrong size");
   const C::Command c = C::decode(action);
-  World& w = *world_;
-  const bt::Valuation before = conditions();
-  const double move_before = moveDistance(attached_);
-  const double grasp_before = norm(sub(item(), endEffector()));
-  const Vec2 t = target();
-  const double place_target_z = WarehouseLayout::kTableHeight + C::kItemSize / 2;
-  auto placeDistance = [&] {
-    const V3 i = item();
-    return norm(sub(i, {t.x, t.y, place_target_z}));
-  };
-  const double place_before = placeDistance();
-  const V3 ee_before = endEffector();
-  const double yaw_before = base().yaw;
-  const bool was_attached = attached_;
+  const StepStart start = stepStart();
+  moveArm(c);
+  simulate(c);
+  recordCupMotion(c, start);
+  const bool dropped = applySuction(c.suction);
+  suction_ = c.suction;
+  ++steps_;
+  const bt::Valuation after = conditions();
+  writeRewards(start, after, dropped, rewards);
+  const StepResult r = episodeEnd(after, dropped);
+  writeObservation(observation);
+  return r;
+}
 
+Warehouse::StepStart Warehouse::stepStart() const {
+  StepStart s;
+  s.before = conditions();
+  s.move_before = moveDistance(attached_);
+  s.grasp_before = norm(sub(item(), endEffector()));
+  s.place_before = placeDistance();
+  s.ee_before = endEffector();
+  s.yaw_before = base().yaw;
+  s.was_attached = attached_;
+  return s;
+}
+
+double Warehouse::placeDistance() const {
+  const Vec2 t = target();
+  const V3 i = item();
+  return norm(sub(i, {t.x, t.y, WarehouseLayout::kTableHeight + C::kItemSize / 2}));
+}
+
+void Warehouse::moveArm(const C::Command& c) {
   // The arm is kinematic: joint velocities integrate over the control step.
   const double yaw_rate = c.yaw * C::kJointRateStep, pitch_rate = c.pitch * C::kJointRateStep;
   const std::array<double, 3> arm_before = {arm_yaw_, arm_pitch_, arm_ext_};
   setArm(arm_yaw_ + yaw_rate * C::kDt, arm_pitch_ + pitch_rate * C::kDt, arm_ext_ + c.extension * C::kExtRateStep * C::kDt);
   if (attached_) stopArmAtContact(arm_before);
+}
+
+// The wheels' command and the forklift over the physics sub-steps; the base's contacts.
+void Warehouse::simulate(const C::Command& c) {
+  World& w = *world_;
   const double v = (c.left + c.right) * C::kWheelSpeedStep / 2, omega = (c.right - c.left) * C::kWheelSpeedStep / C::kTrack;
 
   hit_forklift_ = hit_static_ = false;
@@ -603,14 +663,24 @@ StepResult Warehouse::step(int action, std::span<float> observation, std::span<f
       else if (w.isStatic(other)) hit_static_ = true;
     }
   }
+}
 
+void Warehouse::recordCupMotion(const C::Command& c, const StepStart& start) {
   // The cup's velocity over this step: a released item leaves with it.
   const V3 ee = endEffector();
-  ee_velocity_ = {(ee[0] - ee_before[0]) / C::kDt, (ee[1] - ee_before[1]) / C::kDt, (ee[2] - ee_before[2]) / C::kDt};
+  ee_velocity_ = {(ee[0] - start.ee_before[0]) / C::kDt, (ee[1] - start.ee_before[1]) / C::kDt, (ee[2] - start.ee_before[2]) / C::kDt};
+  const double yw = base().yaw + arm_yaw_;
+  const double yaw_rate = c.yaw * C::kJointRateStep, pitch_rate = c.pitch * C::kJointRateStep;
+  const double base_rate = wrap(base().yaw - start.yaw_before) / C::kDt;
+  ee_angular_ = {pitch_rate * std::sin(yw), -pitch_rate * std::cos(yw), base_rate + yaw_rate};
+}
 
-  // Suction: on attaches an item within reach of the cup, off releases it.
-  bool dropped = false;
-  if (c.suction && !attached_) {
+// Suction: on attaches an item within reach of the cup, off releases it. Returns
+// whether a release dropped the item away from the placing point.
+bool Warehouse::applySuction(bool suction) {
+  World& w = *world_;
+  const V3 ee = endEffector();
+  if (suction && !attached_) {
     const V3 i = item();
     const btTransform& it = w.item->getWorldTransform();
     const btVector3 local = it.invXform(btVector3(static_cast<btScalar>(ee[0]), static_cast<btScalar>(ee[1]), static_cast<btScalar>(ee[2])));
@@ -624,36 +694,34 @@ StepResult Warehouse::step(int action, std::span<float> observation, std::span<f
       carry_offset_ = {std::cos(yw) * d[0] + std::sin(yw) * d[1], -std::sin(yw) * d[0] + std::cos(yw) * d[1], d[2]};
       w.setItemCarried(true);
     }
-  } else if (!c.suction && attached_) {
+  } else if (!suction && attached_) {
     attached_ = false;
     w.setItemCarried(false);
     w.item->setLinearVelocity(btVector3(static_cast<btScalar>(ee_velocity_[0]), static_cast<btScalar>(ee_velocity_[1]),
                                         static_cast<btScalar>(ee_velocity_[2])));
     const V3 i = item();
-    dropped = std::hypot(i[0] - t.x, i[1] - t.y) > C::kPlacedTolerance;
+    const Vec2 t = target();
+    return std::hypot(i[0] - t.x, i[1] - t.y) > C::kPlacedTolerance;
   }
-  suction_ = c.suction;
-  const double yw = base().yaw + arm_yaw_;
-  const double base_rate = wrap(base().yaw - yaw_before) / C::kDt;
-  ee_angular_ = {pitch_rate * std::sin(yw), -pitch_rate * std::cos(yw), base_rate + yaw_rate};
-  ++steps_;
+  return false;
+}
 
-  const bt::Valuation after = conditions();
+void Warehouse::writeRewards(const StepStart& start, bt::Valuation after, bool dropped, std::span<float> rewards) {
   const bool safe = after >> kSafe & 1, placed = after >> kItemPlaced & 1;
   // Rewards: potentials of the paper's distances, clamped to [-1, 1] a step.
   auto clamp1 = [](double r) { return static_cast<float>(std::clamp(r, -1.0, 1.0)); };
   // Move's target is the one it had when the step began (a grasp or a drop in the
   // step changes it, and the jump is no progress).
-  const double move_after = moveDistance(was_attached);
-  double move = 0.5 * (move_before - move_after) / 40.0 - 0.01 / C::kMoveSteps;
+  const double move_after = moveDistance(start.was_attached);
+  double move = 0.5 * (start.move_before - move_after) / 40.0 - 0.01 / C::kMoveSteps;
   // Arriving: within 0.3 of the target; for Move to item also the step where the
   // item comes within reach (NearItem), since the tree hands over to Grasp there,
   // before the base is ever within 0.3 of the table. Once per target; never in a
   // step that grasps or drops the item.
-  if (was_attached != attached_) arrived_ = false;
+  if (start.was_attached != attached_) arrived_ = false;
   const bool near_item = after >> kNearItem & 1;
-  const bool reached = move_after <= 0.3 || (!was_attached && near_item && !(before >> kNearItem & 1));
-  if (!arrived_ && was_attached == attached_ && reached) {
+  const bool reached = move_after <= 0.3 || (!start.was_attached && near_item && !(start.before >> kNearItem & 1));
+  if (!arrived_ && start.was_attached == attached_ && reached) {
     arrived_ = true;
     move += 0.5;
   }
@@ -663,23 +731,26 @@ StepResult Warehouse::step(int action, std::span<float> observation, std::span<f
   if (hit_static_ && !touched_static_) move -= 0.1;
   touched_forklift_ = hit_forklift_;
   touched_static_ = hit_static_;
-  double grasp = 0.75 * (grasp_before - norm(sub(item(), ee))) / 2.5;
-  if (attached_ && !was_attached) grasp += 0.25;
-  double place = 0.75 * (place_before - placeDistance()) / 1.5;
-  if (placed && !(before >> kItemPlaced & 1)) place += 0.25;
+  double grasp = 0.75 * (start.grasp_before - norm(sub(item(), endEffector()))) / 2.5;
+  if (attached_ && !start.was_attached) grasp += 0.25;
+  double place = 0.75 * (start.place_before - placeDistance()) / 1.5;
+  if (placed && !(start.before >> kItemPlaced & 1)) place += 0.25;
   if (dropped) place -= 0.25;
   rewards[kMoveReward] = clamp1(move);
   rewards[kGraspReward] = clamp1(grasp);
   rewards[kPlaceReward] = clamp1(place);
   // Standard RL without a tree: the reward of the phase the tree would run, plus completion.
-  const bool have = before >> kHaveItem & 1, at_goal = before >> kAtGoal & 1, near = before >> kNearItem & 1;
+  const bool have = start.before >> kHaveItem & 1, at_goal = start.before >> kAtGoal & 1, near = start.before >> kNearItem & 1;
   double standard = have && at_goal ? place : have ? move : near ? grasp : move;
   const bool task = setup_ == Setup::Task || setup_ == Setup::TaskEvaluation;
   if (task && placed) standard += 0.5;
   if (task && !safe) standard -= 0.5;
   rewards[kStandardReward] = clamp1(standard);
+}
 
-  const bool near_after = near_item, at_goal_after = after >> kAtGoal & 1;
+StepResult Warehouse::episodeEnd(bt::Valuation after, bool dropped) const {
+  const bool safe = after >> kSafe & 1, placed = after >> kItemPlaced & 1;
+  const bool near_after = after >> kNearItem & 1, at_goal_after = after >> kAtGoal & 1;
   StepResult r;
   switch (setup_) {
     case Setup::Task:
@@ -710,7 +781,6 @@ StepResult Warehouse::step(int action, std::span<float> observation, std::span<f
       break;
   }
   r.truncated = !r.terminated && steps_ >= maxSteps();
-  writeObservation(observation);
   return r;
 }
 

@@ -89,7 +89,42 @@ class Warehouse final : public Environment {
 
  private:
   struct World;
+  /// Which region of its set-up an episode starts in (drawn once a reset).
+  struct StartKind {
+    bool at_pick = false;      ///< next to the item's table (Grasp, half of Move to goal)
+    bool at_delivery = false;  ///< at the target table (Place)
+    bool handed_over = false;  ///< where the node before hands over, at any heading
+    bool at_edge = false;      ///< a hand-over within 0.15 of the region's edge
+  };
+  // A reset, in the order the seed's random draws are taken.
   void startEpisode();
+  void buildStaticGeometry();
+  /// The forklift, the base and the item on its table; returns the item's offset from the table's centre.
+  Vec2 spawnBodies();
+  StartKind drawStartKind();
+  Pose drawStart(const StartKind& kind, Vec2 item_offset);
+  bool clearForStart(double x, double y, double table_clearance) const;
+  /// The arm's start pose, and the item held where the set-up begins with it.
+  void poseArmAndItem(const StartKind& kind);
+
+  /// What a step's rewards compare with: the state as the step began.
+  struct StepStart {
+    bt::Valuation before = 0;
+    double move_before = 0, grasp_before = 0, place_before = 0;
+    std::array<double, 3> ee_before{};
+    double yaw_before = 0;
+    bool was_attached = false;
+  };
+  // A step, in order.
+  StepStart stepStart() const;
+  void moveArm(const WarehouseConstants::Command& c);
+  void simulate(const WarehouseConstants::Command& c);
+  void recordCupMotion(const WarehouseConstants::Command& c, const StepStart& start);
+  bool applySuction(bool suction);
+  void writeRewards(const StepStart& start, bt::Valuation after, bool dropped, std::span<float> rewards);
+  StepResult episodeEnd(bt::Valuation after, bool dropped) const;
+  /// Place's distance: the item to the placing point on the target table.
+  double placeDistance() const;
   std::array<double, 3> endEffectorAt(const Pose& base, double yaw, double pitch, double ext) const;
   /// The carried item's centre with the arm at (yaw, pitch, ext).
   std::array<double, 3> carriedItemAt(const Pose& base, double yaw, double pitch, double ext) const;
