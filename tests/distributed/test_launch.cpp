@@ -6,12 +6,15 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <map>
+#include <random>
 #include <future>
 #include <string>
 #include <set>
@@ -39,7 +42,7 @@ namespace {
 // actor received the PPO test's weights and the PPO test hung. Each run is now in a
 // partition of its own as well (its run id), so a shared domain is harmless to the
 // run; the shared-memory check below still needs the domain to itself. Taken:
-// 210-221 here, 225 Security.ASecuredRun..., 226 LiveView, 7 MultiHost.
+// 210-222 here, 225 Security.ASecuredRun..., 226 LiveView, 7 MultiHost.
 int testDomain(int k) { return 210 + k; }
 
 nlohmann::json readJson(const fs::path& p) {
@@ -605,6 +608,105 @@ TEST(Launch, AFeasibilityTrainerKilledInAStageIsRestartedAndGoesOnWithoutLosingA
     EXPECT_GT(used, version_at_kill) << actor << " acted with an estimator of the restarted trainer";
     EXPECT_LE(used, last_version) << actor;
   }
+  EXPECT_TRUE(shmPortSegments(domain).empty());
+  fs::remove_all(dir);
+  fs::remove(log);
+}
+
+namespace {
+long metricsRows(const fs::path& dir) {
+  std::ifstream metrics(dir / "metrics.csv");
+  long rows = 0;
+  for (std::string line; std::getline(metrics, line);) ++rows;
+  return rows;
+}
+}  // namespace
+
+TEST(Launch, RandomRolesKilledThreeTimesInOneRunAreRestartedAndTheRunFinishesWithEveryBatchLoggedOnce) {
+  // The suite's short form of scripts/chaos-launch.sh: --restarts 3, and three
+  // SIGKILLs, one of each role, in an order (and of an actor) a seeded generator
+  // draws. Each comes once every process is up again after the last and the run
+  // has gone on (4-43 new rows of metrics.csv), and while stage 1 is still to
+  // finish: a process that dies after the run's stop is not restarted
+  // (docs/distributed.md).
+  const fs::path dir = freshDir("chaos");
+  const int domain = testDomain(12);
+  const std::string cmd = std::string(CBTRL_CLI) + " launch " + CBTRL_SOURCE_DIR + "/tests/data/cbtrl_short.yaml --actors 2 --domain " +
+                          std::to_string(domain) + " --restarts 3" + kLittleLearning + " --set stages[1].steps=160000 --out " +
+                          dir.string();
+  const fs::path log = dir.string() + ".log";
+  int code = -1;
+  std::thread launcher([&] { code = run(cmd, log); });
+  std::mt19937 draw(20261222);
+  std::vector<std::string> roles = {"actor", "feasibility", "learner"};  // each once, in a drawn order
+  std::shuffle(roles.begin(), roles.end(), draw);
+  std::vector<std::pair<std::string, pid_t>> kills;
+  std::set<pid_t> dead;
+  long rows_when_up = -1;  // metrics.csv's rows once every process was up again
+  long gap = 4;            // new rows to wait for after that
+  for (const auto deadline = std::chrono::steady_clock::now() + 240s; kills.size() < 3 && std::chrono::steady_clock::now() < deadline;) {
+    std::this_thread::sleep_for(50ms);
+    std::map<std::string, pid_t> processes;
+    long stages_done = 0;
+    try {
+      const nlohmann::json launch = readJson(dir / "launch.json");
+      for (const auto& [name, p] : launch["processes"].items()) processes[name] = p["pid"].get<pid_t>();
+      if (fs::exists(dir / "progress.json")) stages_done = readJson(dir / "progress.json")["stages_done"].get<long>();
+    } catch (const std::exception&) {
+      continue;  // being written
+    }
+    if (stages_done >= 2) break;  // the run is at its end: too late for a restart
+    bool all_up = processes.size() == 4;
+    for (const auto& [name, pid] : processes) all_up = all_up && !dead.count(pid) && ::kill(pid, 0) == 0;
+    if (!all_up) {
+      rows_when_up = -1;
+      continue;
+    }
+    if (rows_when_up < 0) rows_when_up = metricsRows(dir);
+    if (metricsRows(dir) < rows_when_up + gap) continue;
+    std::vector<std::pair<std::string, pid_t>> of_role;
+    for (const auto& [name, pid] : processes) {
+      if (name.starts_with(roles[kills.size()])) of_role.emplace_back(name, pid);
+    }
+    const auto [victim, pid] = of_role.at(draw() % of_role.size());
+    ::kill(pid, SIGKILL);
+    kills.emplace_back(victim, pid);
+    dead.insert(pid);
+    rows_when_up = -1;
+    gap = 4 + static_cast<long>(draw() % 40);
+  }
+  launcher.join();
+  std::string killed;
+  for (const auto& [name, pid] : kills) killed += " " + name;
+  std::cout << "killed" << killed << std::endl;
+  ASSERT_EQ(kills.size(), 3u) << "killed only" << killed << " before stage 1 ended: " << slurp(log);
+  ASSERT_EQ(code, 0) << "killed" << killed << ": " << slurp(log);
+  const std::string out = slurp(log);
+  for (const auto& [name, pid] : kills) {
+    EXPECT_NE(out.find(name + " (pid " + std::to_string(pid) + ") died: killed by signal 9 (SIGKILL); restarting it"), std::string::npos)
+        << out;
+  }
+
+  // Every batch in the trainer's log once: each actor that lived to the end had
+  // all it published logged, in order; a killed one at most what it published.
+  const auto trainer = readJson(dir / "delivery" / "feasibility.json");
+  EXPECT_TRUE(trainer["complete"].get<bool>()) << "killed" << killed << ": " << trainer.dump();
+  long received = 0;
+  for (const auto& [actor, got] : trainer["actors"].items()) {
+    received += got["received"].get<long>();
+    if (!fs::exists(dir / "actors" / (actor + ".json"))) {
+      EXPECT_TRUE(trainer["superseded"].contains(actor)) << actor << " has no report and was not superseded: " << trainer.dump();
+      continue;
+    }
+    EXPECT_EQ(got["contiguous"].get<long>(), readJson(dir / "actors" / (actor + ".json"))["batches_published"].get<long>()) << actor;
+  }
+  EXPECT_EQ(trainer["log_records"].get<long>(), received) << "every batch is in the on-disk dataset once";
+  EXPECT_TRUE(readJson(dir / "delivery" / "learner.json")["complete"].get<bool>());
+  // The run ended as a run does: both stages done, the final evaluation written.
+  EXPECT_EQ(readJson(dir / "progress.json")["stages_done"].get<long>(), 2);
+  const auto summary = readJson(dir / "train_summary.json");
+  EXPECT_GE(summary["controllers"]["Goal"]["controller_steps"].get<long>(), 160000);
+  EXPECT_EQ(summary["final_eval"]["episodes"].get<long>(), 5);
   EXPECT_TRUE(shmPortSegments(domain).empty());
   fs::remove_all(dir);
   fs::remove(log);
