@@ -87,7 +87,8 @@ void BM_ActorLoopCbtrl(benchmark::State& state) {
 class OneSampleAtATime final : public rl::Policy {
  public:
   explicit OneSampleAtATime(const rl::Policy& p) : p_(p) {}
-  rl::ActionChoice act(std::span<const float> o, std::span<const std::uint64_t> m, std::mt19937_64& rng, bool greedy) const override {
+  rl::ActionChoice act(std::span<const float> o, std::span<const std::uint64_t> m, std::mt19937_64& rng,
+                       bool greedy) const override {
     return p_.act(o, m, rng, greedy);
   }
 
@@ -102,8 +103,9 @@ class OneSampleAtATime final : public rl::Policy {
 void BM_WarehouseActorLoop(benchmark::State& state) {
   const analysis::ConvergenceAnalysis a(btxml::loadTreeFile(std::string(CBTRL_SOURCE_DIR) + "/trees/warehouse.xml"));
   const bool factored = state.range(0) != 0;
-  rl::ActorCriticSpec spec{37, envs::WarehouseConstants::kActions, factored ? std::vector<int>{128, 128} : std::vector<int>{256, 256},
-                           nn::Activation::Tanh, factored ? std::vector<int>{5, 5, 5, 5, 5, 2} : std::vector<int>{}};
+  rl::ActorCriticSpec spec{37, envs::WarehouseConstants::kActions,
+                           factored ? std::vector<int>{128, 128} : std::vector<int>{256, 256}, nn::Activation::Tanh,
+                           factored ? std::vector<int>{5, 5, 5, 5, 5, 2} : std::vector<int>{}};
   rl::ActorCritic move(spec, 1);
   rl::ActorCriticPolicy batched(move);
   OneSampleAtATime single(batched);
@@ -131,6 +133,11 @@ BENCHMARK(BM_GoalReach2dStepWithTick);
 BENCHMARK(BM_WarehouseStepWithTick);
 BENCHMARK(BM_ActorLoopCbtrl)->Arg(0)->Arg(1)->ArgNames({"mask"})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_WarehouseActorLoop)
-    ->Args({0, 0, 0})->Args({0, 1, 0})->Args({1, 0, 0})->Args({1, 1, 0})->Args({1, 1, 1})
-    ->ArgNames({"factored", "batched", "mask"})->Unit(benchmark::kMillisecond);
+    ->Args({0, 0, 0})
+    ->Args({0, 1, 0})
+    ->Args({1, 0, 0})
+    ->Args({1, 1, 0})
+    ->Args({1, 1, 1})
+    ->ArgNames({"factored", "batched", "mask"})
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK_MAIN();

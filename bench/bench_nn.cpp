@@ -15,8 +15,7 @@ nn::MlpSpec specOf(int in, int hidden, int out) { return nn::MlpSpec{.inputs = i
 
 void setCounters(benchmark::State& state, double flops_per_iteration, int batch) {
   state.counters["samples/s"] = benchmark::Counter(static_cast<double>(batch), benchmark::Counter::kIsIterationInvariantRate);
-  state.counters["GFLOP/s"] =
-      benchmark::Counter(flops_per_iteration / 1e9, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["GFLOP/s"] = benchmark::Counter(flops_per_iteration / 1e9, benchmark::Counter::kIsIterationInvariantRate);
 }
 
 // args: inputs, hidden, outputs, batch

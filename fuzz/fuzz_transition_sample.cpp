@@ -8,7 +8,7 @@
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   try {
     const cbtrl::transport::ReceivedTransitions r = cbtrl::transport::decodeTransitionSample(std::span(data, size));
-    (void)r.batch.problem(4, 25, 2);    // goal-reach-2d's sizes
+    (void)r.batch.problem(4, 25, 2);     // goal-reach-2d's sizes
     (void)r.batch.problem(37, 6250, 5);  // the warehouse's
   } catch (const cbtrl::transport::TransportError& e) {
     if (std::string_view(e.what()).empty()) cbtrl::fuzz::fail("a TransportError without a message");

@@ -98,7 +98,8 @@ int main(int argc, char** argv) {
   write(out / "transition_log" / "payload.bin", framed);
 
   write(out / "transition_sample" / "goal_reach.cdr", cbtrl::transport::encodeTransitionSample(batch(6, 4, 25), "actor-0", 9, 1));
-  write(out / "transition_sample" / "warehouse.cdr", cbtrl::transport::encodeTransitionSample(batch(2, 37, 6250), "actor-1", 0, 3));
+  write(out / "transition_sample" / "warehouse.cdr",
+        cbtrl::transport::encodeTransitionSample(batch(2, 37, 6250), "actor-1", 0, 3));
   std::printf("fuzz seeds in %s\n", out.c_str());
   return 0;
 }

@@ -31,8 +31,8 @@ Bytes mutate(const std::vector<Bytes>& seeds, std::mt19937_64& rng, std::size_t 
   Bytes b = seeds[pick(seeds.size())];
   const int edits = 1 + static_cast<int>(pick(8));
   // Bytes the formats give meaning to: delimiters, digits, and the bounds of integers.
-  static const std::uint8_t kInteresting[] = {0, 1, 0x7f, 0x80, 0xff, '<', '>', '/', '"', '=', ':', '-', '[', ']',
-                                              '{', '}', '!', '&', '|', '(', ')', '\n', ' ', '9', 'e'};
+  static const std::uint8_t kInteresting[] = {0,   1,   0x7f, 0x80, 0xff, '<', '>', '/', '"',  '=', ':', '-', '[',
+                                              ']', '{', '}',  '!',  '&',  '|', '(', ')', '\n', ' ', '9', 'e'};
   for (int k = 0; k < edits; ++k) {
     switch (pick(7)) {
       case 0:  // flip a bit
@@ -88,9 +88,12 @@ int main(int argc, char** argv) {
     const std::string a = argv[i];
     if ((a == "--mutations" || a == "--seed" || a == "--max-len") && i + 1 < argc) {
       const std::string v = argv[++i];
-      if (a == "--mutations") mutations = std::stol(v);
-      else if (a == "--seed") seed = std::stoull(v);
-      else max_len = std::stoul(v);
+      if (a == "--mutations")
+        mutations = std::stol(v);
+      else if (a == "--seed")
+        seed = std::stoull(v);
+      else
+        max_len = std::stoul(v);
     } else {
       inputs.emplace_back(a);
     }

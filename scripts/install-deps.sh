@@ -15,6 +15,7 @@ packages=(
   libcpp-httplib-dev           # the live view's HTTP server (cbtrl view, --serve)
   chromium                     # the live view's page test (headless); skipped with a message without it
   openssl                      # scripts/make-certs.sh (DDS Security)
+  clang-format-14              # scripts/format.sh; scripts/test.sh checks the tree is formatted
 )
 case "${1:-}" in
   fuzz) packages+=(clang libclang-rt-14-dev) ;;  # libFuzzer and the sanitizers' runtimes

@@ -5,6 +5,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 bash scripts/install-deps.sh
+bash scripts/format.sh --check  # the tree as .clang-format has it
 
 jobs=$(nproc)
 run_suite() {

@@ -25,7 +25,7 @@ struct ActorLoop::Slot {
   std::vector<std::uint64_t> mask, next_mask;
   std::vector<double> state;
   bt::Valuation valuation = 0;
-  int node = 0;  // active node at the current state
+  int node = 0;       // active node at the current state
   int flat_node = 0;  // flat set-up: the node the acting controller stands in for (0: not in the tree)
   EpisodeRecord episode;
   bool record = false;
@@ -62,7 +62,8 @@ ActorLoop::ActorLoop(const EnvFactory& make_env, const analysis::ConvergenceAnal
   for (const auto& [name, threshold] : config_.node_mask_thresholds) {
     const auto& nodes = analysis_.progression();
     const auto it = std::find_if(nodes.begin(), nodes.end(), [&](const auto& n) { return n.name == name; });
-    if (it == nodes.end()) throw std::invalid_argument("ActorLoop: node_mask_thresholds names '" + name + "', which is no action node of the tree");
+    if (it == nodes.end())
+      throw std::invalid_argument("ActorLoop: node_mask_thresholds names '" + name + "', which is no action node of the tree");
     threshold_of_node_[static_cast<std::size_t>(it->index)] = threshold;
   }
 
@@ -298,8 +299,8 @@ void ActorLoop::advance(Slot& s, rl::TransitionBatch* out) {
     out->next_obs.insert(out->next_obs.end(), s.next_obs.begin(), s.next_obs.end());
     out->action.push_back(s.choice.action);
     out->reward.push_back(reward);
-    out->flags.push_back(static_cast<std::uint8_t>((terminated ? rl::kTerminated : 0) | (truncated ? rl::kTruncated : 0) |
-                                                   (cut ? rl::kCut : 0)));
+    out->flags.push_back(
+        static_cast<std::uint8_t>((terminated ? rl::kTerminated : 0) | (truncated ? rl::kTruncated : 0) | (cut ? rl::kCut : 0)));
     out->mask.insert(out->mask.end(), s.mask.begin(), s.mask.end());
     allowAll(s.next_mask);
     const rl::FeasibilityEstimator* estimator = estimators_[static_cast<std::size_t>(s.acting_node)].first;

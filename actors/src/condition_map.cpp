@@ -9,8 +9,8 @@ ConditionMap::ConditionMap(const envs::EnvSpec& spec, const bt::Tree& tree) {
   for (const auto& c : tree.conditions()) {
     const auto it = std::find(spec.conditions.begin(), spec.conditions.end(), c);
     if (it == spec.conditions.end()) {
-      throw std::invalid_argument("tree '" + tree.name() + "' uses condition '" + c + "', which environment '" +
-                                  spec.name + "' does not provide");
+      throw std::invalid_argument("tree '" + tree.name() + "' uses condition '" + c + "', which environment '" + spec.name +
+                                  "' does not provide");
     }
     env_bit_.push_back(static_cast<int>(it - spec.conditions.begin()));
   }

@@ -69,8 +69,7 @@ void printState(const analysis::ConvergenceAnalysis& a, bt::Valuation x, std::os
   out << "root status: " << bt::toString(a.tree().tick(x).status) << "\n";
   out << "active: " << (active ? active->name + " (index " + std::to_string(active->index) + ")" : "none") << "\n";
   for (const auto& node : a.progression()) {
-    out << "  " << node.index << ". " << node.name << (node.convergence(x) ? "  in C" : "  not in C")
-        << node.index << "\n";
+    out << "  " << node.index << ". " << node.name << (node.convergence(x) ? "  in C" : "  not in C") << node.index << "\n";
   }
 }
 

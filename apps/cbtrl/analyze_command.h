@@ -10,7 +10,7 @@ namespace cbtrl::apps {
 
 struct AnalyzeOptions {
   std::string tree_path;
-  std::optional<std::string> state;      ///< evaluate at this assignment of the conditions
+  std::optional<std::string> state;  ///< evaluate at this assignment of the conditions
   bool json = false;
   std::vector<std::string> progression;  ///< overrides the intended order (action names)
   std::string main_tree;                 ///< overrides main_tree_to_execute

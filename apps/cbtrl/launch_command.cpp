@@ -41,9 +41,9 @@ int runLaunch(const LaunchCommandOptions& options, const char* argv0, std::ostre
     } else {
       const training::TrainConfig config = training::loadTrainConfig(options.config_path, options.overrides);
       const std::uint64_t seed = options.seed.value_or(config.seed);
-      o.run_dir = options.out_dir.empty()
-                      ? "runs/" + config.env + "/" + training::toString(config.method) + "-seed" + std::to_string(seed) + "-distributed"
-                      : options.out_dir;
+      o.run_dir = options.out_dir.empty() ? "runs/" + config.env + "/" + training::toString(config.method) + "-seed" +
+                                                std::to_string(seed) + "-distributed"
+                                          : options.out_dir;
     }
     o.domain = options.domain.value_or(distributed::domainFor(o.run_dir));
     o.profiles = options.profiles;

@@ -123,7 +123,7 @@ void warehouseTable(const fs::path& dir, std::ostream& out) {
     Stat steps_pct, success, timeout, failure;  // % of steps; % of episodes ending in the node
   };
   std::map<std::string, std::map<std::string, NodeRow>> by_node;  // method -> node -> stats
-  std::map<std::string, int> node_seeds;  // method -> evaluations with by_node
+  std::map<std::string, int> node_seeds;                          // method -> evaluations with by_node
   std::vector<std::string> node_order;
   struct StageRow {
     Stat setup_success, setup_at_end, violations, steps_per_second;
@@ -224,8 +224,8 @@ void warehouseTable(const fs::path& dir, std::ostream& out) {
   for (const std::string& m : methodsIn(dir, {"btrl", "bt_penalty", "cbtrl"})) {
     if (stages.count(m)) methods.push_back(m);
   }
-  for (const auto& m : methods) out << ' ' << m << ": alone in its set-up % | " << m << ": violations in training | "
-                                    << m << ": controller steps/s |";
+  for (const auto& m : methods)
+    out << ' ' << m << ": alone in its set-up % | " << m << ": violations in training | " << m << ": controller steps/s |";
   out << "\n|---|";
   for (std::size_t i = 0; i < 3 * methods.size(); ++i) out << "---|";
   out << "\n";
@@ -239,8 +239,7 @@ void warehouseTable(const fs::path& dir, std::ostream& out) {
       }
       out << ' ' << it->second.setup_success.str(100)
           << (it->second.setup_at_end.v.empty() ? "" : " (at the end " + it->second.setup_at_end.str(100) + ")") << " | "
-          << it->second.violations.str(1, 0) << " | "
-          << it->second.steps_per_second.str(1, 0) << " |";
+          << it->second.violations.str(1, 0) << " | " << it->second.steps_per_second.str(1, 0) << " |";
     }
     out << "\n";
   }
@@ -330,10 +329,10 @@ int runSummarize(const std::string& dir, std::ostream& out, std::ostream& err, c
         train_viol += ")";
       }
       out << "| " << name << " | " << r.seeds << " | " << r.success.str(100) << " | " << r.timeout.str(100) << " | "
-          << r.failure.str(100) << " | " << r.steps.str() << " | " << r.viol_count.str(1, 2) << " | " << r.viol_pct.str()
-          << " | " << train_viol << " | " << (reach.empty() ? "-" : reach) << " | "
-          << (r.train_viol_list.empty() ? "-" : std::to_string(r.robust) + "/" + std::to_string(r.seeds)) << " | "
-          << r.wall.str() << " |\n";
+          << r.failure.str(100) << " | " << r.steps.str() << " | " << r.viol_count.str(1, 2) << " | " << r.viol_pct.str() << " | "
+          << train_viol << " | " << (reach.empty() ? "-" : reach) << " | "
+          << (r.train_viol_list.empty() ? "-" : std::to_string(r.robust) + "/" + std::to_string(r.seeds)) << " | " << r.wall.str()
+          << " |\n";
     }
     return 0;
   } catch (const std::exception& e) {

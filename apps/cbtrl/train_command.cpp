@@ -56,10 +56,9 @@ int runTrain(const TrainOptions& options, std::ostream& out, std::ostream& err) 
   try {
     training::TrainConfig config = training::loadTrainConfig(options.config_path, options.overrides);
     if (options.seed) config.seed = *options.seed;
-    const std::string dir = options.out_dir.empty()
-                                ? "runs/" + config.env + "/" + training::toString(config.method) + "-seed" +
-                                      std::to_string(config.seed)
-                                : options.out_dir;
+    const std::string dir = options.out_dir.empty() ? "runs/" + config.env + "/" + training::toString(config.method) + "-seed" +
+                                                          std::to_string(config.seed)
+                                                    : options.out_dir;
     const auto live_view = startLiveView(options.serve, dir, "cbtrl train", err);
     ProgressLine progress(err, options.quiet);
     // Ctrl-C (or SIGTERM) ends the run after the batch in hand, its checkpoints saved.
@@ -67,10 +66,12 @@ int runTrain(const TrainOptions& options, std::ostream& out, std::ostream& err) 
     struct sigaction sa {};
     sa.sa_handler = onTrainSignal;
     sigemptyset(&sa.sa_mask);
-    struct sigaction old_int {}, old_term {};
+    struct sigaction old_int {
+    }, old_term{};
     sigaction(SIGINT, &sa, &old_int);
     sigaction(SIGTERM, &sa, &old_term);
-    training::Trainer trainer(config, dir, [&](const training::Progress& p) { progress(p); }, &g_stop);
+    training::Trainer trainer(
+        config, dir, [&](const training::Progress& p) { progress(p); }, &g_stop);
     const training::TrainSummary s = trainer.run();
     sigaction(SIGINT, &old_int, nullptr);
     sigaction(SIGTERM, &old_term, nullptr);
@@ -92,7 +93,8 @@ int runTrain(const TrainOptions& options, std::ostream& out, std::ostream& err) 
       out << "\n";
     }
     out << "wall time " << training::formatNumber(s.wall_seconds, 3) << " s\n";
-    out << "run directory: " << dir << " (metrics.csv, train_summary.json, eval.json, eval.md, violations.csv if any, plots/, checkpoints/)\n";
+    out << "run directory: " << dir
+        << " (metrics.csv, train_summary.json, eval.json, eval.md, violations.csv if any, plots/, checkpoints/)\n";
     return 0;
   } catch (const std::exception& e) {
     err << "\ncbtrl train: " << e.what() << "\n";

@@ -34,16 +34,15 @@ bt::Valuation parseValuation(std::string_view text, const bt::Tree& tree) {
     if (k < 0) {
       std::string known;
       for (const auto& c : conditions) known += (known.empty() ? "" : ", ") + c;
-      throw std::runtime_error("state: tree '" + tree.name() + "' has no condition '" + name + "' (its conditions: " +
-                               known + ")");
+      throw std::runtime_error("state: tree '" + tree.name() + "' has no condition '" + name + "' (its conditions: " + known +
+                               ")");
     }
     if (assigned[k]) throw std::runtime_error("state: condition '" + name + "' is assigned twice");
     assigned[k] = true;
     if (value == "1" || value == "true") {
       v |= bt::Valuation{1} << k;
     } else if (value != "0" && value != "false") {
-      throw std::runtime_error("state: condition '" + name + "' has value '" + std::string(value) +
-                               "'; use 1, 0, true or false");
+      throw std::runtime_error("state: condition '" + name + "' has value '" + std::string(value) + "'; use 1, 0, true or false");
     }
   }
   for (std::size_t k = 0; k < conditions.size(); ++k) {

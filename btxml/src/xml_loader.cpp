@@ -20,18 +20,46 @@ using bt::NodeKind;
 using bt::SourceLocation;
 using bt::TreeError;
 
-constexpr int kMaxDepth = 256;         // element nesting, SubTrees expanded
-constexpr int kMaxNodes = 100'000;     // a SubTree used twice per level doubles the tree
+constexpr int kMaxDepth = 256;      // element nesting, SubTrees expanded
+constexpr int kMaxNodes = 100'000;  // a SubTree used twice per level doubles the tree
 constexpr int kMaxIncludeDepth = 32;
 
 // BT.CPP v4 nodes that exist but whose semantics (memory, time, blackboard
 // scripts, parallelism) the memory-less theory does not cover.
-const std::set<std::string, std::less<>> kUnsupportedBtcppNodes = {
-    "SequenceWithMemory", "Parallel", "ParallelAll", "IfThenElse", "WhileDoElse", "Switch2", "Switch3",
-    "Switch4", "Switch5", "Switch6", "ReactiveSwitch", "Repeat", "RetryUntilSuccessful", "Timeout", "Delay",
-    "KeepRunningUntilFailure", "RunOnce", "Precondition", "LoopInt", "LoopDouble", "LoopString", "LoopBool",
-    "Script", "ScriptCondition", "SetBlackboard", "UnsetBlackboard", "Sleep", "WasEntryUpdated",
-    "SkipUnlessUpdated", "WaitValueUpdate", "Control", "Decorator", "AlwaysRunning", "EntryUpdated"};
+const std::set<std::string, std::less<>> kUnsupportedBtcppNodes = {"SequenceWithMemory",
+                                                                   "Parallel",
+                                                                   "ParallelAll",
+                                                                   "IfThenElse",
+                                                                   "WhileDoElse",
+                                                                   "Switch2",
+                                                                   "Switch3",
+                                                                   "Switch4",
+                                                                   "Switch5",
+                                                                   "Switch6",
+                                                                   "ReactiveSwitch",
+                                                                   "Repeat",
+                                                                   "RetryUntilSuccessful",
+                                                                   "Timeout",
+                                                                   "Delay",
+                                                                   "KeepRunningUntilFailure",
+                                                                   "RunOnce",
+                                                                   "Precondition",
+                                                                   "LoopInt",
+                                                                   "LoopDouble",
+                                                                   "LoopString",
+                                                                   "LoopBool",
+                                                                   "Script",
+                                                                   "ScriptCondition",
+                                                                   "SetBlackboard",
+                                                                   "UnsetBlackboard",
+                                                                   "Sleep",
+                                                                   "WasEntryUpdated",
+                                                                   "SkipUnlessUpdated",
+                                                                   "WaitValueUpdate",
+                                                                   "Control",
+                                                                   "Decorator",
+                                                                   "AlwaysRunning",
+                                                                   "EntryUpdated"};
 
 const std::map<std::string, NodeKind, std::less<>> kBuiltins = {
     {"Sequence", NodeKind::Sequence},
@@ -47,8 +75,8 @@ const std::map<std::string, NodeKind, std::less<>> kBuiltins = {
 
 // Pre/post-condition scripts of BT.CPP that change control flow or write the
 // blackboard; accepting them silently would make the analysis wrong.
-const std::set<std::string, std::less<>> kUnsupportedScripts = {"_skipIf", "_while", "_onSuccess", "_onFailure",
-                                                                "_onHalted", "_post"};
+const std::set<std::string, std::less<>> kUnsupportedScripts = {"_skipIf",    "_while",    "_onSuccess",
+                                                                "_onFailure", "_onHalted", "_post"};
 
 struct TreeSource {
   const tinyxml2::XMLElement* element;
@@ -70,8 +98,8 @@ class Loader {
     if (main.empty()) {
       if (trees_.size() != 1) {
         throw TreeError({source, root->GetLineNum()}, "root",
-                        "no main_tree_to_execute and " + std::to_string(trees_.size()) +
-                            " <BehaviorTree> elements (" + treeList() + "): say which one is the main tree");
+                        "no main_tree_to_execute and " + std::to_string(trees_.size()) + " <BehaviorTree> elements (" +
+                            treeList() + "): say which one is the main tree");
       }
       main = trees_.begin()->first;
     }
@@ -94,8 +122,8 @@ class Loader {
 
  private:
   // Parses one file's text, registering its trees, models and includes.
-  const tinyxml2::XMLElement* parseDocument(std::string_view xml, const std::string& source,
-                                            const std::filesystem::path& base, int include_depth) {
+  const tinyxml2::XMLElement* parseDocument(std::string_view xml, const std::string& source, const std::filesystem::path& base,
+                                            int include_depth) {
     auto doc = std::make_unique<tinyxml2::XMLDocument>();
     if (doc->Parse(xml.data(), xml.size()) != tinyxml2::XML_SUCCESS) {
       throw TreeError({source, doc->ErrorLineNum()}, "<xml>", std::string("malformed XML: ") + doc->ErrorStr());
@@ -116,8 +144,8 @@ class Loader {
         if (!id || !*id) throw TreeError({source, e->GetLineNum()}, "BehaviorTree", "<BehaviorTree> needs an ID");
         if (trees_.count(id)) {
           throw TreeError({source, e->GetLineNum()}, id,
-                          std::string("<BehaviorTree ID=\"") + id + "\"> is defined twice (first in " +
-                              trees_.at(id).file + ":" + std::to_string(trees_.at(id).element->GetLineNum()) + ")");
+                          std::string("<BehaviorTree ID=\"") + id + "\"> is defined twice (first in " + trees_.at(id).file + ":" +
+                              std::to_string(trees_.at(id).element->GetLineNum()) + ")");
         }
         trees_.emplace(id, TreeSource{e, source});
       } else if (tag == "TreeNodesModel") {
@@ -155,8 +183,8 @@ class Loader {
     const char* path = e->Attribute("path");
     if (!path || !*path) throw TreeError({source, e->GetLineNum()}, "include", "<include> needs a path");
     if (include_depth >= kMaxIncludeDepth) {
-      throw TreeError({source, e->GetLineNum()}, "include", "includes nested deeper than " +
-                                                                std::to_string(kMaxIncludeDepth) + " (a cycle?)");
+      throw TreeError({source, e->GetLineNum()}, "include",
+                      "includes nested deeper than " + std::to_string(kMaxIncludeDepth) + " (a cycle?)");
     }
     std::filesystem::path file = path;
     if (file.is_relative()) file = base / file;
@@ -173,8 +201,7 @@ class Loader {
     const tinyxml2::XMLElement* first = tree.element->FirstChildElement();
     const char* id = tree.element->Attribute("ID");
     if (!first || first->NextSiblingElement()) {
-      throw TreeError({tree.file, tree.element->GetLineNum()}, id,
-                      "a <BehaviorTree> must have exactly one root node");
+      throw TreeError({tree.file, tree.element->GetLineNum()}, id, "a <BehaviorTree> must have exactly one root node");
     }
     return instantiate(first, tree.file, depth);
   }
@@ -212,9 +239,8 @@ class Loader {
                           "> is not supported: its memory or timing is outside the memory-less convergence theory");
     } else {
       throw TreeError(where, name.empty() ? tag : name,
-                      "unknown node ID '" + tag +
-                          "': register it, declare it in <TreeNodesModel>, or write <Condition ID=\"" + tag +
-                          "\"/> or <Action ID=\"" + tag + "\"/>");
+                      "unknown node ID '" + tag + "': register it, declare it in <TreeNodesModel>, or write <Condition ID=\"" +
+                          tag + "\"/> or <Action ID=\"" + tag + "\"/>");
     }
 
     const int node = builder_->add(kind, id, name, where);
@@ -224,8 +250,7 @@ class Loader {
       if (e->FirstChildElement()) throw TreeError(where, builder_->node(node).name, "<SubTree> takes no children");
       const auto sub = trees_.find(id);
       if (sub == trees_.end()) {
-        throw TreeError(where, builder_->node(node).name,
-                        "SubTree '" + id + "' is not defined (trees: " + treeList() + ")");
+        throw TreeError(where, builder_->node(node).name, "SubTree '" + id + "' is not defined (trees: " + treeList() + ")");
       }
       if (std::find(stack_.begin(), stack_.end(), id) != stack_.end()) {
         std::string cycle;

@@ -29,7 +29,8 @@ using namespace std::chrono_literals;
 // step is taken unmasked).
 std::string notReadyFor(const transport::RunControl& control, const training::RunContext& run, const NetworkInbox& inbox) {
   for (const auto& [controller, version] : control.policy_versions) {
-    if (!inbox.hasPolicy(controller, version)) return "no version " + std::to_string(version) + " of policy " + controller + " yet";
+    if (!inbox.hasPolicy(controller, version))
+      return "no version " + std::to_string(version) + " of policy " + controller + " yet";
   }
   if (run.config.method == training::Method::Cbtrl && run.learners.count(control.learning_controller)) {
     for (const int node : training::constrainedNodes(run, control.stage)) {
@@ -90,7 +91,8 @@ int runActor(const ProcessOptions& o) {
   stats.process = o.id;
   stats.run = o.run_id;
   stats.supersedes = o.supersedes;
-  if (!o.supersedes.empty() && o.supersedes == o.id) throw std::runtime_error("--supersedes " + o.supersedes + ": an actor cannot replace itself");
+  if (!o.supersedes.empty() && o.supersedes == o.id)
+    throw std::runtime_error("--supersedes " + o.supersedes + ": an actor cannot replace itself");
   const auto start = Clock::now();
   auto last_stats = Clock::now() - 1s;
   std::set<std::uint64_t> policy_versions_used;
@@ -122,8 +124,8 @@ int runActor(const ProcessOptions& o) {
 
   auto publishStats = [&](bool finished) {
     stats.batches_published = endpoints->transitions.published();
-    stats.steps_per_second = static_cast<double>(stats.env_steps) /
-                             std::max(1e-9, std::chrono::duration<double>(Clock::now() - start).count());
+    stats.steps_per_second =
+        static_cast<double>(stats.env_steps) / std::max(1e-9, std::chrono::duration<double>(Clock::now() - start).count());
     stats.finished = finished;
     endpoints->stats_out.publish(stats);
     last_stats = Clock::now();
@@ -165,7 +167,8 @@ int runActor(const ProcessOptions& o) {
     last_peer_check = Clock::now();
     const std::string missing = endpoints->missingPeers(consumers);
     if (missing.empty()) peers_complete = Clock::now();
-    if (missing.empty() || o.rejoin_seconds <= 0 || Clock::now() - peers_complete < std::chrono::seconds(o.rejoin_seconds)) return;
+    if (missing.empty() || o.rejoin_seconds <= 0 || Clock::now() - peers_complete < std::chrono::seconds(o.rejoin_seconds))
+      return;
     if (endpoints->transitions.published() > 0) {
       if (endpoints->transitions.matchedReaders() < consumers) return;
       if (!endpoints->transitions.waitForAcknowledgments(5s)) {
@@ -182,7 +185,8 @@ int runActor(const ProcessOptions& o) {
     ++rejoins;
   };
   while (!stopRequested()) {
-    if (auto c = newestValidControl(endpoints->control_in.take(actor ? 0ms : 50ms), o.run_id, config, bad_control)) control = std::move(c);
+    if (auto c = newestValidControl(endpoints->control_in.take(actor ? 0ms : 50ms), o.run_id, config, bad_control))
+      control = std::move(c);
     for (const auto& w : endpoints->weights_in.take(0ms)) inbox.apply(w);
     rejoinIfPeersMissing();
     if (Clock::now() - last_stats > 500ms) publishStats(false);
@@ -195,8 +199,8 @@ int runActor(const ProcessOptions& o) {
     // readers (transient-local): a consumer matched after more than that would miss
     // the first ones. Start only when the learner and the trainer are there.
     if (const int matched = endpoints->transitions.matchedReaders(); matched < consumers) {
-      wait("the transitions have " + std::to_string(matched) + " of " + std::to_string(consumers) +
-               " readers (the learner" + (consumers > 1 ? " and the feasibility trainer)" : ")"),
+      wait("the transitions have " + std::to_string(matched) + " of " + std::to_string(consumers) + " readers (the learner" +
+               (consumers > 1 ? " and the feasibility trainer)" : ")"),
            5ms);
       continue;
     }
@@ -223,7 +227,8 @@ int runActor(const ProcessOptions& o) {
       // A replacement is seeded by its own id too: it must not replay its predecessor's episodes.
       const std::uint64_t seed = training::stageSeed(config.seed, acting_stage) ^ (0xA24BAED4963EE407ULL * (o.index + 1)) ^
                                  (o.supersedes.empty() ? 0 : stableHash(o.id));
-      actor = std::make_unique<actors::ActorLoop>(run.make_env, *run.analysis, training::actorConfigFor(config, acting_stage, seed));
+      actor =
+          std::make_unique<actors::ActorLoop>(run.make_env, *run.analysis, training::actorConfigFor(config, acting_stage, seed));
       training::connectActor(*actor, run);
     }
     // The networks are loaded in place; only the versions recorded with each transition change here.
@@ -237,18 +242,21 @@ int runActor(const ProcessOptions& o) {
     if (policy_version != counted_version) counted_version = policy_version, learning_steps_at_version = 0;
     std::uint64_t estimator_versions = 0;
     for (const int node : constrained) estimator_versions += inbox.estimatorVersion(node);
-    if (estimator_versions != estimator_versions_seen) estimator_versions_seen = estimator_versions, batches_at_estimator_version = 0;
+    if (estimator_versions != estimator_versions_seen)
+      estimator_versions_seen = estimator_versions, batches_at_estimator_version = 0;
     const long consumed = static_cast<long>(policy_version - std::min(policy_version, stage_start_version));
-    if ((share > 0 && learning_steps_at_version >= share) || (per_batch && actors_n * batches_in_stage > consumed + actors_n - 1) ||
+    if ((share > 0 && learning_steps_at_version >= share) ||
+        (per_batch && actors_n * batches_in_stage > consumed + actors_n - 1) ||
         (!constrained.empty() && batches_at_estimator_version >= kBatchesPerEstimatorVersion)) {
       wait("policy version " + std::to_string(policy_version) + " and estimator versions " + std::to_string(estimator_versions) +
-               " used for all this actor may send with them", 1ms);  // the learner's or the feasibility trainer's next version
+               " used for all this actor may send with them",
+           1ms);  // the learner's or the feasibility trainer's next version
       continue;
     }
     // The learner's schedules (DQN's epsilon) follow the stage's progress; the
     // actors are paced evenly, so this actor's own steps times their number is it.
-    learning.setActingProgress(std::min(1.0f, static_cast<float>(own_steps_in_stage * actors_n) /
-                                                  static_cast<float>(config.stages[acting_stage].steps)));
+    learning.setActingProgress(std::min(
+        1.0f, static_cast<float>(own_steps_in_stage * actors_n) / static_cast<float>(config.stages[acting_stage].steps)));
     actor->setPolicyVersion(policy_version);
     policy_versions_used.insert(policy_version);
     rl::TransitionBatch batch = actor->collect(config.rollout_steps);
@@ -287,7 +295,8 @@ int runActor(const ProcessOptions& o) {
   j["policy_versions_used"] = policy_versions_used;
   j["rejoins"] = rejoins;
   j["stopped_by_signal"] = stopRequested();
-  j["rejected_messages"] = rejectedMessages(bad_weights, &bad_control, nullptr, malformed_control_before + endpoints->control_in.malformed());
+  j["rejected_messages"] =
+      rejectedMessages(bad_weights, &bad_control, nullptr, malformed_control_before + endpoints->control_in.malformed());
   training::writeFileAtomically(std::filesystem::path(o.run_dir) / "actors" / (o.id + ".json"), j.dump(2) + "\n");
   // Stay long enough for the final statistics to reach the learner (transient-local, reliable).
   std::this_thread::sleep_for(300ms);

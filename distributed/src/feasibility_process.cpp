@@ -56,7 +56,8 @@ int runFeasibility(const ProcessOptions& o) {
   const training::TrainConfig config = loadProcessConfig(o);
   auto ctx = training::makeRunContext(config);
   training::RunContext& run = *ctx;
-  if (!run.feasibility) throw std::runtime_error(config.source + ": method " + training::toString(config.method) + " has no feasibility estimators");
+  if (!run.feasibility)
+    throw std::runtime_error(config.source + ": method " + training::toString(config.method) + " has no feasibility estimators");
   feasibility::FeasibilityTrainer& trainer = *run.feasibility;
   const std::filesystem::path dir = std::filesystem::path(o.run_dir) / "feasibility";
   std::filesystem::create_directories(dir);
@@ -66,11 +67,14 @@ int runFeasibility(const ProcessOptions& o) {
   // A restarted trainer reads back its dataset first; batches it already has are
   // duplicates. A record that does not fit the run (written by a build that did not
   // check) is skipped and reported, not the end of the restart.
-  feasibility::TransitionLog log(dir / "transitions.log", [&](feasibility::LoggedBatch&& r) {
-    if (!gate.admit(r.actor, r.sequence, r.stage, r.batch)) return;
-    ledger.record(r.actor, r.sequence);
-    trainer.add(r.batch);
-  }, training::datasetIdentity(run));
+  feasibility::TransitionLog log(
+      dir / "transitions.log",
+      [&](feasibility::LoggedBatch&& r) {
+        if (!gate.admit(r.actor, r.sequence, r.stage, r.batch)) return;
+        ledger.record(r.actor, r.sequence);
+        trainer.add(r.batch);
+      },
+      training::datasetIdentity(run));
   if (log.records() > 0) {
     std::cout << "feasibility: " << log.records() << " batches read back from " << log.path().string()
               << (log.droppedTailBytes() ? " (a torn last record dropped)" : "") << std::endl;
@@ -116,7 +120,8 @@ int runFeasibility(const ProcessOptions& o) {
                                std::to_string(config.stages.size()));
     }
     for (const auto& [node, version] : restart.versions) {
-      if (!trainer.hasEstimator(node)) throw std::runtime_error(state_path.string() + ": this run has no estimator for node " + std::to_string(node));
+      if (!trainer.hasEstimator(node))
+        throw std::runtime_error(state_path.string() + ": this run has no estimator for node " + std::to_string(node));
     }
     if (restart.checkpoint_stage == restart.stage) {
       trained_stage = restart.stage;
@@ -133,7 +138,8 @@ int runFeasibility(const ProcessOptions& o) {
       }
       republish = true;
     } else {
-      std::cout << "feasibility: restarted before stage " << restart.stage << " was checkpointed: pretraining it again" << std::endl;
+      std::cout << "feasibility: restarted before stage " << restart.stage << " was checkpointed: pretraining it again"
+                << std::endl;
     }
     // Whatever is trained next, published versions go on after the old ones.
     for (const auto& [node, version] : restart.versions) {
@@ -183,7 +189,8 @@ int runFeasibility(const ProcessOptions& o) {
       // stay in the actors' writers (they wait for both consumers), those received
       // are logged, and the ledger refuses the ones delivered again.
       if (o.rejoin_seconds > 0 && Clock::now() - joined > std::chrono::seconds(o.rejoin_seconds)) {
-        std::cerr << "feasibility: no run control for " << o.rejoin_seconds << " s; joining again as a new participant" << std::endl;
+        std::cerr << "feasibility: no run control for " << o.rejoin_seconds << " s; joining again as a new participant"
+                  << std::endl;
         malformed_control_before += ep->control_in.malformed();
         ep.reset();
         ep = std::make_unique<TrainerEndpoints>(transportOptions(o));
@@ -268,9 +275,12 @@ int runFeasibility(const ProcessOptions& o) {
   log.sync();
   for (const int node : trainer.constraints()) training::saveNetworks(checkpointPath(dir, node), {trainer.snapshot(node)});
   writeDeliveryReport(o.run_dir, "feasibility", missing, ledger,
-                      {{"dataset_transitions", trainer.datasetSize()}, {"log_records", log.records()},
-                       {"rejected_batches", gate.rejected()}, {"rejected", gate.toJson()},
-                       {"rejected_messages", rejectedMessages(bad_weights, &bad_control, &bad_stats, malformed_control_before + ep->control_in.malformed())},
+                      {{"dataset_transitions", trainer.datasetSize()},
+                       {"log_records", log.records()},
+                       {"rejected_batches", gate.rejected()},
+                       {"rejected", gate.toJson()},
+                       {"rejected_messages", rejectedMessages(bad_weights, &bad_control, &bad_stats,
+                                                              malformed_control_before + ep->control_in.malformed())},
                        {"superseded", roster.supersededJson(ledger)}});
   stats.finished = true;
   ep->stats_out.publish(stats);

@@ -72,7 +72,8 @@ void setArgument(std::vector<std::string>& args, const std::string& flag, const 
 }
 
 // fork + exec with the output in the child's log; the child dies with the launcher.
-pid_t spawn(const std::string& path, const std::vector<std::string>& args, const std::filesystem::path& log, bool append = false) {
+pid_t spawn(const std::string& path, const std::vector<std::string>& args, const std::filesystem::path& log,
+            bool append = false) {
   const pid_t parent = ::getpid();
   const pid_t pid = ::fork();
   if (pid < 0) throw std::runtime_error(std::string("fork failed: ") + std::strerror(errno));
@@ -162,9 +163,9 @@ void markLog(const std::filesystem::path& log, const std::string& what) {
 
 // What a resumed launch takes over from the launch before it (its launch.json).
 struct PreviousLaunch {
-  int launch = 0;                      ///< 0: the run's first launch
-  int learner_incarnation = 0;         ///< of its last learner
-  std::map<int, std::string> actors;   ///< actor index -> the id it last ran under
+  int launch = 0;                     ///< 0: the run's first launch
+  int learner_incarnation = 0;        ///< of its last learner
+  std::map<int, std::string> actors;  ///< actor index -> the id it last ran under
 };
 
 PreviousLaunch readPreviousLaunch(const std::filesystem::path& run_dir) {
@@ -226,8 +227,8 @@ int launch(const LaunchOptions& options) {
   std::filesystem::create_directories(o.run_dir / "logs");
   const std::string run_id = std::filesystem::absolute(o.run_dir).lexically_normal().string();
 
-  std::vector<std::string> common = {"--config", o.config_path, "--run-dir", o.run_dir.string(), "--domain",
-                                     std::to_string(o.domain), "--run-id", run_id};
+  std::vector<std::string> common = {
+      "--config", o.config_path, "--run-dir", o.run_dir.string(), "--domain", std::to_string(o.domain), "--run-id", run_id};
   if (o.seed) common.insert(common.end(), {"--seed", std::to_string(*o.seed)});
   for (const auto& s : o.overrides) common.insert(common.end(), {"--set", s});
   if (!o.profiles.empty()) common.insert(common.end(), {"--profiles", o.profiles});
@@ -256,7 +257,8 @@ int launch(const LaunchOptions& options) {
   sigaction(SIGTERM, &sa, nullptr);
 
   // A resumed run's learner is its next incarnation: it goes on from the last finished stage.
-  std::vector<std::string> learner_args = {"--actors", std::to_string(o.actors), "--stall-timeout", std::to_string(o.stall_seconds)};
+  std::vector<std::string> learner_args = {"--actors", std::to_string(o.actors), "--stall-timeout",
+                                           std::to_string(o.stall_seconds)};
   if (o.resume) learner_args.insert(learner_args.end(), {"--incarnation", std::to_string(previous.learner_incarnation + 1)});
   add("learner", Role::Learner, learner_args);
   children.back().restarts_left = o.learner_restarts;
@@ -367,7 +369,10 @@ int launch(const LaunchOptions& options) {
   auto writeLive = [&] {
     std::vector<ProcessState> states;
     for (const auto& c : children) {
-      const int code = c.running ? -1 : WIFEXITED(c.status) ? WEXITSTATUS(c.status) : WIFSIGNALED(c.status) ? 128 + WTERMSIG(c.status) : -1;
+      const int code = c.running               ? -1
+                       : WIFEXITED(c.status)   ? WEXITSTATUS(c.status)
+                       : WIFSIGNALED(c.status) ? 128 + WTERMSIG(c.status)
+                                               : -1;
       states.push_back({c.name, c.pid, c.running, code});
     }
     live.write(stats, states, std::chrono::duration<double>(Clock::now() - started).count());
@@ -429,8 +434,9 @@ int launch(const LaunchOptions& options) {
       if (ok && (learner_done || run_stopping)) continue;
       // Actors and the trainer end only after the learner's stop: earlier is a failure, unless interrupted.
       if (failure.empty() && !g_interrupted) {
-        failure = c.name + " (" + std::filesystem::path(c.binary).filename().string() + ", pid " + std::to_string(c.pid) + ") " + (ok ? "ended before the run was done" : "died: " + describeExit(c.status)) +
-                  "\n  last lines of " + c.log.string() + ":\n" + lastLines(c.log, 8);
+        failure = c.name + " (" + std::filesystem::path(c.binary).filename().string() + ", pid " + std::to_string(c.pid) + ") " +
+                  (ok ? "ended before the run was done" : "died: " + describeExit(c.status)) + "\n  last lines of " +
+                  c.log.string() + ":\n" + lastLines(c.log, 8);
       }
     }
     if (!failure.empty() || g_interrupted) break;

@@ -105,7 +105,8 @@ int runLearner(const ProcessOptions& o) {
       }
       if (all_back || stopRequested()) return;
       if (Clock::now() > deadline) {
-        throw std::runtime_error("stage " + std::to_string(stage) + ": the feasibility trainer did not publish the kept estimators within 60 s");
+        throw std::runtime_error("stage " + std::to_string(stage) +
+                                 ": the feasibility trainer did not publish the kept estimators within 60 s");
       }
       for (const auto& w : weights_in.take(20ms)) estimators.apply(w);
       roster.update(stats_in, 0ms);
@@ -169,8 +170,8 @@ int runLearner(const ProcessOptions& o) {
         if (o.stall_seconds > 0 && Clock::now() - last_arrival > std::chrono::seconds(o.stall_seconds)) {
           throw std::runtime_error("stage " + std::to_string(si) + " (" + stage.controller + ") received no transitions for " +
                                    std::to_string(o.stall_seconds) + " s at " + std::to_string(loop.summary().controller_steps) +
-                                   " of " + std::to_string(stage.steps) + " steps; the actors last reported: " +
-                                   roster.describe());
+                                   " of " + std::to_string(stage.steps) +
+                                   " steps; the actors last reported: " + roster.describe());
         }
       }
       while (!received.empty() && !loop.finished()) {
@@ -198,7 +199,8 @@ int runLearner(const ProcessOptions& o) {
       }
       if (Clock::now() - last_stats > 500ms) publishStats(loop, si, stage_control);
     }
-    if (stopRequested() && !loop.finished()) interrupted = training::Interruption{si, training::stageName(config, si), loop.summary().controller_steps, stage.steps};
+    if (stopRequested() && !loop.finished())
+      interrupted = training::Interruption{si, training::stageName(config, si), loop.summary().controller_steps, stage.steps};
     loop.end(stage_env_steps, !interrupted);
     publishStats(loop, si, stage_control);  // a stage shorter than the interval is still reported at its end
     publishController(weights_out, learner, static_cast<std::uint32_t>(si));
@@ -213,12 +215,15 @@ int runLearner(const ProcessOptions& o) {
       controlFor(run, o.run_id, static_cast<std::uint32_t>(std::min(si, config.stages.size() - 1)), o.incarnation);
   stop.stop = true;
   control_out.publish(stop);
-  const std::string missing = drainActors(transitions, stats_in, gate, ledger, roster, o.actors,
-                                          [&](transport::ReceivedTransitions&& r) { total_env_steps += r.batch.size(); }, drainLimit());
+  const std::string missing = drainActors(
+      transitions, stats_in, gate, ledger, roster, o.actors,
+      [&](transport::ReceivedTransitions&& r) { total_env_steps += r.batch.size(); }, drainLimit());
   for (const auto& r : received) total_env_steps += r.batch.size();
   for (const auto& w : weights_in.take(0ms)) estimators.apply(w);
   writeDeliveryReport(o.run_dir, "learner", missing, ledger,
-                      {{"batches_from_an_earlier_stage", stale_stage_batches}, {"rejected_batches", gate.rejected()}, {"rejected", gate.toJson()},
+                      {{"batches_from_an_earlier_stage", stale_stage_batches},
+                       {"rejected_batches", gate.rejected()},
+                       {"rejected", gate.toJson()},
                        {"rejected_messages", rejectedMessages(bad_weights, nullptr, &bad_stats, 0)},
                        {"superseded", roster.supersededJson(ledger)}});
   if (stopRequested()) {
@@ -226,7 +231,8 @@ int runLearner(const ProcessOptions& o) {
       std::cerr << "learner: stopped by a signal in " << interrupted->describe()
                 << "; its checkpoints hold that stage's partial policy (interrupted.json), no final evaluation" << std::endl;
     } else {
-      std::cerr << "learner: stopped by a signal after stage " << si << "; checkpoints of the finished stages kept, no final evaluation" << std::endl;
+      std::cerr << "learner: stopped by a signal after stage " << si
+                << "; checkpoints of the finished stages kept, no final evaluation" << std::endl;
     }
     return 130;
   }
@@ -237,7 +243,8 @@ int runLearner(const ProcessOptions& o) {
   // collected beyond the budget, which the environment still went through.
   for (std::size_t s = 0; s < si; ++s) {
     long total = 0;
-    for (const auto& [id, a] : roster.actors()) total += s < a.violations_by_stage.size() ? static_cast<long>(a.violations_by_stage[s]) : 0;
+    for (const auto& [id, a] : roster.actors())
+      total += s < a.violations_by_stage.size() ? static_cast<long>(a.violations_by_stage[s]) : 0;
     recorder.setStageViolations(s, total);
   }
   const training::TrainSummary summary = recorder.finish(run, total_env_steps);

@@ -7,7 +7,8 @@
 
 namespace cbtrl::distributed {
 
-LiveStatus::LiveStatus(std::filesystem::path run_dir, int nodes) : path_(std::move(run_dir) / "live" / "processes.json"), nodes_(nodes) {}
+LiveStatus::LiveStatus(std::filesystem::path run_dir, int nodes)
+    : path_(std::move(run_dir) / "live" / "processes.json"), nodes_(nodes) {}
 
 nlohmann::ordered_json LiveStatus::update(const std::map<std::string, transport::ProcessStats>& stats,
                                           const std::vector<ProcessState>& processes, double seconds) {
@@ -62,7 +63,8 @@ nlohmann::ordered_json LiveStatus::update(const std::map<std::string, transport:
         std::vector<std::uint64_t> recent(s.node_steps.size(), 0);
         const std::vector<std::uint64_t>* before = nullptr;  // its counts at the base, if it had reported by then
         if (base) {
-          if (const auto found_then = base->node_steps.find(p.name); found_then != base->node_steps.end()) before = &found_then->second;
+          if (const auto found_then = base->node_steps.find(p.name); found_then != base->node_steps.end())
+            before = &found_then->second;
         }
         for (std::size_t n = 0; n < s.node_steps.size(); ++n) {
           const std::uint64_t was = before && n < before->size() ? (*before)[n] : 0;

@@ -47,11 +47,13 @@ std::string statsProblem(const transport::ProcessStats& s, const RunShape& shape
     return std::to_string(s.successes) + " successes in " + std::to_string(s.episodes) + " episodes";
   }
   if (s.violations_by_stage.size() > static_cast<std::size_t>(shape.stages)) {
-    return "violations of " + std::to_string(s.violations_by_stage.size()) + " stages in a run with " + std::to_string(shape.stages);
+    return "violations of " + std::to_string(s.violations_by_stage.size()) + " stages in a run with " +
+           std::to_string(shape.stages);
   }
   // The live view draws these per node and per slot: they must name the run's nodes and slots.
   if (shape.environments > 0 && s.active_nodes.size() > static_cast<std::size_t>(shape.environments)) {
-    return "active nodes of " + std::to_string(s.active_nodes.size()) + " environment slots, an actor runs " + std::to_string(shape.environments);
+    return "active nodes of " + std::to_string(s.active_nodes.size()) + " environment slots, an actor runs " +
+           std::to_string(shape.environments);
   }
   for (const std::int32_t node : s.active_nodes) {
     if (node < 0 || node > shape.nodes) {
@@ -59,7 +61,8 @@ std::string statsProblem(const transport::ProcessStats& s, const RunShape& shape
     }
   }
   if (s.node_steps.size() > static_cast<std::size_t>(shape.nodes) + 1) {
-    return "steps of " + std::to_string(s.node_steps.size()) + " nodes in a tree of " + std::to_string(shape.nodes) + " action nodes";
+    return "steps of " + std::to_string(s.node_steps.size()) + " nodes in a tree of " + std::to_string(shape.nodes) +
+           " action nodes";
   }
   if (!s.supersedes.empty() && (s.supersedes == s.process || !isActorName(s.supersedes) || s.supersedes.size() > 128)) {
     return "it supersedes '" + s.supersedes.substr(0, 128) + "', which cannot be another actor";

@@ -17,9 +17,12 @@ extern "C" void onStopSignal(int) { g_stop = 1; }
 
 std::string binaryName(Role role) {
   switch (role) {
-    case Role::Actor: return "cbtrl-actor";
-    case Role::Learner: return "cbtrl-learner";
-    case Role::Feasibility: return "cbtrl-feasibility";
+    case Role::Actor:
+      return "cbtrl-actor";
+    case Role::Learner:
+      return "cbtrl-learner";
+    case Role::Feasibility:
+      return "cbtrl-feasibility";
   }
   return "cbtrl-?";
 }
@@ -39,7 +42,6 @@ training::TrainConfig loadProcessConfig(const ProcessOptions& options) {
   if (options.seed) config.seed = *options.seed;
   return config;
 }
-
 
 std::string runPartition(const std::string& run_id) { return "cbtrl-run:" + run_id; }
 
@@ -71,25 +73,31 @@ int processMain(Role role, int argc, char** argv) {
   CLI::App app;
   switch (role) {
     case Role::Actor:
-      app.description("An actor of a distributed cbtrl run: steps environments under the behaviour tree with the newest "
-                      "policies and estimators it has received, and publishes the transitions in batches.");
+      app.description(
+          "An actor of a distributed cbtrl run: steps environments under the behaviour tree with the newest "
+          "policies and estimators it has received, and publishes the transitions in batches.");
       break;
     case Role::Learner:
-      app.description("The learner of a distributed cbtrl run and its coordinator: runs the stages, trains each "
-                      "controller on the actors' transitions, publishes versioned weights, and writes the run directory "
-                      "(metrics, checkpoints, evaluation, plots).");
+      app.description(
+          "The learner of a distributed cbtrl run and its coordinator: runs the stages, trains each "
+          "controller on the actors' transitions, publishes versioned weights, and writes the run directory "
+          "(metrics, checkpoints, evaluation, plots).");
       break;
     case Role::Feasibility:
-      app.description("The feasibility trainer of a distributed cbtrl run: keeps the dataset of all transitions on disk "
-                      "(append-only), trains the estimators Q_i and publishes versioned estimators.");
+      app.description(
+          "The feasibility trainer of a distributed cbtrl run: keeps the dataset of all transitions on disk "
+          "(append-only), trains the estimators Q_i and publishes versioned estimators.");
       break;
   }
   app.name(name);
-  app.add_option("--config", o.config_path, "training config (configs/<env>/<method>.yaml)")->required()->check(CLI::ExistingFile);
+  app.add_option("--config", o.config_path, "training config (configs/<env>/<method>.yaml)")
+      ->required()
+      ->check(CLI::ExistingFile);
   app.add_option("--set", o.overrides, "override a config value: KEY=VALUE (repeatable)")->allow_extra_args(false);
   app.add_option("--run-dir", o.run_dir, "the run directory all processes write into")->required();
   app.add_option("--domain", o.domain, "DDS domain id (0..232; env CBTRL_DOMAIN)")->check(CLI::Range(0, 232));
-  app.add_option("--run-id", o.run_id, "run id, the same for every process of a run (default: the run directory's absolute path; env CBTRL_RUN_ID)");
+  app.add_option("--run-id", o.run_id,
+                 "run id, the same for every process of a run (default: the run directory's absolute path; env CBTRL_RUN_ID)");
   app.add_option("--profiles", o.profiles, "Fast DDS XML profiles (default: shared memory + UDP on 127.0.0.1)");
   app.add_option("--security", o.security_dir,
                  "DDS Security: the directory scripts/make-certs.sh made (this role's certificate, key and permissions)")
@@ -101,7 +109,8 @@ int processMain(Role role, int argc, char** argv) {
   app.add_option("--network", network,
                  "local: this host only (shared memory + UDP on 127.0.0.1); udp: UDPv4 on --interface, no shared memory, "
                  "for processes on other hosts (env CBTRL_NETWORK)");
-  app.add_option("--interface", o.interface_address, "network udp: the IPv4 address of the interface to use (default all; env CBTRL_INTERFACE)");
+  app.add_option("--interface", o.interface_address,
+                 "network udp: the IPv4 address of the interface to use (default all; env CBTRL_INTERFACE)");
   app.add_option("--discovery-server", discovery,
                  "network udp: discover the others through Fast DDS Discovery Servers IP:PORT[;IP:PORT...] instead of "
                  "multicast (env CBTRL_DISCOVERY_SERVER)");
@@ -113,16 +122,19 @@ int processMain(Role role, int argc, char** argv) {
   if (role == Role::Actor) {
     app.add_option("--id", o.id, "this actor's name, unique in the run (default actor-<index>)");
     app.add_option("--index", o.index, "this actor's index (seeds its environments)")->check(CLI::NonNegativeNumber);
-    app.add_option("--actors", o.actors, "actors in the run: each collects its share of a PPO batch per policy version (env CBTRL_ACTORS)")
+    app.add_option("--actors", o.actors,
+                   "actors in the run: each collects its share of a PPO batch per policy version (env CBTRL_ACTORS)")
         ->check(CLI::NonNegativeNumber);
     app.add_option("--rejoin-after", o.rejoin_seconds,
                    "seconds a peer may stay unmatched (a reader of its transitions, a writer of networks or control) before "
                    "the actor joins again as a new participant (0: never)")
         ->check(CLI::NonNegativeNumber);
-    app.add_option("--supersedes", o.supersedes,
-                   "the id of an actor that died and that this one replaces (its own id must differ); its environments are seeded anew");
+    app.add_option(
+        "--supersedes", o.supersedes,
+        "the id of an actor that died and that this one replaces (its own id must differ); its environments are seeded anew");
   } else {
-    app.add_option("--actors", o.actors, "actors to wait for at the end (0: those that reported; env CBTRL_ACTORS)")->check(CLI::NonNegativeNumber);
+    app.add_option("--actors", o.actors, "actors to wait for at the end (0: those that reported; env CBTRL_ACTORS)")
+        ->check(CLI::NonNegativeNumber);
   }
   if (role == Role::Feasibility) {
     app.add_option("--rejoin-after", o.rejoin_seconds,
@@ -164,7 +176,8 @@ int processMain(Role role, int argc, char** argv) {
     value = v;
     return true;
   };
-  if (!numberFromEnv("--domain", "CBTRL_DOMAIN", o.domain, 0, 232) || !numberFromEnv("--actors", "CBTRL_ACTORS", o.actors, 0, 4096)) {
+  if (!numberFromEnv("--domain", "CBTRL_DOMAIN", o.domain, 0, 232) ||
+      !numberFromEnv("--actors", "CBTRL_ACTORS", o.actors, 0, 4096)) {
     return 2;
   }
   try {
@@ -179,14 +192,18 @@ int processMain(Role role, int argc, char** argv) {
   }
   o.shared_memory = !no_shared_memory;
   o.role = role;
-  if (o.id.empty()) o.id = role == Role::Actor ? "actor-" + std::to_string(o.index) : role == Role::Learner ? "learner" : "feasibility";
+  if (o.id.empty())
+    o.id = role == Role::Actor ? "actor-" + std::to_string(o.index) : role == Role::Learner ? "learner" : "feasibility";
   if (o.run_id.empty()) o.run_id = std::filesystem::absolute(o.run_dir).lexically_normal().string();
   installStopHandlers();
   try {
     switch (role) {
-      case Role::Actor: return runActor(o);
-      case Role::Learner: return runLearner(o);
-      case Role::Feasibility: return runFeasibility(o);
+      case Role::Actor:
+        return runActor(o);
+      case Role::Learner:
+        return runLearner(o);
+      case Role::Feasibility:
+        return runFeasibility(o);
     }
   } catch (const std::exception& e) {
     std::cerr << name << " " << o.id << ": error: " << e.what() << std::endl;

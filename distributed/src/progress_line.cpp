@@ -21,7 +21,8 @@ std::string ProgressLine::line(const std::map<std::string, transport::ProcessSta
     line << "starting";
   }
   const auto feas = all.find("feasibility");
-  if (feas != all.end()) line << "  estimator v" << feas->second.estimator_version << " (" << feas->second.env_steps << " transitions)";
+  if (feas != all.end())
+    line << "  estimator v" << feas->second.estimator_version << " (" << feas->second.env_steps << " transitions)";
   double actor_steps = 0;
   int reporting = 0;
   std::ostringstream silent;
@@ -37,7 +38,9 @@ std::string ProgressLine::line(const std::map<std::string, transport::ProcessSta
     }
   }
   // The rate since the previous line; the first line has none to compare with.
-  const double rate = last_seconds_ >= 0 && seconds > last_seconds_ ? std::max(0.0, actor_steps - last_actor_steps_) / (seconds - last_seconds_) : 0.0;
+  const double rate = last_seconds_ >= 0 && seconds > last_seconds_
+                          ? std::max(0.0, actor_steps - last_actor_steps_) / (seconds - last_seconds_)
+                          : 0.0;
   last_seconds_ = seconds;
   last_actor_steps_ = actor_steps;
   line << "  actors " << reporting << "/" << actors_;

@@ -71,14 +71,15 @@ nlohmann::ordered_json rejectedMessages(const Rejections& weights, const Rejecti
   nlohmann::ordered_json j;
   j["weights"] = {{"rejected", weights.count()}, {"senders", weights.toJson()}};
   if (control) {
-    j["control"] = {{"rejected", control->count() + malformed_control}, {"malformed", malformed_control}, {"senders", control->toJson()}};
+    j["control"] = {
+        {"rejected", control->count() + malformed_control}, {"malformed", malformed_control}, {"senders", control->toJson()}};
   }
   if (stats) j["statistics"] = {{"rejected", stats->count()}, {"senders", stats->toJson()}};
   return j;
 }
 
-std::string drainActors(transport::TransitionSubscriber& transitions, transport::StatsSubscriber& stats,
-                        BatchGate& gate, DeliveryLedger& ledger, ActorRoster& roster, int expected_actors,
+std::string drainActors(transport::TransitionSubscriber& transitions, transport::StatsSubscriber& stats, BatchGate& gate,
+                        DeliveryLedger& ledger, ActorRoster& roster, int expected_actors,
                         const std::function<void(transport::ReceivedTransitions&&)>& consume, std::chrono::seconds limit) {
   const auto deadline = std::chrono::steady_clock::now() + limit;
   std::string missing;
@@ -93,7 +94,8 @@ std::string drainActors(transport::TransitionSubscriber& transitions, transport:
     }
     for (const auto& [id, s] : roster.actors()) {
       if (roster.superseded(id)) continue;  // it died: what it sent before is kept, the rest died with it
-      if (!s.finished) missing += (missing.empty() ? "" : "; ") + id + " has not finished";
+      if (!s.finished)
+        missing += (missing.empty() ? "" : "; ") + id + " has not finished";
       else if (!ledger.complete(id, s.batches_published)) {
         missing += (missing.empty() ? "" : "; ") + id + ": " + std::to_string(ledger.received(id)) + " of " +
                    std::to_string(s.batches_published) + " batches arrived";

@@ -20,8 +20,7 @@ FeasibilityTrainer::FeasibilityTrainer(const analysis::ConvergenceAnalysis& anal
 }
 
 void FeasibilityTrainer::add(const rl::TransitionBatch& batch) {
-  const std::string problem =
-      batch.problem(store_->observations(), actions_, static_cast<int>(analysis_.progression().size()));
+  const std::string problem = batch.problem(store_->observations(), actions_, static_cast<int>(analysis_.progression().size()));
   if (!problem.empty()) throw std::invalid_argument("feasibility dataset: refused a batch: " + problem);
   for (int i = 0; i < batch.size(); ++i) {
     store_->add(batch.observation(i), batch.action[static_cast<std::size_t>(i)], batch.nextObservation(i), batch.terminated(i),
@@ -60,9 +59,7 @@ rl::FeasibilityEstimator& FeasibilityTrainer::estimator(int node) {
   return const_cast<rl::FeasibilityEstimator&>(static_cast<const FeasibilityTrainer&>(*this).estimator(node));
 }
 
-nn::ParameterSnapshot FeasibilityTrainer::snapshot(int node) const {
-  return estimator(node).snapshot(versions_.at(node));
-}
+nn::ParameterSnapshot FeasibilityTrainer::snapshot(int node) const { return estimator(node).snapshot(versions_.at(node)); }
 
 void FeasibilityTrainer::load(int node, const nn::ParameterSnapshot& snapshot) {
   estimator(node).load(snapshot);

@@ -25,8 +25,8 @@ constexpr char kMagic[8] = {'C', 'B', 'T', 'R', 'L', 'T', 'L', '1'};
 // version: a u32 length and that many bytes of "key=value" lines. 1 and 2 are still read.
 constexpr std::uint32_t kFormatVersion = 3;
 constexpr std::uint32_t kMaxIdentityBytes = 1 << 16;
-constexpr std::uint64_t kMaxRecordBytes = std::uint64_t{1} << 31;  // a bad length is not an allocation
-constexpr std::size_t kRecordHeader = 12;                          // u64 length + u32 CRC
+constexpr std::uint64_t kMaxRecordBytes = std::uint64_t{1} << 31;        // a bad length is not an allocation
+constexpr std::size_t kRecordHeader = 12;                                // u64 length + u32 CRC
 constexpr std::uint64_t kMaxExpandedMaskWords = std::uint64_t{1} << 27;  // 1 GiB of mask words in memory
 
 // Little-endian encoding of a record's payload.
@@ -54,8 +54,9 @@ class Writer {
     for (std::size_t r = 0; r < rows; ++r) {
       const std::string_view key(reinterpret_cast<const char*>(v.data() + r * w), w * sizeof(std::uint64_t));
       const auto [it, added] = seen.emplace(key, static_cast<std::uint32_t>(seen.size()));
-      if (added) distinct.insert(distinct.end(), v.begin() + static_cast<std::ptrdiff_t>(r * w),
-                                 v.begin() + static_cast<std::ptrdiff_t>((r + 1) * w));
+      if (added)
+        distinct.insert(distinct.end(), v.begin() + static_cast<std::ptrdiff_t>(r * w),
+                        v.begin() + static_cast<std::ptrdiff_t>((r + 1) * w));
       index[r] = it->second;
     }
     put<std::uint64_t>(v.size());
@@ -113,7 +114,8 @@ class Reader {
     }
     v.resize(total);
     for (std::size_t r = 0; r < index.size(); ++r) {
-      std::copy_n(distinct.begin() + static_cast<std::ptrdiff_t>(index[r] * w), w, v.begin() + static_cast<std::ptrdiff_t>(r * w));
+      std::copy_n(distinct.begin() + static_cast<std::ptrdiff_t>(index[r] * w), w,
+                  v.begin() + static_cast<std::ptrdiff_t>(r * w));
     }
   }
   bool done() const { return p_ == end_; }
@@ -132,8 +134,8 @@ class Reader {
 std::vector<std::uint8_t> encode(const std::string& actor, std::uint64_t sequence, std::uint32_t stage,
                                  const rl::TransitionBatch& b, std::size_t reserved = 0) {
   Writer w;
-  w.bytes.reserve(reserved + 64 + actor.size() + b.size() * (4 + 8 + 4 + 4 * 2 * static_cast<std::size_t>(b.observations) +
-                                                               4 + 4 + 1 + 4 + 4 + 8 * 4) +
+  w.bytes.reserve(reserved + 64 + actor.size() +
+                  b.size() * (4 + 8 + 4 + 4 * 2 * static_cast<std::size_t>(b.observations) + 4 + 4 + 1 + 4 + 4 + 8 * 4) +
                   2 * 8 * b.mask.size() + 256);
   w.bytes.resize(reserved);
   w.string(actor);
@@ -218,10 +220,11 @@ struct ParsedLog {
 
 std::string encodeIdentity(const DatasetIdentity& id) {
   for (const std::string* s : {&id.environment, &id.observation_transform}) {
-    if (s->find_first_of("\n=") != std::string::npos) throw std::invalid_argument("DatasetIdentity: '" + *s + "' holds a newline or '='");
+    if (s->find_first_of("\n=") != std::string::npos)
+      throw std::invalid_argument("DatasetIdentity: '" + *s + "' holds a newline or '='");
   }
-  return "environment=" + id.environment + "\nobservations=" + std::to_string(id.observations) + "\nactions=" +
-         std::to_string(id.actions) + "\nobservation_transform=" + id.observation_transform + "\n";
+  return "environment=" + id.environment + "\nobservations=" + std::to_string(id.observations) +
+         "\nactions=" + std::to_string(id.actions) + "\nobservation_transform=" + id.observation_transform + "\n";
 }
 
 DatasetIdentity decodeIdentity(const std::string& text, const std::filesystem::path& path) {
@@ -239,14 +242,17 @@ DatasetIdentity decodeIdentity(const std::string& text, const std::filesystem::p
         std::size_t used = 0;
         const int n = std::stoi(value, &used);
         if (used == value.size() && n >= 0) return n;
-      } catch (const std::exception&) {
-      }
+      } catch (const std::exception&) {}
       throw TransitionLogError(path.string() + ": header " + key + " is '" + value + "', not a count");
     };
-    if (key == "environment") id.environment = value;
-    else if (key == "observations") id.observations = number();
-    else if (key == "actions") id.actions = number();
-    else if (key == "observation_transform") id.observation_transform = value;
+    if (key == "environment")
+      id.environment = value;
+    else if (key == "observations")
+      id.observations = number();
+    else if (key == "actions")
+      id.actions = number();
+    else if (key == "observation_transform")
+      id.observation_transform = value;
     // Other keys are a later format's additions: ignored.
   }
   return id;  // an empty environment: written without an identity (unchecked)
@@ -310,8 +316,8 @@ ParsedLog parseLog(const std::filesystem::path& path, const std::function<void(L
       throw TransitionLogError(path.string() + ": record " + std::to_string(parsed.records) + " at offset " +
                                std::to_string(good) + " fails its CRC check (the file is corrupt; left unchanged)");
     }
-    LoggedBatch record = decode(payload.data(), payload.size(), version,
-                                path.string() + ": record " + std::to_string(parsed.records));
+    LoggedBatch record =
+        decode(payload.data(), payload.size(), version, path.string() + ": record " + std::to_string(parsed.records));
     if (replay) replay(std::move(record));
     ++parsed.records;
     good += kRecordHeader + length;
@@ -387,7 +393,8 @@ TransitionLog::~TransitionLog() {
 
 void TransitionLog::append(const LoggedBatch& record) { append(record.actor, record.sequence, record.stage, record.batch); }
 
-void TransitionLog::append(const std::string& actor, std::uint64_t sequence, std::uint32_t stage, const rl::TransitionBatch& batch) {
+void TransitionLog::append(const std::string& actor, std::uint64_t sequence, std::uint32_t stage,
+                           const rl::TransitionBatch& batch) {
   // One buffer, one write: a crash leaves at most one torn record at the end.
   std::vector<std::uint8_t> bytes = encode(actor, sequence, stage, batch, kRecordHeader);
   const std::uint64_t length = bytes.size() - kRecordHeader;

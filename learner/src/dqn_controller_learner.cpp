@@ -24,8 +24,9 @@ class DqnControllerLearner final : public ControllerLearner {
     for (int i = 0; i < batch.size(); ++i) {
       if (!nodes_.count(batch.node[i])) continue;
       ++stats.transitions;
-      const std::optional<rl::DqnStats> step = dqn_.observe(batch.observation(i), batch.action[i], batch.reward[i],
-                                                            batch.nextObservation(i), batch.terminated(i), batch.nextMaskOf(i), rng_);
+      const std::optional<rl::DqnStats> step =
+          dqn_.observe(batch.observation(i), batch.action[i], batch.reward[i], batch.nextObservation(i), batch.terminated(i),
+                       batch.nextMaskOf(i), rng_);
       if (!step) continue;
       ++stats.dqn_steps;
       stats.dqn.loss += step->loss;
@@ -45,9 +46,7 @@ class DqnControllerLearner final : public ControllerLearner {
     return stats;
   }
 
-  void setActingProgress(float progress) override {
-    epsilon_ = dqn_.epsilon(static_cast<long>(progress * 1e6f), 1'000'000L);
-  }
+  void setActingProgress(float progress) override { epsilon_ = dqn_.epsilon(static_cast<long>(progress * 1e6f), 1'000'000L); }
 
   std::vector<nn::ParameterSnapshot> snapshots() const override { return {dqn_.network().snapshot(version_)}; }
 

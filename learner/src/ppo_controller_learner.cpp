@@ -40,8 +40,8 @@ class PpoControllerLearner final : public ControllerLearner {
   std::uint64_t version() const override { return version_; }
 
   void setActingProgress(float progress) override {
-    learner_.model().setExploration(rl::linearSchedule(settings_.exploration_initial, settings_.exploration_final, progress,
-                                                       settings_.exploration_fraction));
+    learner_.model().setExploration(
+        rl::linearSchedule(settings_.exploration_initial, settings_.exploration_final, progress, settings_.exploration_fraction));
   }
 
   LearnerStats learn(const rl::TransitionBatch& batch, float progress) override {
@@ -145,8 +145,8 @@ class PpoControllerLearner final : public ControllerLearner {
       if (settings_.normalise_rewards) rewards[k] = std::clamp(rewards[k] * reward_scale, -10.0f, 10.0f);
       values[k] = batch.value[steps[k]];
     }
-    rl::computeGae(rewards, values, bootstrap, batch.terminated(steps.back()), settings_.ppo.gamma,
-                   settings_.ppo.gae_lambda, advantages, returns);
+    rl::computeGae(rewards, values, bootstrap, batch.terminated(steps.back()), settings_.ppo.gamma, settings_.ppo.gae_lambda,
+                   advantages, returns);
     for (std::size_t k = 0; k < n; ++k) {
       const int i = steps[k];
       const auto o = batch.observation(i);

@@ -10,8 +10,8 @@ namespace cbtrl::report {
 const std::array<std::array<std::uint8_t, 7>, 64>& fontGlyphs();
 
 Color paletteColor(int index) {
-  static constexpr Color kPalette[] = {{0, 114, 178},  {213, 94, 0},   {0, 158, 115}, {204, 121, 167},
-                                       {230, 159, 0},  {86, 180, 233}, {0, 0, 0},     {240, 228, 66}};
+  static constexpr Color kPalette[] = {{0, 114, 178}, {213, 94, 0},   {0, 158, 115}, {204, 121, 167},
+                                       {230, 159, 0}, {86, 180, 233}, {0, 0, 0},     {240, 228, 66}};
   return kPalette[((index % 8) + 8) % 8];
 }
 

@@ -39,9 +39,7 @@ void lengthDelimited(std::string& out, int field, std::string_view bytes) {
   varint(out, bytes.size());
   out.append(bytes);
 }
-double unixSeconds() {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-}
+double unixSeconds() { return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count(); }
 // Event { double wall_time = 1; int64 step = 2; string file_version = 3; Summary summary = 5; }
 std::string event(double wall_time, std::int64_t step) {
   std::string e;

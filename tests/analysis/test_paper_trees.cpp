@@ -61,15 +61,21 @@ TEST(WarehouseTree, ActiveLeafOnEveryAssignment) {
   ASSERT_EQ(a.tree().conditions().size(), 5u);
   const Reader has{a.tree()};
   for (bt::Valuation x = 0; x < 32; ++x) {
-    const bool safe = has(x, "Safe"), placed = has(x, "ItemPlaced"), have = has(x, "HaveItem"),
-               at_goal = has(x, "AtGoal"), near = has(x, "NearItem");
+    const bool safe = has(x, "Safe"), placed = has(x, "ItemPlaced"), have = has(x, "HaveItem"), at_goal = has(x, "AtGoal"),
+               near = has(x, "NearItem");
     std::string expected;  // the implicit sequence, written out by hand
-    if (!safe) expected = "";
-    else if (placed) expected = "SelectNewItem";
-    else if (have && at_goal) expected = "Place";
-    else if (have) expected = "MoveToGoal";
-    else if (near) expected = "Grasp";
-    else expected = "MoveToItem";
+    if (!safe)
+      expected = "";
+    else if (placed)
+      expected = "SelectNewItem";
+    else if (have && at_goal)
+      expected = "Place";
+    else if (have)
+      expected = "MoveToGoal";
+    else if (near)
+      expected = "Grasp";
+    else
+      expected = "MoveToItem";
     const auto* active = a.activeAt(x);
     EXPECT_EQ(active ? active->name : "", expected) << "valuation " << x;
     EXPECT_EQ(a.tree().tick(x).status, safe ? bt::Status::Running : bt::Status::Failure);
@@ -90,8 +96,8 @@ TEST(WarehouseTree, ConvergenceSetsAreNestedAsInThePapersRemark) {
   EXPECT_EQ(a.format(p[0].convergence), "Safe");
   const Reader has{a.tree()};
   for (bt::Valuation x = 0; x < 32; ++x) {
-    const bool safe = has(x, "Safe"), placed = has(x, "ItemPlaced"), have = has(x, "HaveItem"),
-               at_goal = has(x, "AtGoal"), near = has(x, "NearItem");
+    const bool safe = has(x, "Safe"), placed = has(x, "ItemPlaced"), have = has(x, "HaveItem"), at_goal = has(x, "AtGoal"),
+               near = has(x, "NearItem");
     EXPECT_EQ(p[0].convergence(x), safe);
     EXPECT_EQ(p[1].convergence(x), safe && (placed || have || near));
     EXPECT_EQ(p[2].convergence(x), safe && (placed || have));

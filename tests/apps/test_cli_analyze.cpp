@@ -83,8 +83,8 @@ TEST(CliAnalyze, AnUnseenTreeAndAnOrderOverride) {
   json j = analyzeState(path.string(), "DoorOpen=1,Inside=0");
   EXPECT_EQ(j["active"], "GoIn");
   EXPECT_EQ(j["active_index"], 2);
-  const auto r = runCommand(kCli + " analyze " + path.string() +
-                            " --progression GoIn,OpenDoor --state DoorOpen=0,Inside=0 --json");
+  const auto r =
+      runCommand(kCli + " analyze " + path.string() + " --progression GoIn,OpenDoor --state DoorOpen=0,Inside=0 --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   j = json::parse(r.out);
   EXPECT_EQ(j["progression"], json::array({"GoIn", "OpenDoor"}));

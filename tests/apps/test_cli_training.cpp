@@ -44,7 +44,7 @@ stages:
   - {controller: Goal, steps: 3000}
 ppo: {batch_transitions: 512, epochs: 2, hidden: [16, 16]}
 feasibility: {hidden: [16, 16], pretrain_updates: 100, updates_per_collect: 5, anneal_updates: 500)"
-                                                       << feasibility << R"(}
+                   << feasibility << R"(}
 evaluation: {episodes: 5, every: 1000, final_episodes: 20}
 )";
   return p;
@@ -81,14 +81,17 @@ TEST_F(CliTraining, ADqnRunRecordsItsTdLossAndQValuesAndNoPpoStatistics) {
   // Before, a DQN learner's gradient steps reached no metric, and its rows carried
   // PPO's approx_kl, entropy and clip fraction as zeros.
   const fs::path run = dir / "dqn";
-  const auto r = runCommand(kCli + " train " + tinyConfig(dir, "cbtrl").string() + " --set algorithm=dqn --quiet --out " + run.string());
+  const auto r =
+      runCommand(kCli + " train " + tinyConfig(dir, "cbtrl").string() + " --set algorithm=dqn --quiet --out " + run.string());
   ASSERT_EQ(r.exit_code, 0) << r.err;
   std::istringstream csv(slurp(run / "metrics.csv"));
   std::string line;
   std::getline(csv, line);
   std::vector<std::string> header;
   for (std::stringstream h(line); std::getline(h, line, ',');) header.push_back(line);
-  auto column = [&](const std::string& name) { return static_cast<std::size_t>(std::find(header.begin(), header.end(), name) - header.begin()); };
+  auto column = [&](const std::string& name) {
+    return static_cast<std::size_t>(std::find(header.begin(), header.end(), name) - header.begin());
+  };
   for (const char* name : {"td_loss", "q_values", "approx_kl", "value_loss"}) ASSERT_LT(column(name), header.size()) << name;
   long with_td_loss = 0, rows = 0;
   while (std::getline(csv, line)) {
@@ -120,8 +123,8 @@ TEST_F(CliTraining, TrainWritesACompleteRunDirectoryAndEvalReproducesIt) {
   EXPECT_NE(r.err.find("[Goal] steps"), std::string::npos) << "a progress line: " << r.err;
   EXPECT_NE(r.err.find("env steps/s"), std::string::npos);
   EXPECT_NE(r.out.find("run directory: " + run.string()), std::string::npos);
-  for (const char* f : {"config.yaml", "metrics.csv", "train_summary.json", "eval.json", "eval.md",
-                        "checkpoints/Safety.ckpt", "checkpoints/Goal.ckpt", "checkpoints/estimator_node2.ckpt"}) {
+  for (const char* f : {"config.yaml", "metrics.csv", "train_summary.json", "eval.json", "eval.md", "checkpoints/Safety.ckpt",
+                        "checkpoints/Goal.ckpt", "checkpoints/estimator_node2.ckpt"}) {
     EXPECT_TRUE(fs::exists(run / f)) << f;
   }
   const json eval = json::parse(slurp(run / "eval.json"));
@@ -129,8 +132,8 @@ TEST_F(CliTraining, TrainWritesACompleteRunDirectoryAndEvalReproducesIt) {
     EXPECT_TRUE(eval.contains(key)) << key;
   }
   EXPECT_EQ(eval["episodes"], 12);
-  EXPECT_NEAR(eval["success_rate"].get<double>() + eval["timeout_rate"].get<double>() + eval["failure_rate"].get<double>(),
-              1.0, 1e-9);
+  EXPECT_NEAR(eval["success_rate"].get<double>() + eval["timeout_rate"].get<double>() + eval["failure_rate"].get<double>(), 1.0,
+              1e-9);
   EXPECT_TRUE(eval["steps_to_complete"].contains("mean") && eval["steps_to_complete"].contains("sd"));
   EXPECT_TRUE(eval["violations"].contains("Safe"));
   const json summary = json::parse(slurp(run / "train_summary.json"));
@@ -200,8 +203,9 @@ TEST_F(CliTraining, TrainWritesACompleteRunDirectoryAndEvalReproducesIt) {
   ASSERT_EQ(table.exit_code, 0) << table.err;
   EXPECT_NE(table.out.find("| cbtrl | 2 | "), std::string::npos) << table.out;
   // How many seeds met the target with no violation in pi_2's training: both or neither (the same run twice).
-  const bool robust = json::parse(slurp(run / "eval.json"))["success_rate"].get<double>() >= summary["success_target"].get<double>() &&
-                      summary["controllers"]["Goal"]["violations"].get<long>() == 0;
+  const bool robust =
+      json::parse(slurp(run / "eval.json"))["success_rate"].get<double>() >= summary["success_target"].get<double>() &&
+      summary["controllers"]["Goal"]["violations"].get<long>() == 0;
   EXPECT_NE(table.out.find(std::string(" | ") + (robust ? "2/2" : "0/2") + " | "), std::string::npos) << table.out;
   EXPECT_EQ(json::parse(slurp(run / "eval.json"))["with_pc"], true) << "CBTRL is evaluated with its own masks";
   const auto pc = runCommand(kCli + " eval " + run.string() + " --episodes 15 --seed 4 --with-pc");
@@ -269,7 +273,8 @@ TEST_F(CliTraining, KeepBestEndsTheStageWithItsBestEvaluatedPolicy) {
 
 TEST_F(CliTraining, BadConfigsAndRunsAreNamedErrors) {
   fs::create_directories(dir);
-  std::ofstream(dir / "bad.yaml") << "method: cbtrl\ntree: trees/goal_reach_2d.xml\nstages: [{controller: Goal}]\nppo: {epoch: 3}\n";
+  std::ofstream(dir / "bad.yaml")
+      << "method: cbtrl\ntree: trees/goal_reach_2d.xml\nstages: [{controller: Goal}]\nppo: {epoch: 3}\n";
   auto r = runCommand(kCli + " train " + (dir / "bad.yaml").string() + " --out " + (dir / "x").string());
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("ppo.epoch is not a known setting"), std::string::npos) << r.err;
@@ -357,7 +362,8 @@ TEST_F(CliTraining, TheWarehousePipelineRunsItsFourStagesWithASharedMoveControll
   EXPECT_NE(slurp(dir / "wh" / "config.yaml").find("rehearse: [MoveToItem]"), std::string::npos);
   const json eval = json::parse(slurp(dir / "wh" / "eval.json"));
   EXPECT_EQ(eval["episodes"], 1);
-  for (const char* condition : {"Safe", "HaveItem", "AtGoal", "NearItem"}) EXPECT_TRUE(eval["violations"].contains(condition)) << condition;
+  for (const char* condition : {"Safe", "HaveItem", "AtGoal", "NearItem"})
+    EXPECT_TRUE(eval["violations"].contains(condition)) << condition;
   // Where the episode ended: one node, its one episode; the steps' shares sum to 100%.
   ASSERT_TRUE(eval.contains("by_node")) << eval.dump();
   double pct = 0;

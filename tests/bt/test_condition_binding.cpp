@@ -25,8 +25,8 @@ TEST(ConditionRegistry, EvaluatesPredicatesInTheTreesConditionOrder) {
   registry.add("Right", [](const Point& p) { return p.x > 0; });
   registry.add("Unused", [](const Point&) { return true; });
   const auto bound = registry.bind(tree);
-  EXPECT_EQ(bound.evaluate({1, -1}), Valuation{1});        // Right is bit 0
-  EXPECT_EQ(bound.evaluate({-1, 1}), Valuation{2});        // Up is bit 1
+  EXPECT_EQ(bound.evaluate({1, -1}), Valuation{1});  // Right is bit 0
+  EXPECT_EQ(bound.evaluate({-1, 1}), Valuation{2});  // Up is bit 1
   EXPECT_EQ(tree.tick(bound.evaluate({-1, -1})).active_action, 0);
   EXPECT_EQ(tree.tick(bound.evaluate({-1, 1})).status, Status::Success);
 }

@@ -190,22 +190,36 @@ TEST(XmlLoaderErrors, VersionsIdsAndAttributes) {
                  "top element must be <root");
   expectContains(errorOf(R"(<root BTCPP_format="4"><BehaviorTree ID="M"><Action/></BehaviorTree></root>)").what(),
                  "<Action> needs an ID");
-  expectContains(errorOf(R"(<root BTCPP_format="4"><BehaviorTree ID="M"><Parallel><Action ID="A"/></Parallel></BehaviorTree></root>)").what(),
-                 "<Parallel> is not supported");
-  expectContains(errorOf(R"(<root BTCPP_format="4"><BehaviorTree ID="M"><Action ID="A" _skipIf="B"/></BehaviorTree></root>)").what(),
-                 "_skipIf is not supported");
+  expectContains(
+      errorOf(R"(<root BTCPP_format="4"><BehaviorTree ID="M"><Parallel><Action ID="A"/></Parallel></BehaviorTree></root>)")
+          .what(),
+      "<Parallel> is not supported");
+  expectContains(
+      errorOf(R"(<root BTCPP_format="4"><BehaviorTree ID="M"><Action ID="A" _skipIf="B"/></BehaviorTree></root>)").what(),
+      "_skipIf is not supported");
   const TreeError bad = errorOf(R"(<root BTCPP_format="4"><BehaviorTree ID="M">
   <Action ID="Goal" _successIf="AtGoal &amp;&amp; (Safe"/></BehaviorTree></root>)");
   EXPECT_EQ(bad.where().line, 2);
   expectContains(bad.what(), "node 'Goal': _successIf=\"AtGoal && (Safe\": column 16: expected ')'");
-  expectContains(errorOf(R"(<root BTCPP_format="4"><BehaviorTree ID="A"><Action ID="X"/></BehaviorTree><BehaviorTree ID="B"><Action ID="Y"/></BehaviorTree></root>)").what(),
-                 "say which one is the main tree");
-  expectContains(errorOf(R"(<root BTCPP_format="4" main_tree_to_execute="C"><BehaviorTree ID="A"><Action ID="X"/></BehaviorTree></root>)").what(),
-                 "'C' is not a <BehaviorTree>");
-  expectContains(errorOf(R"(<root BTCPP_format="4"><BehaviorTree ID="A"><Action ID="X"/></BehaviorTree><BehaviorTree ID="A"><Action ID="X"/></BehaviorTree></root>)").what(),
-                 "defined twice");
-  expectContains(errorOf(R"(<root BTCPP_format="4"><BehaviorTree ID="A"><Condition ID="Go"/></BehaviorTree><TreeNodesModel><Action ID="Go"/></TreeNodesModel></root>)").what(),
-                 "used as Condition but registered as Action");
+  expectContains(
+      errorOf(
+          R"(<root BTCPP_format="4"><BehaviorTree ID="A"><Action ID="X"/></BehaviorTree><BehaviorTree ID="B"><Action ID="Y"/></BehaviorTree></root>)")
+          .what(),
+      "say which one is the main tree");
+  expectContains(
+      errorOf(R"(<root BTCPP_format="4" main_tree_to_execute="C"><BehaviorTree ID="A"><Action ID="X"/></BehaviorTree></root>)")
+          .what(),
+      "'C' is not a <BehaviorTree>");
+  expectContains(
+      errorOf(
+          R"(<root BTCPP_format="4"><BehaviorTree ID="A"><Action ID="X"/></BehaviorTree><BehaviorTree ID="A"><Action ID="X"/></BehaviorTree></root>)")
+          .what(),
+      "defined twice");
+  expectContains(
+      errorOf(
+          R"(<root BTCPP_format="4"><BehaviorTree ID="A"><Condition ID="Go"/></BehaviorTree><TreeNodesModel><Action ID="Go"/></TreeNodesModel></root>)")
+          .what(),
+      "used as Condition but registered as Action");
 }
 
 TEST(XmlLoaderErrors, UnreadableFile) {

@@ -61,7 +61,9 @@ TEST(BatchGate, ABatchThatDoesNotFitTheRunIsDroppedCountedPerSenderAndNamedOnce)
   EXPECT_FALSE(j.contains("actor-0")) << "a sender with nothing dropped is not listed";
   // Named once per sender, then only counted.
   const std::string text = log.str();
-  EXPECT_NE(text.find("learner: dropped batch 3 from 'rogue': transition 1 has a non-finite observation value"), std::string::npos) << text;
+  EXPECT_NE(text.find("learner: dropped batch 3 from 'rogue': transition 1 has a non-finite observation value"),
+            std::string::npos)
+      << text;
   EXPECT_EQ(text.find("dropped", text.find("dropped") + 1), std::string::npos) << text;
   EXPECT_TRUE(gate.admit(ok)) << "the good sender is still let in";
 }

@@ -83,7 +83,8 @@ TEST(TrainerRestartState, AStateWrittenBeforeTheFirstPublicationReadsBackAndAMal
     cbtrl::distributed::readRestartState(path);
     ADD_FAILURE() << "a malformed state was read";
   } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find(path.string() + ": not a feasibility trainer's restart state"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(path.string() + ": not a feasibility trainer's restart state"), std::string::npos)
+        << e.what();
   }
   fs::remove(path);
   EXPECT_EQ(cbtrl::distributed::readRestartState(path).stage, -1) << "no file: a first start";

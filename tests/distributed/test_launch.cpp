@@ -114,18 +114,34 @@ TEST(Launch, TrainsAndEveryPublishedBatchReachesTheLearnerAndTheTrainerExactlyOn
   // The overrides reach every process: an actor with 8 environments would send
   // environment indices the learner's and the trainer's gates refuse for 4
   // (rollout_steps doubled: the same 512-transition batches, as many collects).
-  const std::string cmd = std::string(CBTRL_CLI) + " launch " + CBTRL_SOURCE_DIR + "/tests/data/cbtrl_short.yaml --actors 2 --domain " +
-                          std::to_string(domain) + " --set num_envs=4 --set rollout_steps=128 --set evaluation.final_episodes=30 --out " + dir.string();
+  const std::string cmd = std::string(CBTRL_CLI) + " launch " + CBTRL_SOURCE_DIR +
+                          "/tests/data/cbtrl_short.yaml --actors 2 --domain " + std::to_string(domain) +
+                          " --set num_envs=4 --set rollout_steps=128 --set evaluation.final_episodes=30 --out " + dir.string();
   const fs::path log = dir.string() + ".log";
   ASSERT_EQ(run(cmd, log), 0) << slurp(log);
   EXPECT_NE(slurp(dir / "config.yaml").find("num_envs: 4"), std::string::npos);
 
   // The run directory of `cbtrl train`, plus the distributed system's own records.
-  for (const char* f : {"config.yaml", "metrics.csv", "train_summary.json", "eval.json", "eval.md", "plots/return.png",
-                        "plots/success.png", "plots/violations.png", "plots/trajectories.png", "plots/feasibility_node2.png",
-                        "checkpoints/Safety.ckpt", "checkpoints/Goal.ckpt", "checkpoints/estimator_node2.ckpt",
-                        "feasibility/transitions.log", "delivery/learner.json", "delivery/feasibility.json",
-                        "actors/actor-0.json", "actors/actor-1.json", "logs/learner.log", "launch.json"}) {
+  for (const char* f : {"config.yaml",
+                        "metrics.csv",
+                        "train_summary.json",
+                        "eval.json",
+                        "eval.md",
+                        "plots/return.png",
+                        "plots/success.png",
+                        "plots/violations.png",
+                        "plots/trajectories.png",
+                        "plots/feasibility_node2.png",
+                        "checkpoints/Safety.ckpt",
+                        "checkpoints/Goal.ckpt",
+                        "checkpoints/estimator_node2.ckpt",
+                        "feasibility/transitions.log",
+                        "delivery/learner.json",
+                        "delivery/feasibility.json",
+                        "actors/actor-0.json",
+                        "actors/actor-1.json",
+                        "logs/learner.log",
+                        "launch.json"}) {
     EXPECT_TRUE(fs::exists(dir / f)) << f;
   }
   const auto summary = readJson(dir / "train_summary.json");
@@ -230,8 +246,9 @@ TEST(Launch, AProcessThatDiesIsNamedAndEveryOtherIsStoppedAndNothingIsLeftBehind
   const fs::path dir = freshDir("kill");
   const int domain = testDomain(2);
   // The full-size config: long enough to kill an actor in the middle.
-  const std::string cmd = std::string(CBTRL_CLI) + " launch " + CBTRL_SOURCE_DIR + "/configs/goal_reach_2d/cbtrl.yaml --actors 2 --domain " +
-                          std::to_string(domain) + " --out " + dir.string();
+  const std::string cmd = std::string(CBTRL_CLI) + " launch " + CBTRL_SOURCE_DIR +
+                          "/configs/goal_reach_2d/cbtrl.yaml --actors 2 --domain " + std::to_string(domain) + " --out " +
+                          dir.string();
   const fs::path log = dir.string() + ".log";
   int code = -1;
   std::thread launcher([&] { code = run(cmd, log); });
@@ -257,15 +274,17 @@ TEST(Launch, CtrlCInAStageStopsEveryProcessAndTheRunSaysItsCheckpointsArePartial
   const int domain = testDomain(8);
   const fs::path pid_file = dir.string() + ".pid";
   // exec: the pid written is the launcher's. The Goal stage is far longer than the test waits.
-  const std::string cmd = "sh -c 'echo $$ > " + pid_file.string() + "; exec " + CBTRL_CLI + " launch " + CBTRL_SOURCE_DIR +
-                          "/tests/data/cbtrl_short.yaml --actors 2 --domain " + std::to_string(domain) +
-                          " --set stages[0].steps=4096 --set stages[1].steps=10000000 --set feasibility.pretrain_updates=50 --out " +
-                          dir.string() + "'";
+  const std::string cmd =
+      "sh -c 'echo $$ > " + pid_file.string() + "; exec " + CBTRL_CLI + " launch " + CBTRL_SOURCE_DIR +
+      "/tests/data/cbtrl_short.yaml --actors 2 --domain " + std::to_string(domain) +
+      " --set stages[0].steps=4096 --set stages[1].steps=10000000 --set feasibility.pretrain_updates=50 --out " + dir.string() +
+      "'";
   const fs::path log = dir.string() + ".log";
   int code = -1;
   std::thread launcher([&] { code = run(cmd, log); });
   bool interrupted = false;
-  for (const auto deadline = std::chrono::steady_clock::now() + 120s; std::chrono::steady_clock::now() < deadline && !interrupted;) {
+  for (const auto deadline = std::chrono::steady_clock::now() + 120s;
+       std::chrono::steady_clock::now() < deadline && !interrupted;) {
     std::this_thread::sleep_for(200ms);
     if (slurp(dir / "logs" / "learner.log").find("stage 1 (Goal") == std::string::npos) continue;
     std::this_thread::sleep_for(1s);  // into the stage
@@ -276,8 +295,9 @@ TEST(Launch, CtrlCInAStageStopsEveryProcessAndTheRunSaysItsCheckpointsArePartial
   ASSERT_TRUE(interrupted) << "the Goal stage never started: " << slurp(log);
   EXPECT_EQ(code, 130) << slurp(log);
   const std::string out = slurp(log);
-  EXPECT_NE(out.find("cbtrl launch: interrupted; every process stopped; the checkpoints hold the partial policy of stage 1 (Goal)"),
-            std::string::npos)
+  EXPECT_NE(
+      out.find("cbtrl launch: interrupted; every process stopped; the checkpoints hold the partial policy of stage 1 (Goal)"),
+      std::string::npos)
       << out;
   const auto at = readJson(dir / "interrupted.json");
   EXPECT_EQ(at["stage"].get<int>(), 1);
@@ -300,8 +320,9 @@ TEST(Launch, CtrlCInAStageStopsEveryProcessAndTheRunSaysItsCheckpointsArePartial
 TEST(Launch, AnActorThatDiesComesBackUnderANewIdAndTheRunFinishesWithEveryDeliveredBatchOnce) {
   const fs::path dir = freshDir("actor-restart");
   const int domain = testDomain(9);
-  const std::string cmd = std::string(CBTRL_CLI) + " launch " + CBTRL_SOURCE_DIR + "/tests/data/cbtrl_short.yaml --actors 2 --domain " +
-                          std::to_string(domain) + " --actor-restarts 1" + kLittleLearning + " --out " + dir.string();
+  const std::string cmd = std::string(CBTRL_CLI) + " launch " + CBTRL_SOURCE_DIR +
+                          "/tests/data/cbtrl_short.yaml --actors 2 --domain " + std::to_string(domain) + " --actor-restarts 1" +
+                          kLittleLearning + " --out " + dir.string();
   const fs::path log = dir.string() + ".log";
   int code = -1;
   std::thread launcher([&] { code = run(cmd, log); });
@@ -337,9 +358,9 @@ TEST(Launch, ALearnerKilledInAStageIsRestartedFromTheLastFinishedStageAndTheRunF
   // the actors begin that stage again with it.
   const fs::path dir = freshDir("learner-restart");
   const int domain = testDomain(10);
-  const std::string cmd = std::string(CBTRL_CLI) + " launch " + CBTRL_SOURCE_DIR + "/tests/data/cbtrl_short.yaml --actors 2 --domain " +
-                          std::to_string(domain) + " --learner-restarts 1" + kLittleLearning + " --set stages[1].steps=32000 --out " +
-                          dir.string();
+  const std::string cmd = std::string(CBTRL_CLI) + " launch " + CBTRL_SOURCE_DIR +
+                          "/tests/data/cbtrl_short.yaml --actors 2 --domain " + std::to_string(domain) + " --learner-restarts 1" +
+                          kLittleLearning + " --set stages[1].steps=32000 --out " + dir.string();
   const fs::path log = dir.string() + ".log";
   int code = -1;
   std::thread launcher([&] { code = run(cmd, log); });
@@ -347,7 +368,8 @@ TEST(Launch, ALearnerKilledInAStageIsRestartedFromTheLastFinishedStageAndTheRunF
   // the whole of stage 1 is the margin before it would publish the run's stop.
   pid_t killed = -1;
   long stage0_rows = 0;
-  for (const auto deadline = std::chrono::steady_clock::now() + 120s; std::chrono::steady_clock::now() < deadline && killed < 0;) {
+  for (const auto deadline = std::chrono::steady_clock::now() + 120s;
+       std::chrono::steady_clock::now() < deadline && killed < 0;) {
     std::this_thread::sleep_for(10ms);
     if (!fs::exists(dir / "progress.json")) continue;
     std::ifstream metrics(dir / "metrics.csv");
@@ -362,12 +384,14 @@ TEST(Launch, ALearnerKilledInAStageIsRestartedFromTheLastFinishedStageAndTheRunF
             std::string::npos)
       << slurp(log);
   const std::string learner_log = slurp(dir / "logs" / "learner.log");
-  EXPECT_NE(learner_log.find("learner: restart 1 of this run: going on from stage 1 with the checkpoints of the stages before it"),
-            std::string::npos)
+  EXPECT_NE(
+      learner_log.find("learner: restart 1 of this run: going on from stage 1 with the checkpoints of the stages before it"),
+      std::string::npos)
       << learner_log;
   for (const std::string actor : {"actor-0", "actor-1"}) {
     const std::string actor_log = slurp(dir / "logs" / (actor + ".log"));
-    EXPECT_NE(actor_log.find(actor + ": the learner restarted (incarnation 1): stage 1 begins again"), std::string::npos) << actor_log;
+    EXPECT_NE(actor_log.find(actor + ": the learner restarted (incarnation 1): stage 1 begins again"), std::string::npos)
+        << actor_log;
   }
 
   // Every batch is in the trainer's log once; the restarted learner got every
@@ -428,7 +452,8 @@ TEST(Launch, ARunStoppedByCtrlCIsResumedAndFinishesWithEveryBatchLoggedOnceAndAF
   int code = -1;
   std::thread launcher([&] { code = run(cmd, log); });
   bool interrupted = false;
-  for (const auto deadline = std::chrono::steady_clock::now() + 120s; std::chrono::steady_clock::now() < deadline && !interrupted;) {
+  for (const auto deadline = std::chrono::steady_clock::now() + 120s;
+       std::chrono::steady_clock::now() < deadline && !interrupted;) {
     std::this_thread::sleep_for(10ms);
     if (!fs::exists(dir / "progress.json") || !fs::exists(pid_file)) continue;
     ::kill(std::stoi(slurp(pid_file)), SIGINT);  // stage 0 is done, stage 1 is far from it
@@ -439,9 +464,11 @@ TEST(Launch, ARunStoppedByCtrlCIsResumedAndFinishesWithEveryBatchLoggedOnceAndAF
   ASSERT_EQ(code, 130) << slurp(log);
   ASSERT_TRUE(fs::exists(dir / "interrupted.json"));
 
-  const std::string resume = std::string(CBTRL_CLI) + " launch --resume " + dir.string() + " --actors 2 --domain " + std::to_string(domain);
+  const std::string resume =
+      std::string(CBTRL_CLI) + " launch --resume " + dir.string() + " --actors 2 --domain " + std::to_string(domain);
   ASSERT_EQ(run(resume, log), 0) << slurp(log);
-  EXPECT_NE(slurp(log).find("cbtrl launch: resuming " + dir.string() + " (launch 1 of this run)"), std::string::npos) << slurp(log);
+  EXPECT_NE(slurp(log).find("cbtrl launch: resuming " + dir.string() + " (launch 1 of this run)"), std::string::npos)
+      << slurp(log);
   EXPECT_FALSE(fs::exists(dir / "interrupted.json")) << "the run is no longer interrupted";
   const std::string learner_log = slurp(dir / "logs" / "learner.log");
   EXPECT_NE(learner_log.find("learner: restart 1 of this run: going on from stage 1"), std::string::npos) << learner_log;
@@ -454,7 +481,8 @@ TEST(Launch, ARunStoppedByCtrlCIsResumedAndFinishesWithEveryBatchLoggedOnceAndAF
   // batches all reached the learner.
   std::map<std::string, nlohmann::json> first, resumed;
   for (const std::string actor : {"actor-0", "actor-1"}) first[actor] = readJson(dir / "actors" / (actor + ".json"));
-  for (const std::string actor : {"actor-0.resume1", "actor-1.resume1"}) resumed[actor] = readJson(dir / "actors" / (actor + ".json"));
+  for (const std::string actor : {"actor-0.resume1", "actor-1.resume1"})
+    resumed[actor] = readJson(dir / "actors" / (actor + ".json"));
   std::map<std::string, nlohmann::json> every = first;
   every.insert(resumed.begin(), resumed.end());
   cbtrl::testing::expectEveryBatchLoggedOnce(readJson(dir / "delivery" / "feasibility.json"), every);
@@ -504,10 +532,11 @@ TEST(Launch, AnActorAndATrainerThatMissAPeerJoinAgainAsNewParticipantsAndTheRunF
   const fs::path dir = freshDir("rejoin");
   fs::create_directories(dir);
   const std::string bin = fs::path(CBTRL_CLI).parent_path().string();
-  const std::string common = " --config " + std::string(CBTRL_SOURCE_DIR) + "/tests/data/cbtrl_short.yaml --run-dir " + dir.string() +
-                             " --run-id rejoin --domain " + std::to_string(testDomain(7)) +
-                             " --actors 1 --set stages[0].steps=4096 --set stages[1].steps=4096 --set feasibility.pretrain_updates=50"
-                             " --set feasibility.updates_per_collect=5 --set evaluation.final_episodes=5";
+  const std::string common =
+      " --config " + std::string(CBTRL_SOURCE_DIR) + "/tests/data/cbtrl_short.yaml --run-dir " + dir.string() +
+      " --run-id rejoin --domain " + std::to_string(testDomain(7)) +
+      " --actors 1 --set stages[0].steps=4096 --set stages[1].steps=4096 --set feasibility.pretrain_updates=50"
+      " --set feasibility.updates_per_collect=5 --set evaluation.final_episodes=5";
   auto role = [&](const std::string& name, const std::string& args) {
     return std::async(std::launch::async, [=] { return run(bin + "/" + name + common + args, dir / (name + ".log")); });
   };
@@ -523,12 +552,13 @@ TEST(Launch, AnActorAndATrainerThatMissAPeerJoinAgainAsNewParticipantsAndTheRunF
   EXPECT_NE(actor_log.find(" of 2 readers of its transitions for 2 s; joining again as a new participant"), std::string::npos)
       << actor_log;
   const std::string trainer_log = slurp(dir / "cbtrl-feasibility.log");
-  EXPECT_NE(trainer_log.find("feasibility: no run control for 2 s; joining again as a new participant"), std::string::npos) << trainer_log;
+  EXPECT_NE(trainer_log.find("feasibility: no run control for 2 s; joining again as a new participant"), std::string::npos)
+      << trainer_log;
   const auto report = readJson(dir / "actors" / "actor-0.json");
   EXPECT_GE(report["rejoins"].get<long>(), 1);
   EXPECT_GT(report["batches_published"].get<long>(), 0);
-  cbtrl::testing::expectEveryBatchOnce(readJson(dir / "delivery" / "learner.json"), readJson(dir / "delivery" / "feasibility.json"),
-                                       {{"actor-0", report}});
+  cbtrl::testing::expectEveryBatchOnce(readJson(dir / "delivery" / "learner.json"),
+                                       readJson(dir / "delivery" / "feasibility.json"), {{"actor-0", report}});
   EXPECT_TRUE(fs::exists(dir / "eval.json"));
   fs::remove_all(dir);
 }
@@ -541,8 +571,8 @@ TEST(Launch, AFeasibilityTrainerKilledInAStageIsRestartedAndGoesOnWithoutLosingA
   const fs::path dir = freshDir("restart");
   const int domain = testDomain(4);
   const std::string cmd = std::string(CBTRL_CLI) + " launch " + CBTRL_SOURCE_DIR +
-                          "/tests/data/cbtrl_short.yaml --actors 2 --feasibility-restarts 1 --domain " +
-                          std::to_string(domain) + " --out " + dir.string();
+                          "/tests/data/cbtrl_short.yaml --actors 2 --feasibility-restarts 1 --domain " + std::to_string(domain) +
+                          " --out " + dir.string();
   const fs::path log = dir.string() + ".log";
   int code = -1;
   std::thread launcher([&] { code = run(cmd, log); });
@@ -631,9 +661,9 @@ TEST(Launch, RandomRolesKilledThreeTimesInOneRunAreRestartedAndTheRunFinishesWit
   // (docs/distributed.md).
   const fs::path dir = freshDir("chaos");
   const int domain = testDomain(12);
-  const std::string cmd = std::string(CBTRL_CLI) + " launch " + CBTRL_SOURCE_DIR + "/tests/data/cbtrl_short.yaml --actors 2 --domain " +
-                          std::to_string(domain) + " --restarts 3" + kLittleLearning + " --set stages[1].steps=160000 --out " +
-                          dir.string();
+  const std::string cmd = std::string(CBTRL_CLI) + " launch " + CBTRL_SOURCE_DIR +
+                          "/tests/data/cbtrl_short.yaml --actors 2 --domain " + std::to_string(domain) + " --restarts 3" +
+                          kLittleLearning + " --set stages[1].steps=160000 --out " + dir.string();
   const fs::path log = dir.string() + ".log";
   int code = -1;
   std::thread launcher([&] { code = run(cmd, log); });
@@ -644,7 +674,8 @@ TEST(Launch, RandomRolesKilledThreeTimesInOneRunAreRestartedAndTheRunFinishesWit
   std::set<pid_t> dead;
   long rows_when_up = -1;  // metrics.csv's rows once every process was up again
   long gap = 4;            // new rows to wait for after that
-  for (const auto deadline = std::chrono::steady_clock::now() + 240s; kills.size() < 3 && std::chrono::steady_clock::now() < deadline;) {
+  for (const auto deadline = std::chrono::steady_clock::now() + 240s;
+       kills.size() < 3 && std::chrono::steady_clock::now() < deadline;) {
     std::this_thread::sleep_for(50ms);
     std::map<std::string, pid_t> processes;
     long stages_done = 0;
@@ -683,7 +714,8 @@ TEST(Launch, RandomRolesKilledThreeTimesInOneRunAreRestartedAndTheRunFinishesWit
   ASSERT_EQ(code, 0) << "killed" << killed << ": " << slurp(log);
   const std::string out = slurp(log);
   for (const auto& [name, pid] : kills) {
-    EXPECT_NE(out.find(name + " (pid " + std::to_string(pid) + ") died: killed by signal 9 (SIGKILL); restarting it"), std::string::npos)
+    EXPECT_NE(out.find(name + " (pid " + std::to_string(pid) + ") died: killed by signal 9 (SIGKILL); restarting it"),
+              std::string::npos)
         << out;
   }
 
@@ -698,7 +730,8 @@ TEST(Launch, RandomRolesKilledThreeTimesInOneRunAreRestartedAndTheRunFinishesWit
       EXPECT_TRUE(trainer["superseded"].contains(actor)) << actor << " has no report and was not superseded: " << trainer.dump();
       continue;
     }
-    EXPECT_EQ(got["contiguous"].get<long>(), readJson(dir / "actors" / (actor + ".json"))["batches_published"].get<long>()) << actor;
+    EXPECT_EQ(got["contiguous"].get<long>(), readJson(dir / "actors" / (actor + ".json"))["batches_published"].get<long>())
+        << actor;
   }
   EXPECT_EQ(trainer["log_records"].get<long>(), received) << "every batch is in the on-disk dataset once";
   EXPECT_TRUE(readJson(dir / "delivery" / "learner.json")["complete"].get<bool>());
@@ -737,9 +770,11 @@ TEST(Launch, BadMessagesFromTheNetworkAreDroppedAndCountedAndTheRunGoesOn) {
   bool sent = false;
   int code = -1;
   const fs::path log = dir.string() + ".log";
-  const std::string cmd = std::string(CBTRL_CLI) + " launch " + CBTRL_SOURCE_DIR + "/tests/data/cbtrl_short.yaml --actors 2 --domain " +
-                          std::to_string(domain) + " --set feasibility.pretrain_updates=50 --set feasibility.updates_per_collect=5"
-                          " --set stages[0].steps=32000 --out " + dir.string();
+  const std::string cmd = std::string(CBTRL_CLI) + " launch " + CBTRL_SOURCE_DIR +
+                          "/tests/data/cbtrl_short.yaml --actors 2 --domain " + std::to_string(domain) +
+                          " --set feasibility.pretrain_updates=50 --set feasibility.updates_per_collect=5"
+                          " --set stages[0].steps=32000 --out " +
+                          dir.string();
   // Cheap estimator training (the gates, not learning, are under test), and a first
   // stage long enough for the stranger to be found and heard before the run ends.
   std::thread launcher([&] { code = run(cmd, log); });
@@ -818,7 +853,8 @@ TEST(Launch, BadMessagesFromTheNetworkAreDroppedAndCountedAndTheRunGoesOn) {
     EXPECT_TRUE(report["complete"].get<bool>()) << report.dump();
     EXPECT_EQ(report["rejected_batches"].get<long>(), 2) << report.dump();
     EXPECT_EQ(report["rejected"]["rogue"]["rejected"].get<long>(), 1) << report.dump();
-    EXPECT_NE(report["rejected"]["actor-0"]["first_reason"].get<std::string>().find("action 4000 out of range"), std::string::npos);
+    EXPECT_NE(report["rejected"]["actor-0"]["first_reason"].get<std::string>().find("action 4000 out of range"),
+              std::string::npos);
     EXPECT_FALSE(report["actors"].contains("rogue")) << "a dropped batch never reaches the ledger";
     const auto a0 = readJson(dir / "actors" / "actor-0.json");
     EXPECT_EQ(report["actors"]["actor-0"]["contiguous"].get<long>(), a0["batches_published"].get<long>());
@@ -852,18 +888,22 @@ TEST(Launch, AUsedRunDirectoryIsRefusedAndLeftAsItWas) {
   const fs::path dir = freshDir("used");
   fs::create_directories(dir / "feasibility");
   { std::ofstream(dir / "feasibility" / "transitions.log") << "another run's"; }
-  const std::string cmd = std::string(CBTRL_CLI) + " launch " + CBTRL_SOURCE_DIR + "/tests/data/cbtrl_short.yaml --actors 1 --domain " +
-                          std::to_string(testDomain(6)) + " --out " + dir.string();
+  const std::string cmd = std::string(CBTRL_CLI) + " launch " + CBTRL_SOURCE_DIR +
+                          "/tests/data/cbtrl_short.yaml --actors 1 --domain " + std::to_string(testDomain(6)) + " --out " +
+                          dir.string();
   const fs::path log = dir.string() + ".log";
   EXPECT_EQ(run(cmd, log), 1);
   const std::string out = slurp(log);
-  EXPECT_NE(out.find(dir.string() + " already holds files (feasibility, ...): a launch needs a new run directory"), std::string::npos)
+  EXPECT_NE(out.find(dir.string() + " already holds files (feasibility, ...): a launch needs a new run directory"),
+            std::string::npos)
       << out;
   EXPECT_FALSE(fs::exists(dir / "logs")) << "nothing was started in it";
   EXPECT_EQ(slurp(dir / "feasibility" / "transitions.log"), "another run's");
   // Nor is it a run to resume: it holds no launch.
-  EXPECT_EQ(run(std::string(CBTRL_CLI) + " launch --resume " + dir.string() + " --domain " + std::to_string(testDomain(6)), log), 1);
-  EXPECT_NE(slurp(log).find(dir.string() + " holds no launch (launch.json and config.yaml): nothing to resume"), std::string::npos)
+  EXPECT_EQ(run(std::string(CBTRL_CLI) + " launch --resume " + dir.string() + " --domain " + std::to_string(testDomain(6)), log),
+            1);
+  EXPECT_NE(slurp(log).find(dir.string() + " holds no launch (launch.json and config.yaml): nothing to resume"),
+            std::string::npos)
       << slurp(log);
   EXPECT_FALSE(fs::exists(dir / "logs"));
   EXPECT_EQ(slurp(dir / "feasibility" / "transitions.log"), "another run's");

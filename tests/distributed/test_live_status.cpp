@@ -35,8 +35,11 @@ TEST(LiveStatus, LagIsHowFarAnActorActsBehindTheNewestNetworksAndNodeStepsCountO
   all["actor-0"].node_steps = {0, 100, 50};
   all["actor-0"].active_nodes = {2, 1};
   all["actor-1"] = stats("actor-1", 0, 4, 2);  // still in the previous stage
-  const std::vector<ProcessState> procs = {{"learner", 11, true}, {"feasibility", 12, true}, {"actor-0", 13, true},
-                                           {"actor-1", 14, false, 137}, {"actor-2", 15, true}};
+  const std::vector<ProcessState> procs = {{"learner", 11, true},
+                                           {"feasibility", 12, true},
+                                           {"actor-0", 13, true},
+                                           {"actor-1", 14, false, 137},
+                                           {"actor-2", 15, true}};
   auto j = live.update(all, procs, 2.0);
   ASSERT_EQ(j["processes"].size(), 5u);
   EXPECT_EQ(j["processes"][0]["queue_depth"], 3);

@@ -42,10 +42,13 @@ TEST(LiveView, ALaunchServesItsProcessesTreeAndCurvesWhileItRuns) {
 #else
   const std::string budget = "--set stages[0].steps=32000 --set stages[1].steps=96000 ";
 #endif
-  const std::string cmd = std::string(CBTRL_CLI) + " launch " + CBTRL_SOURCE_DIR +
-                          "/tests/data/cbtrl_short.yaml --actors 2 --domain 226 --serve 0 " + budget + "--set ppo.epochs=2 --set evaluation.episodes=2 "
-                          "--set evaluation.final_episodes=5 --set feasibility.pretrain_updates=200 --set feasibility.updates_per_collect=5 "
-                          "--out " + dir.string() + " > " + log.string() + " 2>&1";
+  const std::string cmd =
+      std::string(CBTRL_CLI) + " launch " + CBTRL_SOURCE_DIR + "/tests/data/cbtrl_short.yaml --actors 2 --domain 226 --serve 0 " +
+      budget +
+      "--set ppo.epochs=2 --set evaluation.episodes=2 "
+      "--set evaluation.final_episodes=5 --set feasibility.pretrain_updates=200 --set feasibility.updates_per_collect=5 "
+      "--out " +
+      dir.string() + " > " + log.string() + " 2>&1";
   auto launch = std::async(std::launch::async, [&] {
     const int status = std::system(cmd.c_str());
     return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
@@ -83,10 +86,12 @@ TEST(LiveView, ALaunchServesItsProcessesTreeAndCurvesWhileItRuns) {
           EXPECT_TRUE(inside) << p.dump();
           saw_actor_acting = saw_actor_acting || (inside && steps == p["env_steps"].get<long>() && p.contains("policy_lag"));
         }
-        if (p["role"] == "learner" && p["controller_steps"].get<long>() > 0 && p["stage_steps"].get<long>() > 0) saw_learner = true;
+        if (p["role"] == "learner" && p["controller_steps"].get<long>() > 0 && p["stage_steps"].get<long>() > 0)
+          saw_learner = true;
       }
     }
-    if (auto res = c.Get("/api/metrics"); res && res->status == 200) saw_rows = saw_rows || !Json::parse(res->body)["rows"].empty();
+    if (auto res = c.Get("/api/metrics"); res && res->status == 200)
+      saw_rows = saw_rows || !Json::parse(res->body)["rows"].empty();
     if (!saw_tree) {
       if (auto res = c.Get("/api/tree"); res && res->status == 200) saw_tree = Json::parse(res->body)["nodes"].size() == 5;
     }

@@ -92,27 +92,35 @@ TEST(MultiHost, ActorsOnOtherHostsReachTheLearnerThroughADiscoveryServerAndACutL
   const std::string server = hosts.ip('a') + ":11811";
   // Learning is not what this test checks (2 PPO epochs, few estimator updates and evaluation episodes), but the
   // Goal stage is long enough (about 4 s in Release) for a 3 s cut inside it.
-  const std::string common = " --config " + std::string(CBTRL_SOURCE_DIR) + "/tests/data/cbtrl_short.yaml --run-id multihost --domain 7"
-                             " --network udp --discovery-server " + server +
-                             " --discovery-timeout 20 --set stages[0].steps=8000 --set stages[1].steps=32000 --set ppo.epochs=2"
-                             " --set evaluation.episodes=2 --set evaluation.final_episodes=5 --set feasibility.pretrain_updates=200"
-                             " --set feasibility.updates_per_collect=5";
+  const std::string common =
+      " --config " + std::string(CBTRL_SOURCE_DIR) +
+      "/tests/data/cbtrl_short.yaml --run-id multihost --domain 7"
+      " --network udp --discovery-server " +
+      server +
+      " --discovery-timeout 20 --set stages[0].steps=8000 --set stages[1].steps=32000 --set ppo.epochs=2"
+      " --set evaluation.episodes=2 --set evaluation.final_episodes=5 --set feasibility.pretrain_updates=200"
+      " --set feasibility.updates_per_collect=5";
   std::vector<std::future<int>> roles;
   auto start = [&](char host, const std::string& command, const std::string& log) {
     const std::string line = hosts.on(host, command) + " > " + (dir / (log + ".log")).string() + " 2>&1";
     roles.push_back(std::async(std::launch::async, [line] { return sh(line); }));
   };
   auto server_run = std::async(std::launch::async, [&] {
-    return sh(hosts.on('a', "fast-discovery-server -i 0 -l " + hosts.ip('a') + " -p 11811") + " > " + (dir / "server.log").string() + " 2>&1");
+    return sh(hosts.on('a', "fast-discovery-server -i 0 -l " + hosts.ip('a') + " -p 11811") + " > " +
+              (dir / "server.log").string() + " 2>&1");
   });
-  start('a', bin + "/cbtrl-learner" + common + " --run-dir " + (dir / "a").string() + " --actors 2 --interface " + hosts.ip('a') +
-                 " --stall-timeout 60", "learner");
-  start('a', bin + "/cbtrl-feasibility" + common + " --run-dir " + (dir / "a").string() + " --actors 2 --interface " + hosts.ip('a'),
+  start('a',
+        bin + "/cbtrl-learner" + common + " --run-dir " + (dir / "a").string() + " --actors 2 --interface " + hosts.ip('a') +
+            " --stall-timeout 60",
+        "learner");
+  start('a',
+        bin + "/cbtrl-feasibility" + common + " --run-dir " + (dir / "a").string() + " --actors 2 --interface " + hosts.ip('a'),
         "feasibility");
   for (const char h : {'b', 'c'}) {
     const int index = h - 'b';
-    start(h, bin + "/cbtrl-actor" + common + " --run-dir " + (dir / std::string(1, h)).string() + " --id actor-" +
-                 std::to_string(index) + " --index " + std::to_string(index) + " --actors 2 --interface " + hosts.ip(h),
+    start(h,
+          bin + "/cbtrl-actor" + common + " --run-dir " + (dir / std::string(1, h)).string() + " --id actor-" +
+              std::to_string(index) + " --index " + std::to_string(index) + " --actors 2 --interface " + hosts.ip(h),
           "actor-" + std::to_string(index));
   }
 
@@ -158,9 +166,9 @@ TEST(MultiHost, AnUnreachableDiscoveryServerIsAnErrorNamingItsAddressAfterABound
   const fs::path log = dir.string() + ".log";
   // 127.0.0.1:9 (discard): nothing answers there.
   const auto started = std::chrono::steady_clock::now();
-  const int code = sh(bin + "/cbtrl-actor --config " + std::string(CBTRL_SOURCE_DIR) + "/tests/data/cbtrl_short.yaml --run-dir " +
-                      dir.string() + " --network udp --interface 127.0.0.1 --discovery-server 127.0.0.1:9 --discovery-timeout 2 > " +
-                      log.string() + " 2>&1");
+  const int code = sh(
+      bin + "/cbtrl-actor --config " + std::string(CBTRL_SOURCE_DIR) + "/tests/data/cbtrl_short.yaml --run-dir " + dir.string() +
+      " --network udp --interface 127.0.0.1 --discovery-server 127.0.0.1:9 --discovery-timeout 2 > " + log.string() + " 2>&1");
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   EXPECT_EQ(code, 1);
   EXPECT_NE(slurp(log).find("no Fast DDS Discovery Server answered at 127.0.0.1:9 within 2 s"), std::string::npos) << slurp(log);

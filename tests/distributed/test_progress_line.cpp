@@ -24,7 +24,8 @@ TEST(ProgressLine, AnActorUnheardForMoreThanThreeSecondsIsNamedSilentAndTheRateI
   std::map<std::string, transport::ProcessStats> all{{"actor-0", actor("actor-0", 1000)}, {"actor-1", actor("actor-1", 1000)}};
   progress.heard("actor-0", 0.0);
   progress.heard("actor-1", 0.0);
-  EXPECT_NE(progress.line(all, 1.0).find("starting  actors 2/2 at 0 env steps/s"), std::string::npos);  // nothing to compare with yet
+  EXPECT_NE(progress.line(all, 1.0).find("starting  actors 2/2 at 0 env steps/s"),
+            std::string::npos);  // nothing to compare with yet
   // actor-1 stops (SIGSTOP, a cut link): its last statistics stay, it is not heard again.
   all["actor-0"] = actor("actor-0", 3000);
   progress.heard("actor-0", 2.0);

@@ -88,11 +88,12 @@ TEST(Security, ASecuredRunFinishesAndAStrangerWithoutCredentialsMatchesNothingOf
   fs::remove_all(dir);
   const int domain = 225;  // its own: with ctest -j a shared domain mixes runs and their shared-memory checks
   const fs::path log = dir.string() + ".log";
-  const std::string cmd = std::string(CBTRL_CLI) + " launch " + CBTRL_SOURCE_DIR + "/tests/data/cbtrl_short.yaml --actors 2 --domain " +
-                          std::to_string(domain) + " --security " + credentials().string() +
+  const std::string cmd = std::string(CBTRL_CLI) + " launch " + CBTRL_SOURCE_DIR +
+                          "/tests/data/cbtrl_short.yaml --actors 2 --domain " + std::to_string(domain) + " --security " +
+                          credentials().string() +
                           " --set feasibility.pretrain_updates=50 --set feasibility.updates_per_collect=5"
-                          " --set stages[0].steps=4096 --set stages[1].steps=4096 --out " + dir.string() +
-                          " > " + log.string() + " 2>&1";
+                          " --set stages[0].steps=4096 --set stages[1].steps=4096 --out " +
+                          dir.string() + " > " + log.string() + " 2>&1";
   int code = -1;
   std::atomic<bool> ended = false;
   std::thread launcher([&] {

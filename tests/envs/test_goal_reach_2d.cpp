@@ -120,7 +120,7 @@ TEST(GoalReach2dSpec, TheSlopeCarriesTheAgentIntoTheLavaWhateverItDoes) {
   std::array<float, 4> obs{};
   std::array<float, 3> rewards{};
   while (env.conditions() & 1U) {  // while Safe
-    env.step(0, obs, rewards);    // full acceleration away (-x, -y) does not help
+    env.step(0, obs, rewards);     // full acceleration away (-x, -y) does not help
     ++steps;
     ASSERT_LE(steps, 40);
     if (env.x() < 10) {

@@ -108,7 +108,7 @@ TEST(Warehouse, ObservationsAreInTheBodyFrameScaledAndClipped) {
 TEST(Warehouse, TheBaseDrivesAndTurnsAsCommandedAndWallsStopIt) {
   Episode r("task");
   r.farForklift();
-  r.env.placeBase(15, 9, 0);  // the middle cross-aisle
+  r.env.placeBase(15, 9, 0);                       // the middle cross-aisle
   for (int k = 0; k < 10; ++k) r.step(act(2, 2));  // both wheels +1 m/s for 1 s
   EXPECT_NEAR(r.env.base().x, 16.0, 0.02);
   EXPECT_NEAR(r.env.base().y, 9.0, 0.02);
@@ -360,7 +360,8 @@ TEST(Warehouse, TheEvaluationLayoutIsNotTheTrainingLayout) {
 }
 
 TEST(Warehouse, GraspAndPlaceStartInTheirRegionsHalfAtTheTableHalfWhereMoveHandsOver) {
-  int grasp_reach = 0, place_reach = 0, place_at_edge = 0, place_table_behind = 0, place_item_beside = 0, grasp_item_behind = 0, grasp_at_edge = 0;
+  int grasp_reach = 0, place_reach = 0, place_at_edge = 0, place_table_behind = 0, place_item_beside = 0, grasp_item_behind = 0,
+      grasp_at_edge = 0;
   const int n = 200;
   for (std::uint64_t seed = 0; seed < n; ++seed) {
     Episode g("Grasp", seed);

@@ -136,7 +136,8 @@ TEST_F(TransitionLogTest, AReadOnlyReadOfAnotherRunsLogChangesNothing) {
   fs::resize_file(path, whole + 40);  // the writer crashed inside the third append
   std::vector<feasibility::LoggedBatch> got;
   long records = 0;
-  const std::uint64_t torn = feasibility::readTransitionLog(path, [&](feasibility::LoggedBatch&& r) { got.push_back(std::move(r)); }, &records);
+  const std::uint64_t torn = feasibility::readTransitionLog(
+      path, [&](feasibility::LoggedBatch&& r) { got.push_back(std::move(r)); }, &records);
   ASSERT_EQ(got.size(), 2u);
   EXPECT_EQ(records, 2);
   EXPECT_EQ(torn, 40u);
@@ -210,16 +211,20 @@ TEST_F(TransitionLogTest, ALogNamesWhatItsTransitionsAreAndAnotherRunsDataIsRefu
   feasibility::DatasetIdentity rescaled = warehouse;
   rescaled.observation_transform = "00000000000000bb";
   const feasibility::DatasetIdentity other{"goal_reach_2d", 4, 25, "0000000000000001"};
-  for (const auto& [expected, says] : {std::pair{rescaled, "observation_transform is 00000000000000aa, not 00000000000000bb"},
-                                       std::pair{other, "environment is warehouse, not goal_reach_2d; observations is 37, not 4"}}) {
+  for (const auto& [expected, says] :
+       {std::pair{rescaled, "observation_transform is 00000000000000aa, not 00000000000000bb"},
+        std::pair{other, "environment is warehouse, not goal_reach_2d; observations is 37, not 4"}}) {
     try {
-      feasibility::readTransitionLog(path, [](feasibility::LoggedBatch&&) { FAIL() << "nothing is read"; }, nullptr, expected);
+      feasibility::readTransitionLog(
+          path, [](feasibility::LoggedBatch&&) { FAIL() << "nothing is read"; }, nullptr, expected);
       FAIL() << says;
     } catch (const feasibility::TransitionLogError& e) {
       EXPECT_NE(std::string(e.what()).find(path.string() + ": not this run's data: "), std::string::npos) << e.what();
       EXPECT_NE(std::string(e.what()).find(says), std::string::npos) << e.what();
     }
-    EXPECT_THROW(feasibility::TransitionLog(path, [](feasibility::LoggedBatch&&) { FAIL(); }, expected), feasibility::TransitionLogError);
+    EXPECT_THROW(feasibility::TransitionLog(
+                     path, [](feasibility::LoggedBatch&&) { FAIL(); }, expected),
+                 feasibility::TransitionLogError);
   }
   EXPECT_EQ(fs::file_size(path), size);
   EXPECT_EQ(readBack(path).size(), 1u);
@@ -258,15 +263,15 @@ TEST_F(TransitionLogTest, AMaskTableThatWouldExpandPastItsBoundIsRefusedBeforeIt
     payload.insert(payload.end(), p, p + sizeof(v));
   };
   put(std::uint64_t{1});
-  payload.push_back('a');                       // actor "a"
-  put(std::uint64_t{0});                        // sequence
-  put(std::uint32_t{0});                        // stage
-  put(std::int32_t{4});                         // observations
-  put(std::int32_t{1 << 26});                   // mask words: 2^26 a row
+  payload.push_back('a');                             // actor "a"
+  put(std::uint64_t{0});                              // sequence
+  put(std::uint32_t{0});                              // stage
+  put(std::int32_t{4});                               // observations
+  put(std::int32_t{1 << 26});                         // mask words: 2^26 a row
   for (int i = 0; i < 8; ++i) put(std::uint64_t{0});  // env ... flags: empty
-  put(std::uint64_t{4} << 26);                  // 2^28 mask words in all (2 GiB) ...
-  put(std::uint64_t{0});                        // ... from no distinct row
-  put(std::uint64_t{4});                        // and 4 index entries
+  put(std::uint64_t{4} << 26);                        // 2^28 mask words in all (2 GiB) ...
+  put(std::uint64_t{0});                              // ... from no distinct row
+  put(std::uint64_t{4});                              // and 4 index entries
   for (int i = 0; i < 4; ++i) put(std::uint32_t{0});
   std::vector<std::uint8_t> file = {'C', 'B', 'T', 'R', 'L', 'T', 'L', '1', 2, 0, 0, 0};
   const std::uint64_t length = payload.size();
@@ -275,7 +280,8 @@ TEST_F(TransitionLogTest, AMaskTableThatWouldExpandPastItsBoundIsRefusedBeforeIt
   for (int i = 0; i < 4; ++i) file.push_back(static_cast<std::uint8_t>(crc >> (8 * i)));
   file.insert(file.end(), payload.begin(), payload.end());
   const fs::path path = dir_ / "crafted.log";
-  std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(file.data()), static_cast<std::streamsize>(file.size()));
+  std::ofstream(path, std::ios::binary)
+      .write(reinterpret_cast<const char*>(file.data()), static_cast<std::streamsize>(file.size()));
   try {
     feasibility::readTransitionLog(path, [](feasibility::LoggedBatch&&) { FAIL() << "nothing is replayed"; });
     FAIL() << "the crafted record was accepted";

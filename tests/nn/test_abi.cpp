@@ -11,9 +11,7 @@
 
 namespace nn = cbtrl::nn;
 
-TEST(Abi, AProgramLinkingOnlyTheLibrarySeesItsEigenAlignment) {
-  EXPECT_EQ(EIGEN_MAX_ALIGN_BYTES, nn::libraryEigenAlignBytes());
-}
+TEST(Abi, AProgramLinkingOnlyTheLibrarySeesItsEigenAlignment) { EXPECT_EQ(EIGEN_MAX_ALIGN_BYTES, nn::libraryEigenAlignBytes()); }
 
 TEST(Abi, ANetworkMadeByTheLibraryIsUsedAndDestroyedHere) {
   for (int k = 0; k < 3; ++k) {

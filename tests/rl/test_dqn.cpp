@@ -121,7 +121,8 @@ TEST(Dqn, TheBootstrapMaxUsesTheNextStateMask) {
     const auto b_mask = maskBits(2, {1});
     dqn.replay().add(b_obs, 0, 10.0f, b_obs, true);
     dqn.replay().add(b_obs, 1, 1.0f, b_obs, true);
-    dqn.replay().add(a_obs, 0, 0.0f, b_obs, false, with_mask ? std::span<const std::uint64_t>(b_mask) : std::span<const std::uint64_t>{});
+    dqn.replay().add(a_obs, 0, 0.0f, b_obs, false,
+                     with_mask ? std::span<const std::uint64_t>(b_mask) : std::span<const std::uint64_t>{});
     dqn.replay().add(a_obs, 1, 2.0f, a_obs, true);
     std::mt19937_64 rng(1);
     for (int i = 0; i < 3000; ++i) {

@@ -80,8 +80,8 @@ FeasibilityConfig slopeWorldConfig(int batch_size) {
 
 // One-input estimators with a fixed discount (targets 1 and 0.1 - 0.9 = -0.8 for
 // terminal success and failure): Q(x, .) after `updates` on `data`.
-std::vector<float> trainedOnOneInput(const FeasibilityDataset& data, int actions, FeasibilityConfig config,
-                                     std::uint64_t seed, int updates, float x, int* hard_rows = nullptr) {
+std::vector<float> trainedOnOneInput(const FeasibilityDataset& data, int actions, FeasibilityConfig config, std::uint64_t seed,
+                                     int updates, float x, int* hard_rows = nullptr) {
   config.gamma_start = config.gamma_end = 0.9f;
   FeasibilityEstimator q(1, actions, config, seed);
   std::mt19937_64 rng(seed * 2 + 1);
@@ -174,8 +174,7 @@ TEST(FeasibilityEstimator, AnEnsembleAnswersItsMembersMinimumAndTravelsAsOneSnap
   config.ensemble = 3;
   FeasibilityEstimator q(2, 5, config, 7);
   ASSERT_EQ(q.members(), 3);
-  EXPECT_FALSE(std::equal(q.network(0).parameters().begin(), q.network(0).parameters().end(),
-                          q.network(1).parameters().begin()))
+  EXPECT_FALSE(std::equal(q.network(0).parameters().begin(), q.network(0).parameters().end(), q.network(1).parameters().begin()))
       << "members start from different initialisations";
 
   const std::vector<float> x{0.3f, -0.7f};

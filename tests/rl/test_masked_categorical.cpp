@@ -106,7 +106,8 @@ TEST(PpoLosses, PolicyGradientMatchesFiniteDifferencesAndIsZeroAtMaskedLogits) {
         up(a, b) += eps;
         down(a, b) -= eps;
         const double numeric = (policyLoss(up, *head, masks, taken, behaviour, adv, 0.2f, ent_coef, unused) -
-                                policyLoss(down, *head, masks, taken, behaviour, adv, 0.2f, ent_coef, unused)) / (2.0 * eps);
+                                policyLoss(down, *head, masks, taken, behaviour, adv, 0.2f, ent_coef, unused)) /
+                               (2.0 * eps);
         EXPECT_NEAR(grad(a, b), numeric, 2e-3) << "logit (" << a << "," << b << ")";
       }
     }

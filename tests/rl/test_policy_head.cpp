@@ -55,9 +55,7 @@ std::vector<std::uint64_t> productMask(const ActionFactors& f) {
   return {m.row(0).begin(), m.row(0).end()};
 }
 
-bool allowed(const std::vector<std::uint64_t>& mask, int b) {
-  return mask.empty() || ((mask[b >> 6] >> (b & 63)) & 1U);
-}
+bool allowed(const std::vector<std::uint64_t>& mask, int b) { return mask.empty() || ((mask[b >> 6] >> (b & 63)) & 1U); }
 
 struct MaskCase {
   const char* name;
@@ -237,16 +235,19 @@ TEST(FactoredHead, BadInputIsANamedError) {
     }
     return std::string("no error");
   };
-  EXPECT_NE(message([&] { head->evaluate(std::vector<float>(4, 0.0f), {}, 0); }).find("4 outputs, expected 5"), std::string::npos);
+  EXPECT_NE(message([&] { head->evaluate(std::vector<float>(4, 0.0f), {}, 0); }).find("4 outputs, expected 5"),
+            std::string::npos);
   EXPECT_NE(message([&] { head->evaluate(z, nothing, 0); }).find("allows no action"), std::string::npos);
   EXPECT_NE(message([&] { head->choose(z, nothing, rng, false); }).find("allows no action"), std::string::npos);
   EXPECT_NE(message([&] { head->evaluate(z, {}, 6); }).find("outside [0, 6)"), std::string::npos);
   std::vector<float> nan = z;
   nan[2] = std::nanf("");
   EXPECT_NE(message([&] { head->evaluate(nan, {}, 0); }).find("not finite"), std::string::npos);
-  EXPECT_NE(message([&] { makePolicyHead(6250, {5, 5, 5, 5, 5}); }).find("make 3125 joint actions, the environment has 6250"),
+  EXPECT_NE(message([&] {
+              makePolicyHead(6250, {5, 5, 5, 5, 5});
+            }).find("make 3125 joint actions, the environment has 6250"),
             std::string::npos);
-  EXPECT_EQ(makePolicyHead(6, {}) ->describe(), "flat 6");
+  EXPECT_EQ(makePolicyHead(6, {})->describe(), "flat 6");
   EXPECT_EQ(makePolicyHead(6, {3, 2})->describe(), "factored 3x2");
 }
 
@@ -280,7 +281,8 @@ TEST(PpoLosses, TheFactoredPolicyGradientMatchesFiniteDifferencesUnderMasks) {
         up(k, j) += eps;
         down(k, j) -= eps;
         const double numeric = (policyLoss(up, *head, masks, taken, behaviour, adv, 0.2f, ent_coef, unused) -
-                                policyLoss(down, *head, masks, taken, behaviour, adv, 0.2f, ent_coef, unused)) / (2.0 * eps);
+                                policyLoss(down, *head, masks, taken, behaviour, adv, 0.2f, ent_coef, unused)) /
+                               (2.0 * eps);
         EXPECT_NEAR(grad(k, j), numeric, 2e-3) << "output " << k << " of sample " << j;
       }
     }

@@ -85,8 +85,8 @@ TEST(Ppo, ChainMdpIsSolvedToTheOptimalPolicy) {
     auto closeSegment = [&](float bootstrap, bool terminated) {
       const std::size_t len = rewards.size() - segment_start;
       std::vector<float> adv(len), ret(len);
-      computeGae(std::span(rewards).subspan(segment_start, len), std::span(values).subspan(segment_start, len),
-                 bootstrap, terminated, config.gamma, config.gae_lambda, adv, ret);
+      computeGae(std::span(rewards).subspan(segment_start, len), std::span(values).subspan(segment_start, len), bootstrap,
+                 terminated, config.gamma, config.gae_lambda, adv, ret);
       batch.advantages.insert(batch.advantages.end(), adv.begin(), adv.end());
       batch.returns.insert(batch.returns.end(), ret.begin(), ret.end());
       segment_start = rewards.size();

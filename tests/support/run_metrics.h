@@ -9,7 +9,7 @@
 namespace cbtrl::testing {
 
 struct BestEvaluation {
-  double success = -1;     ///< the best periodic evaluation of the controller's stage
+  double success = -1;         ///< the best periodic evaluation of the controller's stage
   long controller_steps = -1;  ///< when it was first made; -1 if the stage was never evaluated
 };
 

@@ -36,8 +36,8 @@ TEST(Algorithms, EachNameIsUniqueAndMakesALearnerForTheRequestedController) {
 
 TEST(Algorithms, TheRunSetUpTakesTheLearnerAndTheNextStateMasksFromTheTable) {
   for (const learner::Algorithm& a : learner::algorithms()) {
-    const training::TrainConfig config = training::loadTrainConfig(
-        std::string(CBTRL_SOURCE_DIR) + "/tests/data/cbtrl_short.yaml", {"algorithm=" + std::string(a.name)});
+    const training::TrainConfig config = training::loadTrainConfig(std::string(CBTRL_SOURCE_DIR) + "/tests/data/cbtrl_short.yaml",
+                                                                   {"algorithm=" + std::string(a.name)});
     EXPECT_EQ(training::actorConfigFor(config, 1, 5).record_next_masks, a.needs_next_masks) << a.name;
     const auto run = training::makeRunContext(config);
     // A learner of the algorithm: each keeps its own settings' network (ppo.hidden vs dqn.hidden).

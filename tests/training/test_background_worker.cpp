@@ -14,7 +14,7 @@ using cbtrl::training::BackgroundWorker;
 
 TEST(BackgroundWorker, RunsJobsInOrderOnItsOwnThreadAndWaitReturnsWhenAllHaveRun) {
   BackgroundWorker worker(2);  // a small queue: submit blocks while it is full
-  std::vector<int> order;  // written by the worker only
+  std::vector<int> order;      // written by the worker only
   std::atomic<bool> elsewhere{true};
   const auto caller = std::this_thread::get_id();
   for (int i = 0; i < 50; ++i) {

@@ -61,7 +61,8 @@ TEST(MaskForesight, CountsTheStatesKStepsBeforeEachViolationWithinItsEpisodeAndN
   // Env 0, episode 1: 12 steps, open (x0 = 1) for the first 7, then closed; Grasp
   // (node 2) acts at step 8; the last step leaves Safe and ends the episode.
   for (int r = 0; r < 12; ++r) {
-    env0.push_back({0, 1, r == 8 ? 2 : 1, r <= 6 ? 1.0f : 0.0f, r < 11, r == 11 ? std::uint8_t{rl::kTerminated} : std::uint8_t{0}});
+    env0.push_back(
+        {0, 1, r == 8 ? 2 : 1, r <= 6 ? 1.0f : 0.0f, r < 11, r == 11 ? std::uint8_t{rl::kTerminated} : std::uint8_t{0}});
   }
   // Episode 3: 3 open steps, the last leaves Safe by the refused action 2; its
   // leads never reach back into episode 1.
@@ -122,9 +123,8 @@ TEST(MaskForesight, RefusesLeadStepsBelowOneAndAThresholdListOfAnotherLength) {
 TEST(MaskForesight, ABatchThatDoesNotFitIsRefusedWholeAndNamesItsProducer) {
   const analysis::ConvergenceAnalysis analysis(btxml::loadTreeFile(std::string(CBTRL_SOURCE_DIR) + "/trees/warehouse.xml"));
   const std::uint64_t safe = std::uint64_t{1} << analysis.tree().conditionIndex("Safe");
-  training::ForesightScanner scanner(analysis, {1}, {0.5f}, 3, [](int, std::span<const float>, std::span<float> q) {
-    std::fill(q.begin(), q.end(), 1.0f);
-  });
+  training::ForesightScanner scanner(
+      analysis, {1}, {0.5f}, 3, [](int, std::span<const float>, std::span<float> q) { std::fill(q.begin(), q.end(), 1.0f); });
   rl::TransitionBatch short_obs = batchOf({{0, 1, 1, 1.0f, true}, {0, 1, 1, 1.0f, true}}, safe);
   short_obs.obs.pop_back();  // the CRC of a log record can be right and its arrays still not fit
   rl::TransitionBatch bad_action = batchOf({{0, 1, 1, 1.0f, true}}, safe);

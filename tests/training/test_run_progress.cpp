@@ -104,11 +104,13 @@ TEST(RunProgress, AFileThatIsMalformedOrOfAnotherRunIsANamedError) {
     EXPECT_NE(e.find(file), std::string::npos) << text << ": " << e;
     EXPECT_NE(e.find("not a run's progress record"), std::string::npos) << text << ": " << e;
   }
-  const std::string stage = R"({"controller": "Goal", "controller_steps": 1, "env_steps": 1, "violations": 0, "steps_to_target": -1,
+  const std::string stage =
+      R"({"controller": "Goal", "controller_steps": 1, "env_steps": 1, "violations": 0, "steps_to_target": -1,
     "final_success": -1, "wall_seconds": 1, "kept_success": -1, "kept_at_steps": -1, "setup_success": -1, "setup_episodes": 0})";
   auto record = [&](int done, const std::string& stages) {
     return R"({"stages_done": )" + std::to_string(done) +
-           R"(, "env_steps": 10, "wall_seconds": 1, "batches_from_an_earlier_stage": 0, "batches_counted": {}, "stages": [)" + stages + "]}";
+           R"(, "env_steps": 10, "wall_seconds": 1, "batches_from_an_earlier_stage": 0, "batches_counted": {}, "stages": [)" +
+           stages + "]}";
   };
   // Stage 0 of this config trains Safety, not Goal.
   EXPECT_NE(errorOf(record(1, stage)).find("stage 0 trained Goal, the config's stage 0 trains Safety"), std::string::npos)

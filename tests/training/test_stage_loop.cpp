@@ -21,10 +21,17 @@ namespace fs = std::filesystem;
 namespace {
 
 training::TrainConfig shortConfig(std::vector<std::string> more = {}) {
-  std::vector<std::string> set = {"num_envs=4",          "rollout_steps=64",       "stages[1].steps=1024",
-                                  "evaluation.every=256", "evaluation.episodes=2", "evaluation.setup_episodes=0",
-                                  "feasibility.hidden=[16]", "feasibility.pretrain_updates=10", "ppo.hidden=[16]",
-                                  "ppo.batch_transitions=256", "ppo.epochs=1"};
+  std::vector<std::string> set = {"num_envs=4",
+                                  "rollout_steps=64",
+                                  "stages[1].steps=1024",
+                                  "evaluation.every=256",
+                                  "evaluation.episodes=2",
+                                  "evaluation.setup_episodes=0",
+                                  "feasibility.hidden=[16]",
+                                  "feasibility.pretrain_updates=10",
+                                  "ppo.hidden=[16]",
+                                  "ppo.batch_transitions=256",
+                                  "ppo.epochs=1"};
   set.insert(set.end(), more.begin(), more.end());
   return training::loadTrainConfig(std::string(CBTRL_SOURCE_DIR) + "/tests/data/cbtrl_short.yaml", set);
 }

@@ -56,8 +56,9 @@ TEST(TrainConfig, ResolvedYamlReadsBackUnchanged) {
 }
 
 TEST(TrainConfig, MistakesNameTheFileAndTheKey) {
-  EXPECT_NE(errorOf(std::string(kMinimal) + "ppo: {learnign_rate: 1}\n").find("cfg.yaml:7: ppo.learnign_rate is not a known setting"),
-            std::string::npos);
+  EXPECT_NE(
+      errorOf(std::string(kMinimal) + "ppo: {learnign_rate: 1}\n").find("cfg.yaml:7: ppo.learnign_rate is not a known setting"),
+      std::string::npos);
   EXPECT_NE(errorOf(std::string(kMinimal) + "num_envs: many\n").find("num_envs has the wrong type"), std::string::npos);
   EXPECT_NE(errorOf(std::string(kMinimal) + "num_envs: 0\n").find("num_envs must be in [1, 4096], not 0"), std::string::npos);
   EXPECT_NE(errorOf("method: magic\n").find("method 'magic' is not one of"), std::string::npos);
@@ -65,8 +66,9 @@ TEST(TrainConfig, MistakesNameTheFileAndTheKey) {
   EXPECT_NE(errorOf("method: cbtrl\ntree: t.xml\nstages: [{steps: 5}]\n").find("stages[0].controller is missing"),
             std::string::npos);
   EXPECT_NE(errorOf("stages: [\n").find("malformed YAML"), std::string::npos);
-  EXPECT_NE(errorOf(std::string(kMinimal) + "feasibility: {gamma_end: 1.5}\n").find("feasibility.gamma_end must be in (0, 1), not 1.5"),
-            std::string::npos);
+  EXPECT_NE(
+      errorOf(std::string(kMinimal) + "feasibility: {gamma_end: 1.5}\n").find("feasibility.gamma_end must be in (0, 1), not 1.5"),
+      std::string::npos);
   EXPECT_NE(errorOf(std::string(kMinimal) + "algorithm: sac\n").find("algorithm 'sac'"), std::string::npos);
   // A key that is a map (found by fuzz_train_config: yaml-cpp's "bad conversion", no file named).
   EXPECT_NE(errorOf(std::string(kMinimal) + "? save_dataset: true\n").find("cfg.yaml:7: a key is not a name"), std::string::npos)
@@ -74,8 +76,10 @@ TEST(TrainConfig, MistakesNameTheFileAndTheKey) {
   EXPECT_NE(errorOf(std::string(kMinimal) + "ppo: {? [1, 2]: 3}\n").find("ppo has a key that is not a name"), std::string::npos);
   // Bytes that are not printable UTF-8 (found by fuzz_train_config: written back
   // changed, so the run's config.yaml read as another config); UTF-8 in a comment is fine.
-  EXPECT_NE(errorOf(std::string(kMinimal) + "env: \"goal\xff\"\n").find("cfg.yaml:7: not printable UTF-8 text"), std::string::npos);
-  EXPECT_NE(errorOf(std::string(kMinimal) + "# \xe2\x82\n").find("cfg.yaml:7: not printable UTF-8"), std::string::npos) << "cut short";
+  EXPECT_NE(errorOf(std::string(kMinimal) + "env: \"goal\xff\"\n").find("cfg.yaml:7: not printable UTF-8 text"),
+            std::string::npos);
+  EXPECT_NE(errorOf(std::string(kMinimal) + "# \xe2\x82\n").find("cfg.yaml:7: not printable UTF-8"), std::string::npos)
+      << "cut short";
   EXPECT_NE(errorOf(std::string(kMinimal) + "# \xc0\xaf\n").find("not printable UTF-8"), std::string::npos) << "overlong";
   EXPECT_EQ(errorOf(std::string(kMinimal) + "# π_2 ≥ 95% — ok\n").find("UTF-8"), std::string::npos);
   EXPECT_NE(errorOf(std::string(kMinimal) + std::string("env: go\0al\n", 12)).find("cfg.yaml:7: not printable UTF-8"),
@@ -105,7 +109,8 @@ TEST(TrainConfig, ValuesOutOfTheirRangeAreRefusedWithTheKeyAndLine) {
       {"evaluation: {success_target: 1.2}", "evaluation.success_target must be in [0, 1]"},
       {"ppo: {epochs: 2}\nppo: {epochs: 3}", "cfg.yaml:8: ppo is given twice"},
       {"ppo: {epochs: 2, epochs: 3}", "ppo.epochs is given twice"},
-      {"feasibility: {node_thresholds: {Goal: .nan}}", "cfg.yaml:7: feasibility.node_thresholds.Goal must be in [-1e+06, 1e+06], not .nan"},
+      {"feasibility: {node_thresholds: {Goal: .nan}}",
+       "cfg.yaml:7: feasibility.node_thresholds.Goal must be in [-1e+06, 1e+06], not .nan"},
       {"feasibility: {node_thresholds: [0.5]}", "feasibility.node_thresholds must be a map"},
       {"feasibility: {node_thresholds: {Goal: 0.1, Goal: 0.2}}", "feasibility.node_thresholds.Goal is given twice"},
   };
@@ -144,13 +149,15 @@ stages:
   - {controller: Grasp, setup: Grasp, under_tree: false, steps: 100}
 )";
   const TrainConfig ok = parseTrainConfig(
-      std::string(base) + "  - {controller: Move, setup: MoveToGoal, node: MoveToGoal, under_tree: false, steps: 100, rehearse: [MoveToItem]}\n",
+      std::string(base) +
+          "  - {controller: Move, setup: MoveToGoal, node: MoveToGoal, under_tree: false, steps: 100, rehearse: [MoveToItem]}\n",
       "cfg.yaml");
   EXPECT_EQ(ok.stages[2].rehearse, std::vector<std::string>{"MoveToItem"});
   EXPECT_NE(toYaml(ok).find("rehearse: [MoveToItem]"), std::string::npos) << "the resolved config keeps it";
-  for (const char* bad : {"  - {controller: Move, setup: MoveToGoal, node: MoveToGoal, under_tree: false, steps: 100, rehearse: [Grasp]}",
-                          "  - {controller: Move, setup: MoveToGoal, node: MoveToGoal, under_tree: false, steps: 100, rehearse: [MoveToGoal]}",
-                          "  - {controller: Move, setup: task, steps: 100, rehearse: [MoveToItem]}"}) {
+  for (const char* bad :
+       {"  - {controller: Move, setup: MoveToGoal, node: MoveToGoal, under_tree: false, steps: 100, rehearse: [Grasp]}",
+        "  - {controller: Move, setup: MoveToGoal, node: MoveToGoal, under_tree: false, steps: 100, rehearse: [MoveToGoal]}",
+        "  - {controller: Move, setup: task, steps: 100, rehearse: [MoveToItem]}"}) {
     const std::string error = errorOf(std::string(base) + bad + "\n");
     EXPECT_NE(error.find("stages[2].rehearse"), std::string::npos) << bad << " gave: " << error;
   }

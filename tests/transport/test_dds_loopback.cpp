@@ -23,7 +23,8 @@ int testDomain() { return 10 + static_cast<int>(::getpid() % 50); }
 transport::TransportOptions testOptions(int domain_offset) {
   transport::TransportOptions o;
   o.domain_id = testDomain() + domain_offset;
-  o.partition = "cbtrl-test:" + std::to_string(::getpid()) + ":" + ::testing::UnitTest::GetInstance()->current_test_info()->name();
+  o.partition =
+      "cbtrl-test:" + std::to_string(::getpid()) + ":" + ::testing::UnitTest::GetInstance()->current_test_info()->name();
   return o;
 }
 
@@ -117,7 +118,8 @@ TEST(DdsLoopback, RecycledBatchesOfOtherSizesNeverChangeTheBatchesReceivedIntoTh
   const int batches = 30;
   auto sizeOf = [](std::uint64_t k) { return k % 3 == 0 ? 300 : (k % 3 == 1 ? 7 : 64); };  // larger, then smaller
   std::thread writer([&] {
-    for (int k = 0; k < batches; ++k) out.publish(makeBatch(sizeOf(static_cast<std::uint64_t>(k)), static_cast<std::uint64_t>(k)));
+    for (int k = 0; k < batches; ++k)
+      out.publish(makeBatch(sizeOf(static_cast<std::uint64_t>(k)), static_cast<std::uint64_t>(k)));
   });
   int received = 0, recycled = 0;
   const auto deadline = std::chrono::steady_clock::now() + 30s;
@@ -155,10 +157,13 @@ TEST(DdsLoopback, ALateReaderGetsTheNewestWeightsOfEveryNetwork) {
   transport::Participant late_actor(o);
   transport::WeightsSubscriber subscriber(late_actor);
   std::map<std::string, nn::ParameterSnapshot> newest;
-  ASSERT_TRUE(waitFor([&] {
-    for (auto& r : subscriber.take(100ms)) newest[r.owner] = r.snapshot;
-    return newest.size() == 2;
-  }, 10s)) << "transient-local weights did not reach the late reader";
+  ASSERT_TRUE(waitFor(
+      [&] {
+        for (auto& r : subscriber.take(100ms)) newest[r.owner] = r.snapshot;
+        return newest.size() == 2;
+      },
+      10s))
+      << "transient-local weights did not reach the late reader";
   EXPECT_EQ(newest["policy/Goal"].version, 3u);
   EXPECT_EQ(newest["policy/Goal"].values.size(), 6000u);
   EXPECT_EQ(newest["policy/Goal"].values[17], 3.0f);
@@ -219,10 +224,12 @@ TEST(DdsLoopback, TheShippedXmlProfileLoadsAndCarriesWeights) {
   transport::WeightsPublisher publisher(a);
   publisher.publish("policy/Safety", {7, "mlp 4-64t-64t-25i", std::vector<float>(100, 1.0f)}, 3);
   std::vector<transport::ReceivedWeights> got;
-  ASSERT_TRUE(waitFor([&] {
-    for (auto& x : subscriber.take(100ms)) got.push_back(x);
-    return !got.empty();
-  }, 10s));
+  ASSERT_TRUE(waitFor(
+      [&] {
+        for (auto& x : subscriber.take(100ms)) got.push_back(x);
+        return !got.empty();
+      },
+      10s));
   EXPECT_EQ(got[0].owner, "policy/Safety");
   EXPECT_EQ(got[0].snapshot.version, 7u);
   EXPECT_EQ(got[0].stage, 3u);
@@ -257,10 +264,13 @@ TEST(DdsLoopback, ALateProcessGetsTheCurrentRunControlAndEveryProcessesNewestSta
   transport::ControlSubscriber control_in(late);
   transport::StatsSubscriber stats_in(late);
   std::optional<transport::RunControl> got;
-  ASSERT_TRUE(waitFor([&] {
-    for (auto& x : control_in.take(100ms)) got = std::move(x);
-    return got.has_value();
-  }, 10s)) << "transient-local control did not reach the late process";
+  ASSERT_TRUE(waitFor(
+      [&] {
+        for (auto& x : control_in.take(100ms)) got = std::move(x);
+        return got.has_value();
+      },
+      10s))
+      << "transient-local control did not reach the late process";
   EXPECT_EQ(got->run, "run-a");
   EXPECT_EQ(got->stage, 1u);
   EXPECT_EQ(got->learning_controller, "Goal");
@@ -268,10 +278,12 @@ TEST(DdsLoopback, ALateProcessGetsTheCurrentRunControlAndEveryProcessesNewestSta
   EXPECT_EQ(got->policy_versions[0], (std::pair<std::string, std::uint64_t>{"Safety", 49}));
   EXPECT_FALSE(got->stop);
   std::map<std::string, transport::ProcessStats> newest;
-  ASSERT_TRUE(waitFor([&] {
-    for (auto& s : stats_in.take(100ms)) newest[s.process] = s;
-    return newest.size() == 2;
-  }, 10s));
+  ASSERT_TRUE(waitFor(
+      [&] {
+        for (auto& s : stats_in.take(100ms)) newest[s.process] = s;
+        return newest.size() == 2;
+      },
+      10s));
   EXPECT_EQ(newest["actor-1"].env_steps, 300u);  // k = 3, the newest of its key
   EXPECT_TRUE(newest["actor-1"].finished);
   EXPECT_EQ(newest["actor-1"].violations_by_stage, (std::vector<std::uint64_t>{21, 21, 21}));
@@ -290,10 +302,12 @@ TEST(DdsLoopback, BatchesCarryTheirStageAndAreAcknowledged) {
   out.publish(makeBatch(16, 2), 4);
   EXPECT_TRUE(out.waitForAcknowledgments(10s));
   std::vector<transport::ReceivedTransitions> got;
-  ASSERT_TRUE(waitFor([&] {
-    for (auto& r : in.take(50ms)) got.push_back(std::move(r));
-    return got.size() == 2;
-  }, 10s));
+  ASSERT_TRUE(waitFor(
+      [&] {
+        for (auto& r : in.take(50ms)) got.push_back(std::move(r));
+        return got.size() == 2;
+      },
+      10s));
   EXPECT_EQ(got[0].stage, 0u);
   EXPECT_EQ(got[1].stage, 4u);
   EXPECT_EQ(got[1].sequence, 1u);
@@ -315,11 +329,14 @@ TEST(DdsLoopback, RunsOnOneDomainInOtherPartitionsNeverSeeEachOther) {
   weights_out.publish("controller/Goal/0", {5, "mlp 4-64t-64t-25i", std::vector<float>(64, 1.0f)});
   for (int k = 0; k < 3; ++k) transitions_out.publish(makeBatch(32, static_cast<std::uint64_t>(k)));
   int a_batches = 0, a_networks = 0;
-  ASSERT_TRUE(waitFor([&] {
-    a_batches += static_cast<int>(a_transitions.take(20ms).size());
-    a_networks += static_cast<int>(a_weights.take(0ms).size());
-    return a_batches == 3 && a_networks == 1;
-  }, 10s)) << a_batches << " batches and " << a_networks << " networks reached run a's reader";
+  ASSERT_TRUE(waitFor(
+      [&] {
+        a_batches += static_cast<int>(a_transitions.take(20ms).size());
+        a_networks += static_cast<int>(a_weights.take(0ms).size());
+        return a_batches == 3 && a_networks == 1;
+      },
+      10s))
+      << a_batches << " batches and " << a_networks << " networks reached run a's reader";
   // By now run b's reader has long discovered run a's participant (same domain,
   // same host); it must have matched none of its writers.
   EXPECT_TRUE(transitions_out.waitForAcknowledgments(5s));

@@ -36,17 +36,18 @@ TEST(LivePage, ChromiumDrawsTheTreeTheCurvesTheMaskAndTheEvaluationOfAFinishedRu
   if (browser.empty()) GTEST_SKIP() << "Chromium is not installed (bash scripts/install-deps.sh installs it)";
   const fs::path dir = fs::temp_directory_path() / ("cbtrl_page_" + std::to_string(::getpid()));
   fs::remove_all(dir);
-  auto config = cbtrl::training::loadTrainConfig(std::string(CBTRL_SOURCE_DIR) + "/tests/data/cbtrl_short.yaml",
-                                                 {"stages[0].steps=3072", "stages[1].steps=3072", "evaluation.every=1024",
-                                                  "evaluation.episodes=2", "evaluation.final_episodes=4", "ppo.epochs=2",
-                                                  "feasibility.pretrain_updates=200", "feasibility.updates_per_collect=5"});
+  auto config = cbtrl::training::loadTrainConfig(
+      std::string(CBTRL_SOURCE_DIR) + "/tests/data/cbtrl_short.yaml",
+      {"stages[0].steps=3072", "stages[1].steps=3072", "evaluation.every=1024", "evaluation.episodes=2",
+       "evaluation.final_episodes=4", "ppo.epochs=2", "feasibility.pretrain_updates=200", "feasibility.updates_per_collect=5"});
   cbtrl::training::Trainer(config, dir).run();
 
   cbtrl::view::ServeOptions o;
   o.port = 0;
   cbtrl::view::LiveServer server(dir, o);
-  const std::string flags = " --headless --no-sandbox --disable-gpu --hide-scrollbars --user-data-dir=" + (dir / "chromium").string() +
-                            " --virtual-time-budget=8000 ";
+  const std::string flags =
+      " --headless --no-sandbox --disable-gpu --hide-scrollbars --user-data-dir=" + (dir / "chromium").string() +
+      " --virtual-time-budget=8000 ";
   const auto dom = cbtrl::testing::runCommand(browser + flags + "--dump-dom " + server.url());
   ASSERT_EQ(dom.exit_code, 0) << dom.err;
   const std::string& d = dom.out;
@@ -75,7 +76,8 @@ TEST(LivePage, ChromiumDrawsTheTreeTheCurvesTheMaskAndTheEvaluationOfAFinishedRu
   EXPECT_NE(d.find("cbtrl (masked)"), std::string::npos);
 
   const fs::path shot = dir / "live-view.png";
-  const auto s = cbtrl::testing::runCommand(browser + flags + "--window-size=1400,1500 --screenshot=" + shot.string() + " " + server.url());
+  const auto s =
+      cbtrl::testing::runCommand(browser + flags + "--window-size=1400,1500 --screenshot=" + shot.string() + " " + server.url());
   ASSERT_EQ(s.exit_code, 0) << s.err;
   std::ifstream png(shot, std::ios::binary);
   unsigned char header[24] = {};

@@ -33,8 +33,10 @@ bool onRectangle(double x, double y) { return C::inUnsafe(x, y) || C::onSlope(x,
 class Checker {
  public:
   Checker(const RunContext& run, int node, float threshold)
-      : estimator_(run.feasibility->estimator(node)), offset_(run.spec.observation_offset),
-        scale_(run.spec.observation_scale), threshold_(threshold) {}
+      : estimator_(run.feasibility->estimator(node)),
+        offset_(run.spec.observation_offset),
+        scale_(run.spec.observation_scale),
+        threshold_(threshold) {}
 
   void add(const envs::GoalReach2dState& s, MaskAccuracy& row) {
     const double raw[4] = {s.x, s.y, s.vx, s.vy};
@@ -81,7 +83,8 @@ std::string percent(long part, long whole) {
 }  // namespace
 
 EstimatorCheck checkGoalReach2dEstimator(RunContext& run, const EstimatorCheckOptions& options) {
-  if (run.config.env != "goal_reach_2d") throw std::runtime_error("the estimator check knows the true feasibility of goal_reach_2d only, not " + run.config.env);
+  if (run.config.env != "goal_reach_2d")
+    throw std::runtime_error("the estimator check knows the true feasibility of goal_reach_2d only, not " + run.config.env);
   const std::set<int> nodes = nodesOf(*run.analysis, "Goal");
   if (nodes.size() != 1 || !run.feasibility || !run.feasibility->hasEstimator(*nodes.begin())) {
     throw std::runtime_error("the run has no feasibility estimator for the Goal node (a CBTRL, BTRL or BT-Penalty run has one)");
@@ -130,10 +133,17 @@ nlohmann::ordered_json toJson(const EstimatorCheck& check) {
   j["threshold"] = check.threshold;
   j["episodes"] = check.episodes;
   for (const auto& r : check.rows) {
-    j["rows"].push_back({{"name", r.name}, {"description", r.description}, {"states", r.states}, {"actions", r.actions},
-                         {"feasible", r.feasible}, {"allowed", r.allowed}, {"allowed_infeasible", r.allowed_infeasible},
-                         {"masked_feasible", r.masked_feasible}, {"fallbacks", r.fallbacks},
-                         {"savable_fallbacks", r.savable_fallbacks}, {"wrong_fallbacks", r.wrong_fallbacks}});
+    j["rows"].push_back({{"name", r.name},
+                         {"description", r.description},
+                         {"states", r.states},
+                         {"actions", r.actions},
+                         {"feasible", r.feasible},
+                         {"allowed", r.allowed},
+                         {"allowed_infeasible", r.allowed_infeasible},
+                         {"masked_feasible", r.masked_feasible},
+                         {"fallbacks", r.fallbacks},
+                         {"savable_fallbacks", r.savable_fallbacks},
+                         {"wrong_fallbacks", r.wrong_fallbacks}});
   }
   return j;
 }
@@ -143,15 +153,15 @@ std::string toMarkdown(const EstimatorCheck& check) {
   std::snprintf(threshold, sizeof threshold, "%g", check.threshold);
   std::string out = "Q_Goal against the true feasibility of C_Goal (mask threshold " + std::string(threshold) +
                     "; visited: " + std::to_string(check.episodes) + " greedy episodes)\n\n";
-  out += "| states | n | feasible actions | allowed but doomed (of allowed) | feasible but masked (of feasible) | "
-         "fallback states | ... with a feasible action | ... whose fallback action is doomed |\n";
+  out +=
+      "| states | n | feasible actions | allowed but doomed (of allowed) | feasible but masked (of feasible) | "
+      "fallback states | ... with a feasible action | ... whose fallback action is doomed |\n";
   out += "|---|---|---|---|---|---|---|---|\n";
   for (const auto& r : check.rows) {
     out += "| " + r.name + " | " + std::to_string(r.states) + " | " + percent(r.feasible, r.actions) + " | " +
            std::to_string(r.allowed_infeasible) + " (" + percent(r.allowed_infeasible, r.allowed) + ") | " +
-           percent(r.masked_feasible, r.feasible) + " | " + std::to_string(r.fallbacks) + " (" +
-           percent(r.fallbacks, r.states) + ") | " + std::to_string(r.savable_fallbacks) + " | " +
-           std::to_string(r.wrong_fallbacks) + " |\n";
+           percent(r.masked_feasible, r.feasible) + " | " + std::to_string(r.fallbacks) + " (" + percent(r.fallbacks, r.states) +
+           ") | " + std::to_string(r.savable_fallbacks) + " | " + std::to_string(r.wrong_fallbacks) + " |\n";
   }
   out += "\n";
   for (const auto& r : check.rows) out += "- " + r.name + ": " + r.description + "\n";

@@ -23,7 +23,8 @@ std::set<std::string> constraintConditions(const RunContext& run) {
   return names;
 }
 
-std::vector<NodeOutcome> outcomesByNode(const analysis::ConvergenceAnalysis& a, const std::vector<actors::EpisodeRecord>& episodes) {
+std::vector<NodeOutcome> outcomesByNode(const analysis::ConvergenceAnalysis& a,
+                                        const std::vector<actors::EpisodeRecord>& episodes) {
   std::vector<NodeOutcome> nodes(a.progression().size() + 1);
   nodes[0].node = "(none)";
   for (const auto& n : a.progression()) nodes[static_cast<std::size_t>(n.index)].node = n.name;
@@ -31,7 +32,8 @@ std::vector<NodeOutcome> outcomesByNode(const analysis::ConvergenceAnalysis& a, 
   long total = 0;
   for (const auto& e : episodes) {
     for (std::size_t k = 0; k < e.steps_by_node.size() && k < steps.size(); ++k) steps[k] += e.steps_by_node[k];
-    for (std::size_t k = 0; k < e.mask_fallbacks_by_node.size() && k < steps.size(); ++k) fallbacks[k] += e.mask_fallbacks_by_node[k];
+    for (std::size_t k = 0; k < e.mask_fallbacks_by_node.size() && k < steps.size(); ++k)
+      fallbacks[k] += e.mask_fallbacks_by_node[k];
     total += e.steps;
     NodeOutcome& end = nodes.at(static_cast<std::size_t>(e.end_node));
     end.successes += e.success;
@@ -97,8 +99,10 @@ EvalResult evaluate(RunContext& run, const EvalOptions& options) {
   }
   for (const auto& s : config.stages) ac.reward_channels[s.controller] = s.reward;
   actors::ActorLoop actor(run.make_env, *run.analysis, ac);
-  if (ac.progress_constraints) connectActor(actor, run);
-  else connectPolicies(actor, run);  // the estimators may be training on another thread
+  if (ac.progress_constraints)
+    connectActor(actor, run);
+  else
+    connectPolicies(actor, run);  // the estimators may be training on another thread
   const auto episodes = actor.runEpisodes(options.episodes);
 
   EvalResult r;
@@ -154,8 +158,11 @@ nlohmann::json toJson(const EvalResult& r) {
   j["env_steps"] = r.env_steps;
   nlohmann::ordered_json nodes = nlohmann::ordered_json::object();
   for (const auto& n : r.by_node) {
-    nodes[n.node] = {{"steps_pct", n.steps_pct}, {"ended_success", n.successes}, {"ended_timeout", n.timeouts}, {"ended_failure", n.failures},
-                    {"mask_fallback_pct", n.fallback_pct}};
+    nodes[n.node] = {{"steps_pct", n.steps_pct},
+                     {"ended_success", n.successes},
+                     {"ended_timeout", n.timeouts},
+                     {"ended_failure", n.failures},
+                     {"mask_fallback_pct", n.fallback_pct}};
   }
   j["by_node"] = nodes;
   return j;
@@ -198,7 +205,8 @@ std::string toMarkdown(const EvalResult& r) {
     s << "\n| node acting | % of steps | episodes ending there: success | timeout | failure |"
       << (r.with_pc ? " mask empty (% of its steps) |\n|---|---|---|---|---|---|\n" : "\n|---|---|---|---|---|\n");
     for (const auto& n : r.by_node) {
-      s << "| " << n.node << " | " << formatNumber(n.steps_pct, 3) << " | " << n.successes << " | " << n.timeouts << " | " << n.failures << " |";
+      s << "| " << n.node << " | " << formatNumber(n.steps_pct, 3) << " | " << n.successes << " | " << n.timeouts << " | "
+        << n.failures << " |";
       if (r.with_pc) s << ' ' << formatNumber(n.fallback_pct, 3) << " |";
       s << '\n';
     }

@@ -21,8 +21,8 @@ const Color kInk{40, 40, 40};
 void drawArena(Canvas& c, const report::Frame& f, bool fill_regions) {
   const Color lava{250, 200, 190}, slope{255, 230, 170}, goal{190, 235, 200};
   if (fill_regions) {
-    c.fillRect(static_cast<int>(f.px(GR::kUnsafeX0)), static_cast<int>(f.py(GR::kUnsafeY1)), static_cast<int>(f.px(GR::kUnsafeX1)),
-               static_cast<int>(f.py(GR::kUnsafeY0)), lava);
+    c.fillRect(static_cast<int>(f.px(GR::kUnsafeX0)), static_cast<int>(f.py(GR::kUnsafeY1)),
+               static_cast<int>(f.px(GR::kUnsafeX1)), static_cast<int>(f.py(GR::kUnsafeY0)), lava);
     c.fillRect(static_cast<int>(f.px(GR::kSlopeX0)), static_cast<int>(f.py(GR::kSlopeY1)), static_cast<int>(f.px(GR::kSlopeX1)),
                static_cast<int>(f.py(GR::kSlopeY0)), slope);
     c.fillCircle(f.px(GR::kGoalX), f.py(GR::kGoalY), (f.px(GR::kGoalRadius) - f.px(0)), goal);
@@ -44,7 +44,8 @@ void writeLearningCurves(const std::filesystem::path& dir, const std::vector<Sta
   for (const auto& s : stages) {
     report::Series r{s.controller, {}, {}, color}, e{s.controller, {}, {}, color}, v{s.controller, {}, {}, color};
     for (const auto& p : s.points) {
-      if (std::isfinite(p.episode_return)) r.x.push_back(static_cast<double>(p.controller_steps)), r.y.push_back(p.episode_return);
+      if (std::isfinite(p.episode_return))
+        r.x.push_back(static_cast<double>(p.controller_steps)), r.y.push_back(p.episode_return);
       if (p.eval_success >= 0) e.x.push_back(static_cast<double>(p.controller_steps)), e.y.push_back(100 * p.eval_success);
       v.x.push_back(static_cast<double>(p.controller_steps)), v.y.push_back(static_cast<double>(p.violations));
     }

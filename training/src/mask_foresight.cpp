@@ -36,7 +36,8 @@ ForesightScanner::ForesightScanner(const analysis::ConvergenceAnalysis& analysis
       q_(std::move(q)),
       options_(std::move(options)),
       q_values_(static_cast<std::size_t>(actions)) {
-  if (thresholds_.size() != constrained_.size()) throw std::invalid_argument("ForesightScanner: one threshold a constrained node");
+  if (thresholds_.size() != constrained_.size())
+    throw std::invalid_argument("ForesightScanner: one threshold a constrained node");
   if (options_.lead_steps.empty() || options_.clean_stride < 1) throw std::invalid_argument("ForesightScanner: bad options");
   for (const int k : options_.lead_steps) {
     if (k < 1) throw std::invalid_argument("ForesightScanner: lead steps start at 1");
@@ -83,8 +84,8 @@ void ForesightScanner::endEpisode(Episode& e) {
 void ForesightScanner::add(const std::string& producer, const rl::TransitionBatch& batch) {
   const auto& progression = analysis_.progression();
   // A log's record can be whole (its CRC right) and still not fit: check before reading it.
-  const std::string problem = batch.problem(observations_ < 0 ? batch.observations : observations_, actions_,
-                                            static_cast<int>(progression.size()));
+  const std::string problem =
+      batch.problem(observations_ < 0 ? batch.observations : observations_, actions_, static_cast<int>(progression.size()));
   if (!problem.empty()) throw std::invalid_argument("a batch from " + producer + ": " + problem);
   observations_ = batch.observations;
   const std::size_t obs = static_cast<std::size_t>(batch.observations);

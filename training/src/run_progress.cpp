@@ -13,12 +13,10 @@ namespace cbtrl::training {
 namespace {
 
 nlohmann::ordered_json toJson(const StageSummary& s) {
-  return {{"controller", s.controller},         {"controller_steps", s.controller_steps},
-          {"env_steps", s.env_steps},           {"violations", s.violations},
-          {"steps_to_target", s.steps_to_target}, {"final_success", s.final_success},
-          {"wall_seconds", s.wall_seconds},     {"kept_success", s.kept_success},
-          {"kept_at_steps", s.kept_at_steps},   {"setup_success", s.setup_success},
-          {"setup_episodes", s.setup_episodes}};
+  return {{"controller", s.controller},       {"controller_steps", s.controller_steps}, {"env_steps", s.env_steps},
+          {"violations", s.violations},       {"steps_to_target", s.steps_to_target},   {"final_success", s.final_success},
+          {"wall_seconds", s.wall_seconds},   {"kept_success", s.kept_success},         {"kept_at_steps", s.kept_at_steps},
+          {"setup_success", s.setup_success}, {"setup_episodes", s.setup_episodes}};
 }
 
 StageSummary stageFromJson(const nlohmann::json& j) {

@@ -12,10 +12,10 @@ namespace {
 
 const std::vector<std::string>& metricsColumns() {
   static const std::vector<std::string> columns = {
-      "stage",         "controller",        "env_steps",          "controller_steps", "wall_seconds",   "episodes",
-      "episode_return", "success_rate",     "violations",         "eval_success_rate", "policy_version", "estimator_version",
-      "estimator_loss", "feasibility_gamma", "approx_kl",         "entropy",          "clip_fraction",  "mask_fallbacks",
-      "policy_loss",    "value_loss",        "explained_variance", "td_loss",          "q_values"};
+      "stage",          "controller",        "env_steps",          "controller_steps",  "wall_seconds",   "episodes",
+      "episode_return", "success_rate",      "violations",         "eval_success_rate", "policy_version", "estimator_version",
+      "estimator_loss", "feasibility_gamma", "approx_kl",          "entropy",           "clip_fraction",  "mask_fallbacks",
+      "policy_loss",    "value_loss",        "explained_variance", "td_loss",           "q_values"};
   return columns;
 }
 
@@ -57,8 +57,8 @@ double numberOr(const std::string& field, double empty) { return field.empty() ?
 
 }  // namespace
 
-RunRecorder::RunRecorder(const TrainConfig& config, std::filesystem::path run_dir,
-                         std::vector<std::string> observation_names, const RunProgress* resume)
+RunRecorder::RunRecorder(const TrainConfig& config, std::filesystem::path run_dir, std::vector<std::string> observation_names,
+                         const RunProgress* resume)
     : config_(config),
       run_dir_((std::filesystem::create_directories(run_dir), std::move(run_dir))),
       start_(std::chrono::steady_clock::now()),
@@ -72,9 +72,11 @@ RunRecorder::RunRecorder(const TrainConfig& config, std::filesystem::path run_di
       const std::string name = stageName(config_, std::stoul(row[0]));
       if (curves_.empty() || curves_.back().controller != name) beginStage(name);
       try {
-        curves_.back().points.push_back({std::stol(row[3]), numberOr(row[6], std::nan("")), numberOr(row[9], -1), std::stol(row[8])});
+        curves_.back().points.push_back(
+            {std::stol(row[3]), numberOr(row[6], std::nan("")), numberOr(row[9], -1), std::stol(row[8])});
       } catch (const std::exception&) {
-        throw std::runtime_error(metrics.string() + ": a row of stage " + row[0] + " whose steps, return or violations are not numbers");
+        throw std::runtime_error(metrics.string() + ": a row of stage " + row[0] +
+                                 " whose steps, return or violations are not numbers");
       }
     }
     metrics_.emplace(CsvWriter::appending(metrics, metricsColumns()));
@@ -124,16 +126,29 @@ void RunRecorder::record(const StepRecord& step) {
   // Empty where the algorithm did not update on this batch (or is the other one).
   auto ppoField = [&](float rl::PpoStats::*f) { return ppo ? formatNumber(step.learner->ppo.*f) : std::string(); };
   auto dqnField = [&](float rl::DqnStats::*f) { return dqn ? formatNumber(step.learner->dqn.*f) : std::string(); };
-  metrics_->row({std::to_string(step.stage), controller, std::to_string(step.env_steps), std::to_string(step.controller_steps),
-                 formatNumber(elapsedSeconds()), std::to_string(n), n ? formatNumber(ret / per) : "",
-                 n ? formatNumber(successes / per) : "", std::to_string(step.violations),
-                 has_eval ? formatNumber(step.eval_success) : "", std::to_string(step.policy_version),
-                 std::to_string(step.estimator_version), step.estimator ? formatNumber(step.estimator->loss) : "",
-                 step.estimator ? formatNumber(step.estimator->gamma) : "", ppoField(&rl::PpoStats::approx_kl),
-                 ppoField(&rl::PpoStats::entropy), ppoField(&rl::PpoStats::clip_fraction),
-                 std::to_string(fallbacks), ppoField(&rl::PpoStats::policy_loss),
-                 ppoField(&rl::PpoStats::value_loss), ppoField(&rl::PpoStats::explained_variance),
-                 dqnField(&rl::DqnStats::loss), dqnField(&rl::DqnStats::mean_q)});
+  metrics_->row({std::to_string(step.stage),
+                 controller,
+                 std::to_string(step.env_steps),
+                 std::to_string(step.controller_steps),
+                 formatNumber(elapsedSeconds()),
+                 std::to_string(n),
+                 n ? formatNumber(ret / per) : "",
+                 n ? formatNumber(successes / per) : "",
+                 std::to_string(step.violations),
+                 has_eval ? formatNumber(step.eval_success) : "",
+                 std::to_string(step.policy_version),
+                 std::to_string(step.estimator_version),
+                 step.estimator ? formatNumber(step.estimator->loss) : "",
+                 step.estimator ? formatNumber(step.estimator->gamma) : "",
+                 ppoField(&rl::PpoStats::approx_kl),
+                 ppoField(&rl::PpoStats::entropy),
+                 ppoField(&rl::PpoStats::clip_fraction),
+                 std::to_string(fallbacks),
+                 ppoField(&rl::PpoStats::policy_loss),
+                 ppoField(&rl::PpoStats::value_loss),
+                 ppoField(&rl::PpoStats::explained_variance),
+                 dqnField(&rl::DqnStats::loss),
+                 dqnField(&rl::DqnStats::mean_q)});
   // The same scalars for TensorBoard against the run's env steps, under the names
   // CleanRL and Stable-Baselines3 write (charts/episodic_return, losses/approx_kl,
   // losses/td_loss, ...), so that runs compare with theirs; the stages follow one
@@ -179,7 +194,8 @@ RunProgress RunRecorder::progress(std::size_t stages_done, long env_steps, long 
   p.env_steps = env_steps;
   p.wall_seconds = elapsedSeconds();
   p.batches_from_an_earlier_stage = batches_from_an_earlier_stage;
-  p.stages.assign(summary_.stages.begin(), summary_.stages.begin() + static_cast<std::ptrdiff_t>(std::min(stages_done, summary_.stages.size())));
+  p.stages.assign(summary_.stages.begin(),
+                  summary_.stages.begin() + static_cast<std::ptrdiff_t>(std::min(stages_done, summary_.stages.size())));
   return p;
 }
 

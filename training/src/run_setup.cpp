@@ -57,26 +57,30 @@ PriorDataset loadPriorDataset(RunContext& run) {
   const std::string& configured = run.config.feasibility.prior_dataset;
   if (configured.empty()) return prior;
   if (!run.feasibility) {
-    throw std::runtime_error(run.config.source + ": feasibility.prior_dataset is set, but method " +
-                             toString(run.config.method) + " has no estimators");
+    throw std::runtime_error(run.config.source + ": feasibility.prior_dataset is set, but method " + toString(run.config.method) +
+                             " has no estimators");
   }
   prior.path = std::filesystem::absolute(resolvePath(configured, run.config.source)).lexically_normal().string();
   feasibility::DatasetIdentity found;
-  prior.torn_bytes = feasibility::readTransitionLog(prior.path, [&](feasibility::LoggedBatch&& r) {
-    if (r.batch.observations != static_cast<int>(run.spec.observation_names.size())) {
-      throw std::runtime_error(prior.path + ": batch " + std::to_string(prior.batches) + " has " +
-                               std::to_string(r.batch.observations) + " observations, environment " + run.config.env +
-                               " has " + std::to_string(run.spec.observation_names.size()));
-    }
-    try {
-      run.feasibility->add(r.batch);
-    } catch (const std::invalid_argument& e) {
-      throw std::runtime_error(prior.path + ": batch " + std::to_string(prior.batches) + " (actor " + r.actor + ", sequence " +
-                               std::to_string(r.sequence) + "): " + e.what() + "; nothing of the prior dataset is used");
-    }
-    ++prior.batches;
-    prior.transitions += r.batch.size();
-  }, nullptr, datasetIdentity(run), &found);
+  prior.torn_bytes = feasibility::readTransitionLog(
+      prior.path,
+      [&](feasibility::LoggedBatch&& r) {
+        if (r.batch.observations != static_cast<int>(run.spec.observation_names.size())) {
+          throw std::runtime_error(prior.path + ": batch " + std::to_string(prior.batches) + " has " +
+                                   std::to_string(r.batch.observations) + " observations, environment " + run.config.env +
+                                   " has " + std::to_string(run.spec.observation_names.size()));
+        }
+        try {
+          run.feasibility->add(r.batch);
+        } catch (const std::invalid_argument& e) {
+          throw std::runtime_error(prior.path + ": batch " + std::to_string(prior.batches) + " (actor " + r.actor +
+                                   ", sequence " + std::to_string(r.sequence) + "): " + e.what() +
+                                   "; nothing of the prior dataset is used");
+        }
+        ++prior.batches;
+        prior.transitions += r.batch.size();
+      },
+      nullptr, datasetIdentity(run), &found);
   prior.identity_checked = found.known();
   if (!prior.identity_checked) {
     std::cerr << "warning: " << prior.path << ": an older log that records neither its environment nor its observation "
@@ -100,16 +104,18 @@ std::unique_ptr<RunContext> makeRunContext(const TrainConfig& config) {
   for (const auto& stage : config.stages) {
     if (ctx->learners.count(stage.controller)) continue;
     const std::uint64_t seed = config.seed * 1000003ULL + (++salt);
-    const learner::LearnerRequest request{stage.controller, nodesOf(*ctx->analysis, stage.controller), obs,
-                                          ctx->spec.actions, ctx->spec.action_factors, seed};
+    const learner::LearnerRequest request{
+        stage.controller, nodesOf(*ctx->analysis, stage.controller), obs, ctx->spec.actions, ctx->spec.action_factors, seed};
     try {
       ctx->learners[stage.controller] = learner::algorithm(config.algorithm).make(request, {config.ppo, config.dqn});
     } catch (const std::invalid_argument& e) {
-      throw std::runtime_error(config.source + ": controller " + stage.controller + " (environment " + config.env + "): " + e.what());
+      throw std::runtime_error(config.source + ": controller " + stage.controller + " (environment " + config.env +
+                               "): " + e.what());
     }
   }
   for (const auto& [id, action] : config.scripted) {
-    if (ctx->learners.count(id)) throw std::runtime_error(config.source + ": controller '" + id + "' is both scripted and trained");
+    if (ctx->learners.count(id))
+      throw std::runtime_error(config.source + ": controller '" + id + "' is both scripted and trained");
     if (action >= ctx->spec.actions) {
       throw std::runtime_error(config.source + ": scripted." + id + " is action " + std::to_string(action) + ", but " +
                                config.env + " has " + std::to_string(ctx->spec.actions));
@@ -131,8 +137,8 @@ std::unique_ptr<RunContext> makeRunContext(const TrainConfig& config) {
                                  ") has no stage and is not scripted");
       }
     }
-    ctx->feasibility = std::make_unique<feasibility::FeasibilityTrainer>(*ctx->analysis, obs, ctx->spec.actions,
-                                                                         config.feasibility.estimator, config.seed * 7919ULL + 17);
+    ctx->feasibility = std::make_unique<feasibility::FeasibilityTrainer>(
+        *ctx->analysis, obs, ctx->spec.actions, config.feasibility.estimator, config.seed * 7919ULL + 17);
   }
   return ctx;
 }
@@ -165,7 +171,8 @@ std::uint64_t stageSeed(std::uint64_t seed, std::size_t stage) { return seed * 0
 
 float maskThresholdOf(const RunContext& run, int node) {
   const auto& nodes = run.analysis->progression();
-  if (node < 1 || node > static_cast<int>(nodes.size())) throw std::invalid_argument("maskThresholdOf: no action node " + std::to_string(node));
+  if (node < 1 || node > static_cast<int>(nodes.size()))
+    throw std::invalid_argument("maskThresholdOf: no action node " + std::to_string(node));
   return run.config.feasibility.thresholdOf(nodes[static_cast<std::size_t>(node) - 1].name);
 }
 
@@ -179,7 +186,9 @@ std::vector<int> constrainedNodes(const RunContext& run, std::size_t stage_index
   for (const int node : run.learners.at(stage.controller)->nodes()) {
     if (!run.feasibility->hasEstimator(node)) continue;
     const std::string& name = run.analysis->progression()[static_cast<std::size_t>(node) - 1].name;
-    if (named_nodes && name != stage.node && std::find(stage.rehearse.begin(), stage.rehearse.end(), name) == stage.rehearse.end()) continue;
+    if (named_nodes && name != stage.node &&
+        std::find(stage.rehearse.begin(), stage.rehearse.end(), name) == stage.rehearse.end())
+      continue;
     nodes.push_back(node);
   }
   // The stage's own node first: its estimator's progress is the one metrics.csv records.

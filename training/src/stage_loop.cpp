@@ -62,7 +62,8 @@ void StageLoop::record(const learner::LearnerStats& stats, long run_env_steps) {
     next_eval_ += run_.config.eval_every;
     if (hooks_.before_estimators_read) hooks_.before_estimators_read();
     last_eval_ = step.eval_success = evaluate(run_, periodicEvalOptions(run_.config)).success_rate;
-    if (last_eval_ >= run_.config.success_target && summary_.steps_to_target < 0) summary_.steps_to_target = summary_.controller_steps;
+    if (last_eval_ >= run_.config.success_target && summary_.steps_to_target < 0)
+      summary_.steps_to_target = summary_.controller_steps;
     if (run_.config.keep_best) best_.offer(learner_, run_.feasibility.get(), constrained_, last_eval_, summary_.controller_steps);
   }
   step.policy_version = learner_.version();
@@ -78,7 +79,8 @@ const StageSummary& StageLoop::end(long env_steps, bool evaluate_in_setup) {
   summary_.final_success = last_eval_;
   if (run_.config.keep_best) {
     if (hooks_.before_estimators_read) hooks_.before_estimators_read();
-    const bool kept = hooks_.restore_kept ? hooks_.restore_kept(best_, learner_) : best_.restore(learner_, run_.feasibility.get());
+    const bool kept =
+        hooks_.restore_kept ? hooks_.restore_kept(best_, learner_) : best_.restore(learner_, run_.feasibility.get());
     if (kept) summary_.kept_success = best_.success(), summary_.kept_at_steps = best_.controllerSteps();
   }
   summary_.wall_seconds = secondsSince(start_);

@@ -16,10 +16,14 @@ namespace cbtrl::training {
 
 std::string toString(Method m) {
   switch (m) {
-    case Method::Standard: return "standard";
-    case Method::Btrl: return "btrl";
-    case Method::BtPenalty: return "bt_penalty";
-    case Method::Cbtrl: return "cbtrl";
+    case Method::Standard:
+      return "standard";
+    case Method::Btrl:
+      return "btrl";
+    case Method::BtPenalty:
+      return "bt_penalty";
+    case Method::Cbtrl:
+      return "cbtrl";
   }
   return "?";
 }
@@ -46,9 +50,7 @@ Method methodFrom(const std::string& s, const std::string& where) {
 struct Range {
   double lo, hi;
   bool lo_open = false, hi_open = false;
-  bool contains(double v) const {
-    return std::isfinite(v) && (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi);
-  }
+  bool contains(double v) const { return std::isfinite(v) && (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi); }
   std::string describe() const {
     auto num = [](double v) {
       std::ostringstream o;
@@ -59,12 +61,12 @@ struct Range {
   }
 };
 constexpr double kHuge = 1e15;
-const Range kCount{1, kHuge};                // a number of steps, updates, episodes
+const Range kCount{1, kHuge};  // a number of steps, updates, episodes
 const Range kNonNegative{0, kHuge};
 const Range kProbability{0, 1};
-const Range kDiscount{0, 1, true, false};    // (0, 1]
+const Range kDiscount{0, 1, true, false};  // (0, 1]
 const Range kLearningRate{0, 1, true, false};
-const Range kLayerWidth{1, 16384};           // allocates: bounded
+const Range kLayerWidth{1, 16384};  // allocates: bounded
 const Range kEnvironments{1, 4096};
 
 // Keys set on the command line (--set), named as MapReader names them
@@ -139,10 +141,13 @@ std::string applyOverride(YAML::Node& root, const std::string& assignment, const
         throw std::runtime_error(where + ": " + path + " has " + std::to_string(at.size()) + " elements");
       }
       path += seg;
-      if (last) at[index] = value;
-      else at.reset(at[index]);
+      if (last)
+        at[index] = value;
+      else
+        at.reset(at[index]);
     } else {
-      if (!at.IsMap() && !at.IsNull()) throw std::runtime_error(where + ": " + (path.empty() ? "the document" : path) + " is not a map");
+      if (!at.IsMap() && !at.IsNull())
+        throw std::runtime_error(where + ": " + (path.empty() ? "the document" : path) + " is not a map");
       path += (path.empty() ? "" : ".") + seg;
       if (last) {
         at[seg] = value;
@@ -516,9 +521,9 @@ std::string toYaml(const TrainConfig& c) {
   out << YAML::Key << "penalty" << YAML::Value << c.penalty;
   out << YAML::Key << "stages" << YAML::Value << YAML::BeginSeq;
   for (const auto& s : c.stages) {
-    out << YAML::BeginMap << YAML::Key << "controller" << YAML::Value << s.controller << YAML::Key << "setup"
-        << YAML::Value << s.setup << YAML::Key << "under_tree" << YAML::Value << s.under_tree << YAML::Key << "steps"
-        << YAML::Value << s.steps << YAML::Key << "reward" << YAML::Value << s.reward;
+    out << YAML::BeginMap << YAML::Key << "controller" << YAML::Value << s.controller << YAML::Key << "setup" << YAML::Value
+        << s.setup << YAML::Key << "under_tree" << YAML::Value << s.under_tree << YAML::Key << "steps" << YAML::Value << s.steps
+        << YAML::Key << "reward" << YAML::Value << s.reward;
     if (!s.node.empty()) out << YAML::Key << "node" << YAML::Value << s.node;
     if (!s.rehearse.empty()) out << YAML::Key << "rehearse" << YAML::Value << YAML::Flow << s.rehearse;
     out << YAML::EndMap;
@@ -530,66 +535,58 @@ std::string toYaml(const TrainConfig& c) {
     out << YAML::EndMap;
   }
   const auto& p = c.ppo;
-  out << YAML::Key << "ppo" << YAML::Value << YAML::BeginMap << YAML::Key << "learning_rate" << YAML::Value
-      << p.ppo.learning_rate << YAML::Key << "gamma" << YAML::Value << p.ppo.gamma << YAML::Key << "gae_lambda"
-      << YAML::Value << p.ppo.gae_lambda << YAML::Key << "clip_coef" << YAML::Value << p.ppo.clip_coef << YAML::Key
-      << "clip_value_loss" << YAML::Value << p.ppo.clip_value_loss << YAML::Key << "entropy_coef" << YAML::Value
-      << p.ppo.entropy_coef << YAML::Key << "value_coef" << YAML::Value << p.ppo.value_coef << YAML::Key
-      << "max_grad_norm" << YAML::Value << p.ppo.max_grad_norm << YAML::Key << "epochs" << YAML::Value << p.ppo.epochs
-      << YAML::Key << "minibatch_size" << YAML::Value << p.ppo.minibatch_size << YAML::Key << "normalise_advantages"
-      << YAML::Value << p.ppo.normalise_advantages << YAML::Key << "target_kl" << YAML::Value << p.ppo.target_kl
-      << YAML::Key << "hidden" << YAML::Value << YAML::Flow << p.hidden << YAML::Key << "head" << YAML::Value << p.head
-      << YAML::Key << "batch_transitions"
-      << YAML::Value << p.batch_transitions << YAML::Key << "anneal_learning_rate" << YAML::Value
-      << p.anneal_learning_rate << YAML::Key << "max_policy_lag" << YAML::Value << p.max_policy_lag << YAML::Key
-      << "normalise_rewards" << YAML::Value << p.normalise_rewards << YAML::Key << "exploration_initial" << YAML::Value
-      << p.exploration_initial << YAML::Key << "exploration_final" << YAML::Value << p.exploration_final << YAML::Key
-      << "exploration_fraction" << YAML::Value << p.exploration_fraction << YAML::EndMap;
+  out << YAML::Key << "ppo" << YAML::Value << YAML::BeginMap << YAML::Key << "learning_rate" << YAML::Value << p.ppo.learning_rate
+      << YAML::Key << "gamma" << YAML::Value << p.ppo.gamma << YAML::Key << "gae_lambda" << YAML::Value << p.ppo.gae_lambda
+      << YAML::Key << "clip_coef" << YAML::Value << p.ppo.clip_coef << YAML::Key << "clip_value_loss" << YAML::Value
+      << p.ppo.clip_value_loss << YAML::Key << "entropy_coef" << YAML::Value << p.ppo.entropy_coef << YAML::Key << "value_coef"
+      << YAML::Value << p.ppo.value_coef << YAML::Key << "max_grad_norm" << YAML::Value << p.ppo.max_grad_norm << YAML::Key
+      << "epochs" << YAML::Value << p.ppo.epochs << YAML::Key << "minibatch_size" << YAML::Value << p.ppo.minibatch_size
+      << YAML::Key << "normalise_advantages" << YAML::Value << p.ppo.normalise_advantages << YAML::Key << "target_kl"
+      << YAML::Value << p.ppo.target_kl << YAML::Key << "hidden" << YAML::Value << YAML::Flow << p.hidden << YAML::Key << "head"
+      << YAML::Value << p.head << YAML::Key << "batch_transitions" << YAML::Value << p.batch_transitions << YAML::Key
+      << "anneal_learning_rate" << YAML::Value << p.anneal_learning_rate << YAML::Key << "max_policy_lag" << YAML::Value
+      << p.max_policy_lag << YAML::Key << "normalise_rewards" << YAML::Value << p.normalise_rewards << YAML::Key
+      << "exploration_initial" << YAML::Value << p.exploration_initial << YAML::Key << "exploration_final" << YAML::Value
+      << p.exploration_final << YAML::Key << "exploration_fraction" << YAML::Value << p.exploration_fraction << YAML::EndMap;
   const auto& d = c.dqn.dqn;
-  out << YAML::Key << "dqn" << YAML::Value << YAML::BeginMap << YAML::Key << "hidden" << YAML::Value << YAML::Flow
-      << d.hidden << YAML::Key << "learning_rate" << YAML::Value << d.learning_rate << YAML::Key << "gamma"
-      << YAML::Value << d.gamma << YAML::Key << "batch_size" << YAML::Value << d.batch_size << YAML::Key
-      << "buffer_size" << YAML::Value << d.buffer_size << YAML::Key << "learning_starts" << YAML::Value
-      << d.learning_starts << YAML::Key << "train_frequency" << YAML::Value << d.train_frequency << YAML::Key
-      << "target_update_interval" << YAML::Value << d.target_update_interval << YAML::Key << "tau" << YAML::Value
-      << d.tau << YAML::Key << "exploration_fraction" << YAML::Value << d.exploration_fraction << YAML::Key
-      << "exploration_initial" << YAML::Value << d.exploration_initial << YAML::Key << "exploration_final"
-      << YAML::Value << d.exploration_final << YAML::Key << "max_grad_norm" << YAML::Value << d.max_grad_norm
-      << YAML::Key << "double_q" << YAML::Value << d.double_q << YAML::Key << "huber_loss" << YAML::Value
-      << d.huber_loss << YAML::EndMap;
+  out << YAML::Key << "dqn" << YAML::Value << YAML::BeginMap << YAML::Key << "hidden" << YAML::Value << YAML::Flow << d.hidden
+      << YAML::Key << "learning_rate" << YAML::Value << d.learning_rate << YAML::Key << "gamma" << YAML::Value << d.gamma
+      << YAML::Key << "batch_size" << YAML::Value << d.batch_size << YAML::Key << "buffer_size" << YAML::Value << d.buffer_size
+      << YAML::Key << "learning_starts" << YAML::Value << d.learning_starts << YAML::Key << "train_frequency" << YAML::Value
+      << d.train_frequency << YAML::Key << "target_update_interval" << YAML::Value << d.target_update_interval << YAML::Key
+      << "tau" << YAML::Value << d.tau << YAML::Key << "exploration_fraction" << YAML::Value << d.exploration_fraction
+      << YAML::Key << "exploration_initial" << YAML::Value << d.exploration_initial << YAML::Key << "exploration_final"
+      << YAML::Value << d.exploration_final << YAML::Key << "max_grad_norm" << YAML::Value << d.max_grad_norm << YAML::Key
+      << "double_q" << YAML::Value << d.double_q << YAML::Key << "huber_loss" << YAML::Value << d.huber_loss << YAML::EndMap;
   const auto& f = c.feasibility;
-  out << YAML::Key << "feasibility" << YAML::Value << YAML::BeginMap << YAML::Key << "hidden" << YAML::Value
-      << YAML::Flow << f.estimator.hidden << YAML::Key << "learning_rate" << YAML::Value << f.estimator.learning_rate
-      << YAML::Key << "batch_size" << YAML::Value << f.estimator.batch_size << YAML::Key << "gamma_start"
-      << YAML::Value << f.estimator.gamma_start << YAML::Key << "gamma_end" << YAML::Value << f.estimator.gamma_end
-      << YAML::Key << "anneal_updates" << YAML::Value << f.estimator.anneal_updates << YAML::Key
-      << "target_update_interval" << YAML::Value << f.estimator.target_update_interval << YAML::Key
-      << "max_grad_norm" << YAML::Value << f.estimator.max_grad_norm << YAML::Key << "boundary_fraction"
-      << YAML::Value << f.estimator.boundary_fraction << YAML::Key << "double_q" << YAML::Value
-      << f.estimator.double_q << YAML::Key << "action_factors" << YAML::Value << YAML::Flow
+  out << YAML::Key << "feasibility" << YAML::Value << YAML::BeginMap << YAML::Key << "hidden" << YAML::Value << YAML::Flow
+      << f.estimator.hidden << YAML::Key << "learning_rate" << YAML::Value << f.estimator.learning_rate << YAML::Key
+      << "batch_size" << YAML::Value << f.estimator.batch_size << YAML::Key << "gamma_start" << YAML::Value
+      << f.estimator.gamma_start << YAML::Key << "gamma_end" << YAML::Value << f.estimator.gamma_end << YAML::Key
+      << "anneal_updates" << YAML::Value << f.estimator.anneal_updates << YAML::Key << "target_update_interval" << YAML::Value
+      << f.estimator.target_update_interval << YAML::Key << "max_grad_norm" << YAML::Value << f.estimator.max_grad_norm
+      << YAML::Key << "boundary_fraction" << YAML::Value << f.estimator.boundary_fraction << YAML::Key << "double_q"
+      << YAML::Value << f.estimator.double_q << YAML::Key << "action_factors" << YAML::Value << YAML::Flow
       << f.estimator.action_factors << YAML::Key << "condition_on_last_factor" << YAML::Value
-      << f.estimator.condition_on_last_factor << YAML::Key << "expectile" << YAML::Value << f.estimator.expectile
-      << YAML::Key << "clamp_bootstrap" << YAML::Value << f.estimator.clamp_bootstrap
-      << YAML::Key << "hard_fraction" << YAML::Value << f.estimator.hard_fraction << YAML::Key
-      << "operating_fraction" << YAML::Value << f.estimator.operating_fraction << YAML::Key << "finishing_fraction"
-      << YAML::Value << f.estimator.finishing_fraction << YAML::Key << "ensemble"
-      << YAML::Value << f.estimator.ensemble
-      << YAML::Key << "pretrain_updates"
-      << YAML::Value << f.pretrain_updates << YAML::Key << "updates_per_collect" << YAML::Value
-      << f.updates_per_collect << YAML::Key << "threshold" << YAML::Value << f.threshold;
+      << f.estimator.condition_on_last_factor << YAML::Key << "expectile" << YAML::Value << f.estimator.expectile << YAML::Key
+      << "clamp_bootstrap" << YAML::Value << f.estimator.clamp_bootstrap << YAML::Key << "hard_fraction" << YAML::Value
+      << f.estimator.hard_fraction << YAML::Key << "operating_fraction" << YAML::Value << f.estimator.operating_fraction
+      << YAML::Key << "finishing_fraction" << YAML::Value << f.estimator.finishing_fraction << YAML::Key << "ensemble"
+      << YAML::Value << f.estimator.ensemble << YAML::Key << "pretrain_updates" << YAML::Value << f.pretrain_updates << YAML::Key
+      << "updates_per_collect" << YAML::Value << f.updates_per_collect << YAML::Key << "threshold" << YAML::Value << f.threshold;
   if (!f.node_thresholds.empty()) {
     out << YAML::Key << "node_thresholds" << YAML::Value << YAML::BeginMap;
     for (const auto& [node, value] : f.node_thresholds) out << YAML::Key << node << YAML::Value << value;
     out << YAML::EndMap;
   }
-  out << YAML::Key
-      << "save_dataset" << YAML::Value << f.save_dataset << YAML::Key << "prior_dataset" << YAML::Value
+  out << YAML::Key << "save_dataset" << YAML::Value << f.save_dataset << YAML::Key << "prior_dataset" << YAML::Value
       << f.prior_dataset << YAML::Key << "concurrent" << YAML::Value << f.concurrent << YAML::EndMap;
-  out << YAML::Key << "evaluation" << YAML::Value << YAML::BeginMap << YAML::Key << "episodes" << YAML::Value
-      << c.eval_episodes << YAML::Key << "setup" << YAML::Value << c.eval_setup << YAML::Key << "every" << YAML::Value << c.eval_every << YAML::Key << "final_episodes"
-      << YAML::Value << c.final_eval_episodes << YAML::Key << "envs" << YAML::Value << c.eval_envs << YAML::Key << "setup_episodes" << YAML::Value << c.setup_eval_episodes << YAML::Key << "success_target" << YAML::Value << c.success_target
-      << YAML::Key << "stop_at_target" << YAML::Value << c.stop_at_target << YAML::Key << "keep_best" << YAML::Value
-      << c.keep_best << YAML::Key << "deterministic" << YAML::Value << c.eval_deterministic << YAML::EndMap;
+  out << YAML::Key << "evaluation" << YAML::Value << YAML::BeginMap << YAML::Key << "episodes" << YAML::Value << c.eval_episodes
+      << YAML::Key << "setup" << YAML::Value << c.eval_setup << YAML::Key << "every" << YAML::Value << c.eval_every << YAML::Key
+      << "final_episodes" << YAML::Value << c.final_eval_episodes << YAML::Key << "envs" << YAML::Value << c.eval_envs
+      << YAML::Key << "setup_episodes" << YAML::Value << c.setup_eval_episodes << YAML::Key << "success_target" << YAML::Value
+      << c.success_target << YAML::Key << "stop_at_target" << YAML::Value << c.stop_at_target << YAML::Key << "keep_best"
+      << YAML::Value << c.keep_best << YAML::Key << "deterministic" << YAML::Value << c.eval_deterministic << YAML::EndMap;
   out << YAML::EndMap;
   return std::string(out.c_str()) + "\n";
 }

@@ -33,19 +33,22 @@ nlohmann::ordered_json TrainSummary::toJson(const TrainConfig& config) const {
   j["wall_seconds"] = wall_seconds;
   j["env_steps"] = env_steps;
   if (!prior.path.empty()) {
-    j["prior_dataset"] = {{"path", prior.path}, {"batches", prior.batches}, {"transitions", prior.transitions},
-                          {"torn_bytes", prior.torn_bytes}, {"identity_checked", prior.identity_checked}};
+    j["prior_dataset"] = {{"path", prior.path},
+                          {"batches", prior.batches},
+                          {"transitions", prior.transitions},
+                          {"torn_bytes", prior.torn_bytes},
+                          {"identity_checked", prior.identity_checked}};
   }
   nlohmann::ordered_json controllers = nlohmann::ordered_json::object();
   for (std::size_t i = 0; i < stages.size(); ++i) {
     const StageSummary& s = stages[i];
     // A controller trained in several stages (the warehouse's Move) gets a key per stage.
     controllers[stageName(config, i)] = {{"controller_steps", s.controller_steps},
-                                 {"env_steps", s.env_steps},
-                                 {"violations", s.violations},
-                                 {"steps_to_target", s.steps_to_target},
-                                 {"final_eval_success", s.final_success},
-                                 {"wall_seconds", s.wall_seconds}};
+                                         {"env_steps", s.env_steps},
+                                         {"violations", s.violations},
+                                         {"steps_to_target", s.steps_to_target},
+                                         {"final_eval_success", s.final_success},
+                                         {"wall_seconds", s.wall_seconds}};
     if (s.setup_success >= 0) {
       controllers[stageName(config, i)]["setup_eval"] = {{"success", s.setup_success}, {"episodes", s.setup_episodes}};
       if (s.setup_success_at_end >= 0) controllers[stageName(config, i)]["setup_eval"]["at_end"] = s.setup_success_at_end;
@@ -85,8 +88,9 @@ void loadCheckpoints(RunContext& run, const std::filesystem::path& run_dir) {
   if (run.feasibility) {
     for (const int node : run.feasibility->constraints()) {
       const auto nets = loadNetworks(run_dir / "checkpoints" / ("estimator_node" + std::to_string(node) + ".ckpt"));
-      if (nets.size() != 1) throw nn::SnapshotError("estimator checkpoint of node " + std::to_string(node) + " holds " +
-                                                    std::to_string(nets.size()) + " networks");
+      if (nets.size() != 1)
+        throw nn::SnapshotError("estimator checkpoint of node " + std::to_string(node) + " holds " + std::to_string(nets.size()) +
+                                " networks");
       run.feasibility->load(node, nets[0]);
     }
   }
@@ -115,8 +119,8 @@ std::optional<Interruption> readInterruption(const std::filesystem::path& run_di
   if (!std::filesystem::exists(path)) return std::nullopt;
   try {
     const auto j = nlohmann::json::parse(io::readRegularFile(path, 1 << 16, "an interruption record"));
-    return Interruption{j.at("stage").get<std::size_t>(), j.at("stage_name").get<std::string>(), j.at("controller_steps").get<long>(),
-                        j.at("stage_steps").get<long>()};
+    return Interruption{j.at("stage").get<std::size_t>(), j.at("stage_name").get<std::string>(),
+                        j.at("controller_steps").get<long>(), j.at("stage_steps").get<long>()};
   } catch (const std::exception& e) {
     throw std::runtime_error(path.string() + ": not a run's interruption record: " + e.what());
   }
@@ -135,7 +139,8 @@ TrainSummary Trainer::run() {
   if (config_.feasibility.save_dataset && run.feasibility) {
     std::filesystem::create_directories(run_dir_ / "feasibility");
     std::filesystem::remove(run_dir_ / "feasibility" / "transitions.log");  // a fresh run: not appended to an old one
-    dataset_log.emplace(run_dir_ / "feasibility" / "transitions.log", feasibility::TransitionLog::ReplayFn{}, datasetIdentity(run));
+    dataset_log.emplace(run_dir_ / "feasibility" / "transitions.log", feasibility::TransitionLog::ReplayFn{},
+                        datasetIdentity(run));
   }
 
   // The dataset and the estimators take each batch on a second thread (the
@@ -148,8 +153,10 @@ TrainSummary Trainer::run() {
   if (config_.feasibility.concurrent) worker.emplace();
   const bool masks_in_training = config_.method == Method::Cbtrl;
   auto dispatch = [&](std::function<void()> job) {
-    if (worker) worker->submit(std::move(job));
-    else job();
+    if (worker)
+      worker->submit(std::move(job));
+    else
+      job();
   };
   auto settle = [&] {
     if (worker) worker->wait();
@@ -187,8 +194,10 @@ TrainSummary Trainer::run() {
 
     const actors::ActorConfig ac = actorConfigFor(config_, si, stageSeed(config_.seed, si));
     actors::ActorLoop actor(run.make_env, *run.analysis, ac);
-    if (masks_in_training) connectActor(actor, run);
-    else connectPolicies(actor, run);
+    if (masks_in_training)
+      connectActor(actor, run);
+    else
+      connectPolicies(actor, run);
 
     {
       std::lock_guard lock(latest.mutex);
@@ -203,7 +212,8 @@ TrainSummary Trainer::run() {
       stage_env_steps += batch->size();
       dispatch([&, batch, constrained, si] {
         if (dataset_log) {
-          dataset_log->append("trainer", static_cast<std::uint64_t>(dataset_log->records()), static_cast<std::uint32_t>(si), *batch);
+          dataset_log->append("trainer", static_cast<std::uint64_t>(dataset_log->records()), static_cast<std::uint32_t>(si),
+                              *batch);
         }
         if (!run.feasibility) return;
         run.feasibility->add(*batch);
@@ -217,7 +227,8 @@ TrainSummary Trainer::run() {
       const learner::LearnerStats ls = loop.learn(*batch);
       if (masks_in_training) {
         settle();
-        for (const int node : constrained) actor.setEstimator(node, &run.feasibility->estimator(node), run.feasibility->version(node));
+        for (const int node : constrained)
+          actor.setEstimator(node, &run.feasibility->estimator(node), run.feasibility->version(node));
       }
       actor.setPolicyVersion(loop.learner().version());
 

@@ -18,7 +18,8 @@ void ViolationLog::record(std::size_t stage, const std::string& controller, long
       if (!out_) {
         std::vector<std::string> columns;
         if (!actor_.empty()) columns.push_back("actor");
-        for (const char* c : {"stage", "controller", "env_steps", "episode", "step", "node", "action", "mask_fallback", "blamed"}) {
+        for (const char* c :
+             {"stage", "controller", "env_steps", "episode", "step", "node", "action", "mask_fallback", "blamed"}) {
           columns.emplace_back(c);
         }
         for (const auto& n : observation_names_) columns.push_back("obs_" + n);
@@ -29,9 +30,9 @@ void ViolationLog::record(std::size_t stage, const std::string& controller, long
       for (const auto& c : v.blamed) blamed += (blamed.empty() ? "" : ";") + c;
       std::vector<std::string> row;
       if (!actor_.empty()) row.push_back(actor_);
-      for (std::string cell : {std::to_string(stage), controller, std::to_string(env_steps), std::to_string(e.id),
-                               std::to_string(v.step), v.node, std::to_string(v.action), std::string(v.mask_fallback ? "1" : "0"),
-                               blamed}) {
+      for (std::string cell :
+           {std::to_string(stage), controller, std::to_string(env_steps), std::to_string(e.id), std::to_string(v.step), v.node,
+            std::to_string(v.action), std::string(v.mask_fallback ? "1" : "0"), blamed}) {
         row.push_back(std::move(cell));
       }
       for (const float x : v.observation) row.push_back(formatNumber(x, 6));

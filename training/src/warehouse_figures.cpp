@@ -123,7 +123,8 @@ void writeMethodComparison(const std::filesystem::path& dir,
   std::map<std::string, std::vector<std::pair<std::string, std::vector<std::array<double, 4>>>>> curves;
   std::vector<std::string> stage_order;
   for (const auto& [method, dirs] : runs) {
-    std::map<std::string, std::vector<std::array<double, 4>>> sums;  // bin: step, episodes, successes, violations (summed over runs)
+    std::map<std::string, std::vector<std::array<double, 4>>>
+        sums;  // bin: step, episodes, successes, violations (summed over runs)
     std::map<std::string, int> counted;
     for (const auto& run : dirs) {
       for (const auto& [key, r] : readMetrics(run / "metrics.csv")) {
@@ -139,7 +140,8 @@ void writeMethodComparison(const std::filesystem::path& dir,
           viol_at[static_cast<std::size_t>(b)] = r.violations[i];
         }
         for (int b = 0; b < kBins; ++b) {
-          if (b > 0 && viol_at[static_cast<std::size_t>(b)] == 0) viol_at[static_cast<std::size_t>(b)] = viol_at[static_cast<std::size_t>(b) - 1];
+          if (b > 0 && viol_at[static_cast<std::size_t>(b)] == 0)
+            viol_at[static_cast<std::size_t>(b)] = viol_at[static_cast<std::size_t>(b) - 1];
           bins[static_cast<std::size_t>(b)][0] = (b + 1) * last / kBins;
           bins[static_cast<std::size_t>(b)][3] += viol_at[static_cast<std::size_t>(b)];
         }
@@ -170,7 +172,8 @@ void writeMethodComparison(const std::filesystem::path& dir,
     std::string file = name;
     std::replace(file.begin(), file.end(), '/', '-');
     std::string upper = name;
-    std::transform(upper.begin(), upper.end(), upper.begin(), [](unsigned char ch) { return static_cast<char>(std::toupper(ch)); });
+    std::transform(upper.begin(), upper.end(), upper.begin(),
+                   [](unsigned char ch) { return static_cast<char>(std::toupper(ch)); });
     report::PlotOptions o;
     o.width = 760, o.height = 330;
     o.x_label = "CONTROLLER STEPS";

@@ -115,8 +115,8 @@ void waitUpTo(dds::WaitSet& waitset, std::chrono::milliseconds wait) {
   if (wait.count() <= 0) return;
   dds::ConditionSeq active;
   const auto ms = wait.count();
-  waitset.wait(active, eprosima::fastrtps::Duration_t(static_cast<int32_t>(ms / 1000),
-                                                      static_cast<uint32_t>((ms % 1000) * 1000000)));
+  waitset.wait(active,
+               eprosima::fastrtps::Duration_t(static_cast<int32_t>(ms / 1000), static_cast<uint32_t>((ms % 1000) * 1000000)));
 }
 
 }  // namespace
@@ -163,7 +163,8 @@ Participant::Participant(const TransportOptions& options) : impl_(std::make_uniq
   }
   if (impl_->servers && !impl_->servers->waitForServer(options.discovery_timeout)) {
     std::string list;
-    for (const DiscoveryServer& d : options.discovery_servers) list += (list.empty() ? "" : ", ") + d.ip + ":" + std::to_string(d.port);
+    for (const DiscoveryServer& d : options.discovery_servers)
+      list += (list.empty() ? "" : ", ") + d.ip + ":" + std::to_string(d.port);
     throw TransportError("no Fast DDS Discovery Server answered at " + list + " within " +
                          std::to_string(options.discovery_timeout.count()) + " s (is it running, and is UDP to it open?)");
   }
@@ -467,7 +468,7 @@ struct TransitionSubscriber::Impl {
   explicit Impl(Participant& p) : in(p, &Participant::Impl::transitions, transitionsReaderQos(p), "transitions") {}
   WaitingReader in;
   msg::TransitionBatch sample;
-  bool sample_has_buffers = false;  ///< false after its arrays were moved into a taken batch
+  bool sample_has_buffers = false;         ///< false after its arrays were moved into a taken batch
   std::vector<rl::TransitionBatch> spare;  ///< recycled batches whose memory the next samples reuse
 };
 
@@ -537,8 +538,7 @@ struct WeightsSubscriber::Impl {
   // 4 an owner: an actor waiting for a version would otherwise wait for ever if a
   // stranger's sample took its place. They are taken at once, so the depth bounds
   // memory only in bursts.
-  explicit Impl(Participant& p)
-      : in(p, &Participant::Impl::weights, durableReaderQos(p.impl().subscriber, 4), "weights") {}
+  explicit Impl(Participant& p) : in(p, &Participant::Impl::weights, durableReaderQos(p.impl().subscriber, 4), "weights") {}
   WaitingReader in;
   msg::NetworkWeights sample;
 };
@@ -621,7 +621,8 @@ std::vector<RunControl> ControlSubscriber::take(std::chrono::milliseconds wait) 
     c.learning_controller = m.learning_controller();
     c.stop = m.stop();
     c.learner_incarnation = m.learner_incarnation();
-    for (std::size_t i = 0; i < m.controllers().size(); ++i) c.policy_versions.emplace_back(m.controllers()[i], m.policy_versions()[i]);
+    for (std::size_t i = 0; i < m.controllers().size(); ++i)
+      c.policy_versions.emplace_back(m.controllers()[i], m.policy_versions()[i]);
     out.push_back(std::move(c));
   });
   return out;

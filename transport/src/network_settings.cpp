@@ -75,7 +75,8 @@ std::vector<DiscoveryServer> parseDiscoveryServers(const std::string& list) {
     if (!isIpv4(s.ip)) {
       if (!isHostName(s.ip)) throw TransportError("discovery server '" + entry + "': expected HOST:PORT, e.g. 10.0.0.5:11811");
       const std::string ip = resolveIpv4(s.ip);
-      if (ip.empty()) throw TransportError("discovery server '" + entry + "': the name " + s.ip + " does not resolve to an IPv4 address");
+      if (ip.empty())
+        throw TransportError("discovery server '" + entry + "': the name " + s.ip + " does not resolve to an IPv4 address");
       s.ip = ip;
     }
     if (s.id > 255) throw TransportError("discovery server list '" + list + "': at most 256 servers");
@@ -87,7 +88,8 @@ std::vector<DiscoveryServer> parseDiscoveryServers(const std::string& list) {
 
 void applyNetworkSettings(eprosima::fastdds::dds::DomainParticipantQos& qos, const TransportOptions& o) {
   if (o.network == Network::Local) {
-    if (!o.discovery_servers.empty()) throw TransportError("a Discovery Server needs network udp (it is not on this host's shared memory)");
+    if (!o.discovery_servers.empty())
+      throw TransportError("a Discovery Server needs network udp (it is not on this host's shared memory)");
     return;
   }
   if (!o.interface_address.empty() && !isIpv4(o.interface_address)) {

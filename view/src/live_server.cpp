@@ -105,7 +105,8 @@ LiveServer::LiveServer(const std::filesystem::path& run_dir, const ServeOptions&
     ::setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
   });
   impl_->address = options.bind;
-  if (options.port < 0 || options.port > 65535) throw std::runtime_error("port " + std::to_string(options.port) + " is not 0..65535");
+  if (options.port < 0 || options.port > 65535)
+    throw std::runtime_error("port " + std::to_string(options.port) + " is not 0..65535");
   if (options.port == 0) {
     impl_->port = s.bind_to_any_port(options.bind);
   } else {

@@ -290,7 +290,8 @@ Json RunView::feasibility(int node, int columns, int rows) {
 }
 
 Json RunView::mask(int node, std::span<const double> state) {
-  if (state.size() != 4) throw RequestError("a goal_reach_2d state is x, y, vx, vy: 4 numbers, not " + std::to_string(state.size()));
+  if (state.size() != 4)
+    throw RequestError("a goal_reach_2d state is x, y, vx, vy: 4 numbers, not " + std::to_string(state.size()));
   for (const double v : state) {
     if (!std::isfinite(v)) throw RequestError("a state value is not finite");
   }

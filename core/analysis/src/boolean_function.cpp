@@ -17,8 +17,8 @@ constexpr std::uint64_t kVariablePattern[6] = {
 
 BooleanFunction::BooleanFunction(int variables, bool value) : variables_(variables) {
   if (variables < 0 || variables > kMaxVariables) {
-    throw std::invalid_argument("BooleanFunction: " + std::to_string(variables) +
-                                " variables; the analysis supports at most " + std::to_string(kMaxVariables));
+    throw std::invalid_argument("BooleanFunction: " + std::to_string(variables) + " variables; the analysis supports at most " +
+                                std::to_string(kMaxVariables));
   }
   index_mask_ = (std::uint64_t{1} << variables) - 1;
   const std::size_t bits = std::size_t{1} << variables;

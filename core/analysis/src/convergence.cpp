@@ -54,8 +54,7 @@ BooleanFunction ConvergenceAnalysis::regionOf(const bt::Expression& expression) 
   const BooleanFunction t(n_, true);
   const BooleanFunction f(n_, false);
   return expression.fold<BooleanFunction>(
-      t, f, [&](int k) { return BooleanFunction::variable(n_, k); },
-      [](const BooleanFunction& a) { return ~a; },
+      t, f, [&](int k) { return BooleanFunction::variable(n_, k); }, [](const BooleanFunction& a) { return ~a; },
       [](const BooleanFunction& a, const BooleanFunction& b) { return a & b; },
       [](const BooleanFunction& a, const BooleanFunction& b) { return a | b; });
 }
@@ -119,8 +118,12 @@ void ConvergenceAnalysis::analyse(int index, const BooleanFunction& influence) {
       }
       break;
     }
-    case bt::NodeKind::AlwaysSuccess: s = all; break;
-    case bt::NodeKind::AlwaysFailure: f = all; break;
+    case bt::NodeKind::AlwaysSuccess:
+      s = all;
+      break;
+    case bt::NodeKind::AlwaysFailure:
+      f = all;
+      break;
     case bt::NodeKind::Condition:
       s = BooleanFunction::variable(n_, node.condition);
       f = ~s;
@@ -138,9 +141,7 @@ void ConvergenceAnalysis::analyse(int index, const BooleanFunction& influence) {
   out.influence = influence;
 }
 
-const ActionNode& ConvergenceAnalysis::ofAction(int action) const {
-  return actions_.at(index_of_action_.at(action));
-}
+const ActionNode& ConvergenceAnalysis::ofAction(int action) const { return actions_.at(index_of_action_.at(action)); }
 
 const ActionNode* ConvergenceAnalysis::activeAt(bt::Valuation x) const {
   const bt::TickResult t = tree_.tick(x);
@@ -159,8 +160,6 @@ int ConvergenceAnalysis::label(int index, bt::Valuation x) const {
   return actions_[index - 1].convergence(x) ? +1 : -1;
 }
 
-std::string ConvergenceAnalysis::format(const BooleanFunction& region) const {
-  return region.toString(tree_.conditions());
-}
+std::string ConvergenceAnalysis::format(const BooleanFunction& region) const { return region.toString(tree_.conditions()); }
 
 }  // namespace cbtrl::analysis

@@ -77,8 +77,8 @@ std::vector<Cube> cover(const std::vector<Cube>& primes, const std::vector<std::
       if (chosen[p]) continue;
       int gain = 0;
       for (std::size_t i = 0; i < minterms.size(); ++i) gain += (!done[i] && covers(primes[p], minterms[i]));
-      const bool better = gain > best_gain ||
-                          (gain == best_gain && gain > 0 && std::popcount(primes[p].care) < std::popcount(primes[best].care));
+      const bool better =
+          gain > best_gain || (gain == best_gain && gain > 0 && std::popcount(primes[p].care) < std::popcount(primes[best].care));
       if (better) {
         best = p;
         best_gain = gain;

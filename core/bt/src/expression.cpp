@@ -34,9 +34,7 @@ class Parser {
  private:
   using Kind = Expression::Op::Kind;
 
-  [[noreturn]] void fail(const std::string& message) const {
-    throw ExpressionError(static_cast<int>(pos_) + 1, message);
-  }
+  [[noreturn]] void fail(const std::string& message) const { throw ExpressionError(static_cast<int>(pos_) + 1, message); }
 
   void skipSpace() {
     while (pos_ < text_.size() && std::isspace(static_cast<unsigned char>(text_[pos_]))) ++pos_;
@@ -93,8 +91,7 @@ class Parser {
     }
     if (std::isalpha(static_cast<unsigned char>(c)) || c == '_') {
       const std::size_t start = pos_;
-      while (pos_ < text_.size() &&
-             (std::isalnum(static_cast<unsigned char>(text_[pos_])) || text_[pos_] == '_')) {
+      while (pos_ < text_.size() && (std::isalnum(static_cast<unsigned char>(text_[pos_])) || text_[pos_] == '_')) {
         ++pos_;
       }
       const std::string_view word = text_.substr(start, pos_ - start);
@@ -140,12 +137,26 @@ bool Expression::evaluate(Valuation valuation) const {
   int top = -1;
   for (const Op& op : program_) {
     switch (op.kind) {
-      case Op::Kind::Var: stack[++top] = (valuation >> op.var) & 1U; break;
-      case Op::Kind::True: stack[++top] = 1; break;
-      case Op::Kind::False: stack[++top] = 0; break;
-      case Op::Kind::Not: stack[top] ^= 1U; break;
-      case Op::Kind::And: --top; stack[top] &= stack[top + 1]; break;
-      case Op::Kind::Or: --top; stack[top] |= stack[top + 1]; break;
+      case Op::Kind::Var:
+        stack[++top] = (valuation >> op.var) & 1U;
+        break;
+      case Op::Kind::True:
+        stack[++top] = 1;
+        break;
+      case Op::Kind::False:
+        stack[++top] = 0;
+        break;
+      case Op::Kind::Not:
+        stack[top] ^= 1U;
+        break;
+      case Op::Kind::And:
+        --top;
+        stack[top] &= stack[top + 1];
+        break;
+      case Op::Kind::Or:
+        --top;
+        stack[top] |= stack[top + 1];
+        break;
     }
   }
   return stack[0] != 0;
@@ -170,10 +181,19 @@ std::string Expression::toString(std::span<const std::string> names) const {
     return out;
   };
   return fold<Text>(
-             {"true", 2}, {"false", 2}, [&](int v) { return Text{names[v], 2}; },
-             [&](const Text& a) { return Text{std::string(1, '!').append(wrap(a, a.precedence < 2)), 2}; },
-             [&](const Text& a, const Text& b) { return Text{wrap(a, a.precedence < 1) + " && " + wrap(b, b.precedence <= 1), 1}; },
-             [&](const Text& a, const Text& b) { return Text{a.s + " || " + wrap(b, b.precedence <= 0), 0}; })
+             {"true", 2}, {"false", 2},
+             [&](int v) {
+               return Text{names[v], 2};
+             },
+             [&](const Text& a) {
+               return Text{std::string(1, '!').append(wrap(a, a.precedence < 2)), 2};
+             },
+             [&](const Text& a, const Text& b) {
+               return Text{wrap(a, a.precedence < 1) + " && " + wrap(b, b.precedence <= 1), 1};
+             },
+             [&](const Text& a, const Text& b) {
+               return Text{a.s + " || " + wrap(b, b.precedence <= 0), 0};
+             })
       .s;
 }
 

@@ -6,32 +6,40 @@ namespace cbtrl::bt {
 
 std::string_view toString(NodeKind kind) {
   switch (kind) {
-    case NodeKind::Sequence: return "Sequence";
-    case NodeKind::Fallback: return "Fallback";
-    case NodeKind::ReactiveSequence: return "ReactiveSequence";
-    case NodeKind::ReactiveFallback: return "ReactiveFallback";
-    case NodeKind::Inverter: return "Inverter";
-    case NodeKind::ForceSuccess: return "ForceSuccess";
-    case NodeKind::ForceFailure: return "ForceFailure";
-    case NodeKind::AlwaysSuccess: return "AlwaysSuccess";
-    case NodeKind::AlwaysFailure: return "AlwaysFailure";
-    case NodeKind::Condition: return "Condition";
-    case NodeKind::Action: return "Action";
-    case NodeKind::SubTree: return "SubTree";
+    case NodeKind::Sequence:
+      return "Sequence";
+    case NodeKind::Fallback:
+      return "Fallback";
+    case NodeKind::ReactiveSequence:
+      return "ReactiveSequence";
+    case NodeKind::ReactiveFallback:
+      return "ReactiveFallback";
+    case NodeKind::Inverter:
+      return "Inverter";
+    case NodeKind::ForceSuccess:
+      return "ForceSuccess";
+    case NodeKind::ForceFailure:
+      return "ForceFailure";
+    case NodeKind::AlwaysSuccess:
+      return "AlwaysSuccess";
+    case NodeKind::AlwaysFailure:
+      return "AlwaysFailure";
+    case NodeKind::Condition:
+      return "Condition";
+    case NodeKind::Action:
+      return "Action";
+    case NodeKind::SubTree:
+      return "SubTree";
   }
   return "Unknown";
 }
 
-bool isSequence(NodeKind kind) {
-  return kind == NodeKind::Sequence || kind == NodeKind::ReactiveSequence;
-}
-bool isFallback(NodeKind kind) {
-  return kind == NodeKind::Fallback || kind == NodeKind::ReactiveFallback;
-}
+bool isSequence(NodeKind kind) { return kind == NodeKind::Sequence || kind == NodeKind::ReactiveSequence; }
+bool isFallback(NodeKind kind) { return kind == NodeKind::Fallback || kind == NodeKind::ReactiveFallback; }
 bool isControl(NodeKind kind) { return isSequence(kind) || isFallback(kind); }
 bool isDecorator(NodeKind kind) {
-  return kind == NodeKind::Inverter || kind == NodeKind::ForceSuccess ||
-         kind == NodeKind::ForceFailure || kind == NodeKind::SubTree;
+  return kind == NodeKind::Inverter || kind == NodeKind::ForceSuccess || kind == NodeKind::ForceFailure ||
+         kind == NodeKind::SubTree;
 }
 
 Arity arityOf(NodeKind kind) {
@@ -59,8 +67,7 @@ TickResult Tree::tick(Valuation valuation, const ActionStatusFn& status_of) cons
 
 // Memory-less semantics: no node remembers anything between ticks. A Running child
 // stops its parent at once, so at most one action runs and it is the active one.
-Status Tree::tickNode(int index, Valuation valuation, const ActionStatusFn* status_of,
-                      int& active) const {
+Status Tree::tickNode(int index, Valuation valuation, const ActionStatusFn* status_of, int& active) const {
   const Node& node = nodes_[index];
   if (!node.failure_if.empty() && node.failure_if.evaluate(valuation)) return Status::Failure;
   if (!node.success_if.empty() && node.success_if.evaluate(valuation)) return Status::Success;

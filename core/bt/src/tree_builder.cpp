@@ -11,8 +11,7 @@ TreeError::TreeError(SourceLocation where, std::string node, std::string message
       node_(std::move(node)),
       message_(std::move(message)) {}
 
-TreeBuilder::TreeBuilder(std::string tree_name, std::string source)
-    : name_(std::move(tree_name)), source_(std::move(source)) {}
+TreeBuilder::TreeBuilder(std::string tree_name, std::string source) : name_(std::move(tree_name)), source_(std::move(source)) {}
 
 int TreeBuilder::add(NodeKind kind, std::string id, std::string name, SourceLocation where) {
   Node node;
@@ -48,8 +47,7 @@ int TreeBuilder::intern(std::string_view condition_id, const Node& user) {
   const auto it = std::find(conditions_.begin(), conditions_.end(), condition_id);
   if (it != conditions_.end()) return static_cast<int>(it - conditions_.begin());
   if (static_cast<int>(conditions_.size()) == kMaxConditions) {
-    throw TreeError(user.where, user.name,
-                    "a tree may use at most " + std::to_string(kMaxConditions) + " distinct conditions");
+    throw TreeError(user.where, user.name, "a tree may use at most " + std::to_string(kMaxConditions) + " distinct conditions");
   }
   conditions_.emplace_back(condition_id);
   return static_cast<int>(conditions_.size()) - 1;
@@ -60,8 +58,7 @@ Expression TreeBuilder::parseExpression(int node, std::string_view text, std::st
   try {
     return Expression::parse(text, [&](std::string_view id) { return intern(id, user); });
   } catch (const ExpressionError& e) {
-    throw TreeError(user.where, user.name,
-                    std::string(attribute) + "=\"" + std::string(text) + "\": " + e.what());
+    throw TreeError(user.where, user.name, std::string(attribute) + "=\"" + std::string(text) + "\": " + e.what());
   }
 }
 
@@ -90,12 +87,12 @@ Tree TreeBuilder::build() && {
     const Arity arity = arityOf(node.kind);
     const int n = static_cast<int>(node.children.size());
     if (n < arity.min || (arity.max >= 0 && n > arity.max)) {
-      std::string expected = arity.max < 0   ? "at least " + std::to_string(arity.min)
+      std::string expected = arity.max < 0            ? "at least " + std::to_string(arity.min)
                              : arity.min == arity.max ? "exactly " + std::to_string(arity.min)
                                                       : std::to_string(arity.min) + " to " + std::to_string(arity.max);
       throw TreeError(node.where, node.name,
-                      std::string(toString(node.kind)) + " takes " + expected + " child" +
-                          (arity.max == 1 ? "" : "ren") + ", got " + std::to_string(n));
+                      std::string(toString(node.kind)) + " takes " + expected + " child" + (arity.max == 1 ? "" : "ren") +
+                          ", got " + std::to_string(n));
     }
   }
 

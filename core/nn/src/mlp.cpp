@@ -9,27 +9,40 @@ namespace {
 
 char code(Activation a) {
   switch (a) {
-    case Activation::Tanh: return 't';
-    case Activation::ReLU: return 'r';
-    case Activation::Identity: return 'i';
+    case Activation::Tanh:
+      return 't';
+    case Activation::ReLU:
+      return 'r';
+    case Activation::Identity:
+      return 'i';
   }
   return '?';
 }
 
 void activate(Matrix& z, Activation a) {
   switch (a) {
-    case Activation::Tanh: z = z.array().tanh(); break;
-    case Activation::ReLU: z = z.array().max(0.0f); break;
-    case Activation::Identity: break;
+    case Activation::Tanh:
+      z = z.array().tanh();
+      break;
+    case Activation::ReLU:
+      z = z.array().max(0.0f);
+      break;
+    case Activation::Identity:
+      break;
   }
 }
 
 // d(out)/d(pre-activation), written in terms of the activation's output.
 void multiplyByDerivative(Matrix& delta, const Matrix& out, Activation a) {
   switch (a) {
-    case Activation::Tanh: delta.array() *= 1.0f - out.array().square(); break;
-    case Activation::ReLU: delta.array() *= (out.array() > 0.0f).cast<float>(); break;
-    case Activation::Identity: break;
+    case Activation::Tanh:
+      delta.array() *= 1.0f - out.array().square();
+      break;
+    case Activation::ReLU:
+      delta.array() *= (out.array() > 0.0f).cast<float>();
+      break;
+    case Activation::Identity:
+      break;
   }
 }
 
@@ -75,9 +88,7 @@ Mlp::Mlp(const MlpSpec& spec, std::uint64_t seed) : spec_(spec) {
   }
 }
 
-Eigen::Map<Matrix> Mlp::weights(Store& store, int l) {
-  return {store.data() + offsets_[l], sizes_[l + 1], sizes_[l]};
-}
+Eigen::Map<Matrix> Mlp::weights(Store& store, int l) { return {store.data() + offsets_[l], sizes_[l + 1], sizes_[l]}; }
 Eigen::Map<const Matrix> Mlp::weights(const Store& store, int l) const {
   return {store.data() + offsets_[l], sizes_[l + 1], sizes_[l]};
 }
@@ -92,8 +103,8 @@ void Mlp::zeroGradients() { std::fill(grads_.begin(), grads_.end(), 0.0f); }
 
 const Matrix& Mlp::forward(const ConstMatrixRef& x, MlpCache& cache) const {
   if (x.rows() != inputs()) {
-    throw std::invalid_argument("Mlp::forward: input has " + std::to_string(x.rows()) + " rows, network " +
-                                signature_ + " takes " + std::to_string(inputs()));
+    throw std::invalid_argument("Mlp::forward: input has " + std::to_string(x.rows()) + " rows, network " + signature_ +
+                                " takes " + std::to_string(inputs()));
   }
   cache.activations.resize(layers() + 1);
   cache.activations[0] = x;
@@ -108,8 +119,8 @@ const Matrix& Mlp::forward(const ConstMatrixRef& x, MlpCache& cache) const {
 }
 
 void Mlp::backward(MlpCache& cache, const ConstMatrixRef& d_output, Matrix* d_input) {
-  if (cache.activations.size() != static_cast<std::size_t>(layers()) + 1 ||
-      d_output.rows() != outputs() || d_output.cols() != cache.activations.back().cols()) {
+  if (cache.activations.size() != static_cast<std::size_t>(layers()) + 1 || d_output.rows() != outputs() ||
+      d_output.cols() != cache.activations.back().cols()) {
     throw std::invalid_argument("Mlp::backward: gradient shape does not match the last forward pass");
   }
   cache.deltas.resize(layers());

@@ -44,8 +44,8 @@ class Reader {
   }
   void need(std::size_t n, const char* what) const {
     if (bytes_.size() - pos_ < n) {
-      throw SnapshotError(std::string("parameter snapshot truncated at byte ") + std::to_string(pos_) + " (reading " +
-                          what + ")");
+      throw SnapshotError(std::string("parameter snapshot truncated at byte ") + std::to_string(pos_) + " (reading " + what +
+                          ")");
     }
   }
   const std::uint8_t* here() const { return bytes_.data() + pos_; }

@@ -6,8 +6,7 @@
 
 namespace cbtrl::rl {
 
-ActionMasks::ActionMasks(int actions, int count, bool allowed)
-    : actions_(actions), count_(count), words_((actions + 63) / 64) {
+ActionMasks::ActionMasks(int actions, int count, bool allowed) : actions_(actions), count_(count), words_((actions + 63) / 64) {
   if (actions <= 0 || count < 0) throw std::invalid_argument("ActionMasks: need a positive number of actions");
   bits_.assign(static_cast<std::size_t>(count) * words_, allowed ? ~std::uint64_t{0} : 0);
   if (allowed) {

@@ -29,11 +29,11 @@ void ActorCritic::setExploration(float epsilon) {
   exploration_ = epsilon;
 }
 
-ActionChoice ActorCritic::act(std::span<const float> observation, std::span<const std::uint64_t> mask,
-                              std::mt19937_64& rng, bool greedy) const {
+ActionChoice ActorCritic::act(std::span<const float> observation, std::span<const std::uint64_t> mask, std::mt19937_64& rng,
+                              bool greedy) const {
   if (static_cast<int>(observation.size()) != spec_.observations) {
-    throw std::invalid_argument("ActorCritic::act: observation has " + std::to_string(observation.size()) +
-                                " values, expected " + std::to_string(spec_.observations));
+    throw std::invalid_argument("ActorCritic::act: observation has " + std::to_string(observation.size()) + " values, expected " +
+                                std::to_string(spec_.observations));
   }
   const Eigen::Map<const nn::Matrix> x(observation.data(), spec_.observations, 1);
   std::mt19937_64* rngs[] = {&rng};

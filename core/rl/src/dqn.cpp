@@ -44,8 +44,8 @@ DqnLearner::DqnLearner(int observations, int actions, const DqnConfig& config, s
 int DqnLearner::act(std::span<const float> observation, std::span<const std::uint64_t> mask, float epsilon,
                     std::mt19937_64& rng) const {
   if (static_cast<int>(observation.size()) != observations_) {
-    throw std::invalid_argument("DqnLearner::act: observation has " + std::to_string(observation.size()) +
-                                " values, expected " + std::to_string(observations_));
+    throw std::invalid_argument("DqnLearner::act: observation has " + std::to_string(observation.size()) + " values, expected " +
+                                std::to_string(observations_));
   }
   if (std::uniform_real_distribution<float>(0.0f, 1.0f)(rng) < epsilon) {
     return uniformAllowedAction(mask, actions_, rng);  // throws on a mask that allows nothing

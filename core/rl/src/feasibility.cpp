@@ -47,15 +47,14 @@ std::size_t TransitionStore::bytesPerTransition(int observations) {
          2 * sizeof(std::uint64_t);
 }
 
-FeasibilityDataset::FeasibilityDataset(int observations)
-    : own_(std::make_shared<TransitionStore>(observations)), store_(own_) {}
+FeasibilityDataset::FeasibilityDataset(int observations) : own_(std::make_shared<TransitionStore>(observations)), store_(own_) {}
 
 FeasibilityDataset::FeasibilityDataset(std::shared_ptr<const TransitionStore> store) : store_(std::move(store)) {
   if (!store_) throw std::invalid_argument("FeasibilityDataset: no store");
 }
 
-void FeasibilityDataset::add(std::span<const float> x, int action, std::span<const float> next_x, int label,
-                             int next_label, bool terminal, bool operating) {
+void FeasibilityDataset::add(std::span<const float> x, int action, std::span<const float> next_x, int label, int next_label,
+                             bool terminal, bool operating) {
   if (!own_) throw std::logic_error("FeasibilityDataset::add: the store is shared; add to it and label() the rows");
   if ((label != 1 && label != -1) || (next_label != 1 && next_label != -1)) {
     throw std::invalid_argument("FeasibilityDataset::add: labels must be +1 or -1");
@@ -120,14 +119,14 @@ std::string feasibilityConfigError(const FeasibilityConfig& config) {
 FeasibilityEstimator::Member::Member(const nn::MlpSpec& spec, std::uint64_t seed, const nn::AdamConfig& adam_config)
     : network(spec, seed), target(network), adam(network.parameters().size(), adam_config) {}
 
-FeasibilityEstimator::FeasibilityEstimator(int observations, int actions, const FeasibilityConfig& config,
-                                           std::uint64_t seed)
+FeasibilityEstimator::FeasibilityEstimator(int observations, int actions, const FeasibilityConfig& config, std::uint64_t seed)
     : config_(config), actions_(actions) {
   if (const std::string error = feasibilityConfigError(config_); !error.empty()) {
     throw std::invalid_argument("FeasibilityConfig: " + error);
   }
   const nn::MlpSpec spec =
-      nn::mlpSpec(observations, config.hidden, headOutputs(actions, config.action_factors, config.condition_on_last_factor), config.activation, 1.0f);
+      nn::mlpSpec(observations, config.hidden, headOutputs(actions, config.action_factors, config.condition_on_last_factor),
+                  config.activation, 1.0f);
   const nn::AdamConfig adam{config.learning_rate, 0.9f, 0.999f, 1e-8f, config.max_grad_norm};
   members_.reserve(static_cast<std::size_t>(config.ensemble));
   // Member 0 takes the seed itself, so that a single estimator is what it always was.
@@ -152,7 +151,8 @@ std::string FeasibilityEstimator::signature() const {
 
 nn::ParameterSnapshot FeasibilityEstimator::snapshot(std::uint64_t version) const {
   nn::ParameterSnapshot out{version, signature(), {}};
-  for (const Member& m : members_) out.values.insert(out.values.end(), m.network.parameters().begin(), m.network.parameters().end());
+  for (const Member& m : members_)
+    out.values.insert(out.values.end(), m.network.parameters().begin(), m.network.parameters().end());
   return out;
 }
 
@@ -206,7 +206,8 @@ void FeasibilityEstimator::restoreTrainingState(const std::vector<nn::ParameterS
   for (std::size_t k = 0; k < members_.size(); ++k) {
     const nn::ParameterSnapshot& adam = state[k + 1];
     if (adam.signature != "adam of " + members_[k].network.signature() || adam.values.size() != 2 * n) {
-      throw nn::SnapshotError("the training state of member " + std::to_string(k) + " does not fit estimator '" + signature() + "'");
+      throw nn::SnapshotError("the training state of member " + std::to_string(k) + " does not fit estimator '" + signature() +
+                              "'");
     }
   }
   // Every optimiser is checked by a copy first, so that a bad one leaves all unchanged.
@@ -274,9 +275,8 @@ float FeasibilityEstimator::gamma() const {
 
 FeasibilityStats FeasibilityEstimator::train(const FeasibilityDataset& data, int updates, std::mt19937_64& rng) {
   if (data.observations() != observations()) {
-    throw std::invalid_argument("FeasibilityEstimator::train: dataset observations have " +
-                                std::to_string(data.observations()) + " values, the estimator takes " +
-                                std::to_string(observations()));
+    throw std::invalid_argument("FeasibilityEstimator::train: dataset observations have " + std::to_string(data.observations()) +
+                                " values, the estimator takes " + std::to_string(observations()));
   }
   FeasibilityStats stats;
   if (data.size() == 0 || updates <= 0) return stats;
@@ -341,7 +341,8 @@ void FeasibilityEstimator::joinHardRows(Scratch& s) {
 void FeasibilityEstimator::finishUpdate() {
   ++updates_;
   if (updates_ % config_.target_update_interval == 0) {
-    for (Member& m : members_) std::copy(m.network.parameters().begin(), m.network.parameters().end(), m.target.parameters().begin());
+    for (Member& m : members_)
+      std::copy(m.network.parameters().begin(), m.network.parameters().end(), m.target.parameters().begin());
   }
 }
 
@@ -419,7 +420,8 @@ void FeasibilityEstimator::qValues(const nn::ConstMatrixRef& x, nn::Matrix& out)
     const nn::Matrix& head = members_[k].network.forward(x, query_cache_);
     nn::Matrix& dst = k == 0 ? out : member_out_;
     dst.resize(actions_, head.cols());
-    for (Eigen::Index j = 0; j < head.cols(); ++j) expand(head, static_cast<int>(j), {dst.col(j).data(), static_cast<std::size_t>(actions_)});
+    for (Eigen::Index j = 0; j < head.cols(); ++j)
+      expand(head, static_cast<int>(j), {dst.col(j).data(), static_cast<std::size_t>(actions_)});
     if (k > 0) out = out.cwiseMin(member_out_);
   }
 }

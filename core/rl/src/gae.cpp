@@ -4,8 +4,8 @@
 
 namespace cbtrl::rl {
 
-void computeGae(std::span<const float> rewards, std::span<const float> values, float bootstrap_value,
-                bool terminated, float gamma, float lambda, std::span<float> advantages, std::span<float> returns) {
+void computeGae(std::span<const float> rewards, std::span<const float> values, float bootstrap_value, bool terminated,
+                float gamma, float lambda, std::span<float> advantages, std::span<float> returns) {
   const std::size_t n = rewards.size();
   if (values.size() != n || advantages.size() != n || returns.size() != n) {
     throw std::invalid_argument("computeGae: rewards, values, advantages and returns differ in length");

@@ -11,7 +11,7 @@ namespace cbtrl::rl {
 namespace {
 constexpr float kMinusInf = -std::numeric_limits<float>::infinity();
 constexpr float kExpFloor = -80.0f;  // exp(-80) = 1.8e-35, above the smallest normal float
-}
+}  // namespace
 
 namespace {
 enum class SoftmaxOutcome { Ok, NothingAllowed, NotFinite };
@@ -41,12 +41,12 @@ SoftmaxOutcome logSoftmaxInto(std::span<const float> logits, std::span<const std
 
 void throwIfFailed(SoftmaxOutcome outcome, const std::string& sample) {
   if (outcome == SoftmaxOutcome::NothingAllowed) throw std::invalid_argument("maskedLogSoftmax: " + sample + " allows no action");
-  if (outcome == SoftmaxOutcome::NotFinite) throw std::invalid_argument("maskedLogSoftmax: " + sample + " has a non-finite logit");
+  if (outcome == SoftmaxOutcome::NotFinite)
+    throw std::invalid_argument("maskedLogSoftmax: " + sample + " has a non-finite logit");
 }
 }  // namespace
 
-void maskedLogSoftmax(std::span<const float> logits, std::span<const std::uint64_t> mask,
-                      Eigen::Ref<Eigen::VectorXf> log_probs) {
+void maskedLogSoftmax(std::span<const float> logits, std::span<const std::uint64_t> mask, Eigen::Ref<Eigen::VectorXf> log_probs) {
   if (log_probs.size() != static_cast<Eigen::Index>(logits.size())) {
     throw std::invalid_argument("maskedLogSoftmax: output size differs from the logits'");
   }
@@ -57,15 +57,15 @@ void maskedLogSoftmax(const nn::ConstMatrixRef& logits, const ActionMasks* masks
   const Eigen::Index actions = logits.rows(), batch = logits.cols();
   if (masks && (masks->actions() != actions || masks->size() != batch)) {
     throw std::invalid_argument("maskedLogSoftmax: " + std::to_string(masks->size()) + " masks of " +
-                                std::to_string(masks->actions()) + " actions for logits of " + std::to_string(actions) +
-                                " x " + std::to_string(batch));
+                                std::to_string(masks->actions()) + " actions for logits of " + std::to_string(actions) + " x " +
+                                std::to_string(batch));
   }
   log_probs.resize(actions, batch);
   for (Eigen::Index b = 0; b < batch; ++b) {
     const std::span<const float> column(logits.col(b).data(), static_cast<std::size_t>(actions));
-    throwIfFailed(logSoftmaxInto(column, masks ? masks->row(static_cast<int>(b)) : std::span<const std::uint64_t>{},
-                                 log_probs.col(b)),
-                  "sample " + std::to_string(b));
+    throwIfFailed(
+        logSoftmaxInto(column, masks ? masks->row(static_cast<int>(b)) : std::span<const std::uint64_t>{}, log_probs.col(b)),
+        "sample " + std::to_string(b));
   }
 }
 
@@ -105,8 +105,7 @@ void addLogProbGradient(const Eigen::Ref<const Eigen::VectorXf>& log_probs, int 
   d_logits[action] += c;
 }
 
-void addEntropyGradient(const Eigen::Ref<const Eigen::VectorXf>& log_probs, float c,
-                        Eigen::Ref<Eigen::VectorXf> d_logits) {
+void addEntropyGradient(const Eigen::Ref<const Eigen::VectorXf>& log_probs, float c, Eigen::Ref<Eigen::VectorXf> d_logits) {
   const float h = entropy(log_probs);
   const auto lp = log_probs.array();
   d_logits.array() -= (lp == kMinusInf).select(0.0f, c * lp.max(kExpFloor).exp() * (lp + h));

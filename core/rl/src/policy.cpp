@@ -21,8 +21,7 @@ void Policy::actBatch(const nn::ConstMatrixRef& observations, std::span<const st
   }
 }
 
-ActionChoice FixedActionPolicy::act(std::span<const float>, std::span<const std::uint64_t> mask, std::mt19937_64&,
-                                    bool) const {
+ActionChoice FixedActionPolicy::act(std::span<const float>, std::span<const std::uint64_t> mask, std::mt19937_64&, bool) const {
   ActionChoice c;
   c.action = action_;
   const auto allowed = [&](int a) { return mask.empty() || ((mask[static_cast<std::size_t>(a) >> 6] >> (a & 63)) & 1U); };
@@ -36,8 +35,8 @@ ActionChoice FixedActionPolicy::act(std::span<const float>, std::span<const std:
   throw std::invalid_argument("FixedActionPolicy: the mask allows no action");
 }
 
-ActionChoice QPolicy::act(std::span<const float> observation, std::span<const std::uint64_t> mask,
-                              std::mt19937_64& rng, bool greedy) const {
+ActionChoice QPolicy::act(std::span<const float> observation, std::span<const std::uint64_t> mask, std::mt19937_64& rng,
+                          bool greedy) const {
   const int actions = q_.outputs();
   const auto allowed = [&](int a) { return mask.empty() || ((mask[a >> 6] >> (a & 63)) & 1U); };
   ActionChoice c;

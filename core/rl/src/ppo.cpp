@@ -59,11 +59,9 @@ void PpoLearner::checkBatch(const PpoBatch& b) const {
     bad("observations have " + std::to_string(b.observations.rows()) + " rows, the policy takes " +
         std::to_string(model_.observations()));
   }
-  if (static_cast<std::size_t>(b.observations.cols()) != n || b.behaviour_log_probs.size() != n ||
-      b.advantages.size() != n || b.returns.size() != n || b.values.size() != n ||
-      static_cast<std::size_t>(b.masks.size()) != n) {
-    bad("observations, masks, log-probabilities, advantages, returns and values must all have " + std::to_string(n) +
-        " entries");
+  if (static_cast<std::size_t>(b.observations.cols()) != n || b.behaviour_log_probs.size() != n || b.advantages.size() != n ||
+      b.returns.size() != n || b.values.size() != n || static_cast<std::size_t>(b.masks.size()) != n) {
+    bad("observations, masks, log-probabilities, advantages, returns and values must all have " + std::to_string(n) + " entries");
   }
   if (b.masks.actions() != model_.actions()) bad("masks are over " + std::to_string(b.masks.actions()) + " actions");
   for (std::size_t i = 0; i < n; ++i) {

@@ -9,8 +9,8 @@
 namespace cbtrl::rl {
 
 float policyLoss(const nn::ConstMatrixRef& outputs, PolicyHead& head, const ActionMasks& masks, std::span<const int> actions,
-                 std::span<const float> behaviour_log_probs, std::span<const float> advantages, float clip,
-                 float entropy_coef, nn::Matrix& d_outputs, PolicyLossTerms* terms) {
+                 std::span<const float> behaviour_log_probs, std::span<const float> advantages, float clip, float entropy_coef,
+                 nn::Matrix& d_outputs, PolicyLossTerms* terms) {
   const auto m = static_cast<Eigen::Index>(actions.size());
   if (outputs.cols() != m || static_cast<Eigen::Index>(behaviour_log_probs.size()) != m ||
       static_cast<Eigen::Index>(advantages.size()) != m || masks.size() != m) {
@@ -25,7 +25,8 @@ float policyLoss(const nn::ConstMatrixRef& outputs, PolicyHead& head, const Acti
   const float inv_m = 1.0f / static_cast<float>(m);
   PolicyLossTerms t;
   for (Eigen::Index j = 0; j < m; ++j) {
-    const HeadTerms h = head.evaluate(std::span<const float>(outputs.col(j).data(), rows), masks.row(static_cast<int>(j)), actions[j]);
+    const HeadTerms h =
+        head.evaluate(std::span<const float>(outputs.col(j).data(), rows), masks.row(static_cast<int>(j)), actions[j]);
     const float log_ratio = h.log_prob - behaviour_log_probs[j];
     const float ratio = std::exp(log_ratio);
     const float unclipped = -advantages[j] * ratio;
@@ -43,8 +44,8 @@ float policyLoss(const nn::ConstMatrixRef& outputs, PolicyHead& head, const Acti
   return t.surrogate - entropy_coef * t.entropy;
 }
 
-float valueLoss(const nn::ConstMatrixRef& values, std::span<const float> returns, std::span<const float> old_values,
-                float clip, nn::Matrix& d_values) {
+float valueLoss(const nn::ConstMatrixRef& values, std::span<const float> returns, std::span<const float> old_values, float clip,
+                nn::Matrix& d_values) {
   const auto m = static_cast<Eigen::Index>(returns.size());
   if (values.rows() != 1 || values.cols() != m || static_cast<Eigen::Index>(old_values.size()) != m) {
     throw std::invalid_argument("valueLoss: values, returns and old values differ in size");

@@ -19,12 +19,11 @@ ReplayBuffer::ReplayBuffer(int observations, int actions, int capacity)
   if (capacity <= 0) throw std::invalid_argument("ReplayBuffer: capacity must be positive");
 }
 
-void ReplayBuffer::add(std::span<const float> observation, int action, float reward,
-                       std::span<const float> next_observation, bool terminated,
-                       std::span<const std::uint64_t> next_mask) {
+void ReplayBuffer::add(std::span<const float> observation, int action, float reward, std::span<const float> next_observation,
+                       bool terminated, std::span<const std::uint64_t> next_mask) {
   if (static_cast<int>(observation.size()) != observations_ || next_observation.size() != observation.size()) {
-    throw std::invalid_argument("ReplayBuffer::add: observation size " + std::to_string(observation.size()) +
-                                ", expected " + std::to_string(observations_));
+    throw std::invalid_argument("ReplayBuffer::add: observation size " + std::to_string(observation.size()) + ", expected " +
+                                std::to_string(observations_));
   }
   if (action < 0 || action >= actions_) throw std::invalid_argument("ReplayBuffer::add: action out of range");
   const std::size_t at = static_cast<std::size_t>(next_) * observations_;
@@ -56,7 +55,8 @@ void ReplayBuffer::sample(int batch, std::mt19937_64& rng, ReplaySample& out) co
   std::uniform_int_distribution<int> pick(0, size_ - 1);
   for (int b = 0; b < batch; ++b) {
     const int i = pick(rng);
-    out.observations.col(b) = Eigen::Map<const Eigen::VectorXf>(obs_.data() + static_cast<std::size_t>(i) * observations_, observations_);
+    out.observations.col(b) =
+        Eigen::Map<const Eigen::VectorXf>(obs_.data() + static_cast<std::size_t>(i) * observations_, observations_);
     out.next_observations.col(b) =
         Eigen::Map<const Eigen::VectorXf>(next_obs_.data() + static_cast<std::size_t>(i) * observations_, observations_);
     out.actions[b] = actions_taken_[i];

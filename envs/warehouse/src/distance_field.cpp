@@ -63,7 +63,8 @@ DistanceField::DistanceField(const WarehouseLayout& layout, Vec2 target, double 
       const auto [d, c] = heap.top();
       heap.pop();
       if (d > distance_[c]) continue;
-      const int ix = static_cast<int>(c % static_cast<std::size_t>(nx_)), iy = static_cast<int>(c / static_cast<std::size_t>(nx_));
+      const int ix = static_cast<int>(c % static_cast<std::size_t>(nx_)),
+                iy = static_cast<int>(c / static_cast<std::size_t>(nx_));
       for (int k = 0; k < 8; ++k) {
         const int jx = ix + kDx[k], jy = iy + kDy[k];
         if (jx < 0 || jy < 0 || jx >= nx_ || jy >= ny_) continue;

@@ -15,9 +15,7 @@ Forklift::Forklift(std::vector<Vec2> route, std::mt19937_64& rng) : route_(std::
   startLeg(rng);
 }
 
-void Forklift::startLeg(std::mt19937_64& rng) {
-  speed_ = std::uniform_real_distribution<double>(kMinSpeed, kMaxSpeed)(rng);
-}
+void Forklift::startLeg(std::mt19937_64& rng) { speed_ = std::uniform_real_distribution<double>(kMinSpeed, kMaxSpeed)(rng); }
 
 void Forklift::advance(double dt, std::mt19937_64& rng) {
   const Vec2 before = position_;

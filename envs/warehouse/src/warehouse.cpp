@@ -108,8 +108,8 @@ struct Warehouse::World {
     btTransform t;
     t.setIdentity();
     t.setOrigin(btVector3(static_cast<btScalar>(cx), static_cast<btScalar>(cy), static_cast<btScalar>(cz)));
-    return add(std::make_unique<btBoxShape>(btVector3(static_cast<btScalar>(sx / 2), static_cast<btScalar>(sy / 2),
-                                                      static_cast<btScalar>(sz / 2))),
+    return add(std::make_unique<btBoxShape>(
+                   btVector3(static_cast<btScalar>(sx / 2), static_cast<btScalar>(sy / 2), static_cast<btScalar>(sz / 2))),
                mass, t, group, mask);
   }
   bool isStatic(const btCollisionObject* o) const { return o->isStaticObject() && o != forklift && o != item; }
@@ -133,9 +133,9 @@ struct Warehouse::World {
 Warehouse::Warehouse() : layout_(WarehouseLayout::training()) {
   spec_.name = "warehouse";
   spec_.observation_names = {"grasp"};
-  const char* vectors[12] = {"ee_pos", "ee_vel", "ee_angvel", "item_minus_base", "item_minus_ee", "base_minus_forklift",
-                             "forklift_vel", "forklift_angvel", "target_minus_base", "target_minus_ee", "base_pos",
-                             "base_euler"};
+  const char* vectors[12] = {
+      "ee_pos",       "ee_vel",          "ee_angvel",         "item_minus_base", "item_minus_ee", "base_minus_forklift",
+      "forklift_vel", "forklift_angvel", "target_minus_base", "target_minus_ee", "base_pos",      "base_euler"};
   for (const char* v : vectors) {
     for (const char* axis : {"x", "y", "z"}) spec_.observation_names.push_back(std::string(v) + "_" + axis);
   }
@@ -169,33 +169,38 @@ Warehouse::Warehouse() : layout_(WarehouseLayout::training()) {
   spec_.reward_channels = {"Move", "Grasp", "Place", "Standard"};
   spec_.setups = {"task", "task_eval", "MoveToItem", "Grasp", "MoveToGoal", "Place"};
   spec_.max_episode_steps = C::kTaskSteps;
-  spec_.state_columns = {"base_x", "base_y", "base_yaw", "arm_yaw", "arm_pitch", "arm_ext", "grasp",
-                         "item_x", "item_y", "item_z", "forklift_x", "forklift_y", "forklift_yaw"};
+  spec_.state_columns = {"base_x", "base_y", "base_yaw", "arm_yaw",    "arm_pitch",  "arm_ext",     "grasp",
+                         "item_x", "item_y", "item_z",   "forklift_x", "forklift_y", "forklift_yaw"};
   for (const auto& c : spec_.conditions) spec_.state_columns.push_back(c);
 }
 
 Warehouse::~Warehouse() = default;
 
 void Warehouse::setSetup(const std::string& setup) {
-  static const std::pair<const char*, Setup> names[] = {{"task", Setup::Task},           {"task_eval", Setup::TaskEvaluation},
-                                                        {"MoveToItem", Setup::MoveToItem}, {"Grasp", Setup::Grasp},
-                                                        {"MoveToGoal", Setup::MoveToGoal}, {"Place", Setup::Place}};
+  static const std::pair<const char*, Setup> names[] = {
+      {"task", Setup::Task},   {"task_eval", Setup::TaskEvaluation}, {"MoveToItem", Setup::MoveToItem},
+      {"Grasp", Setup::Grasp}, {"MoveToGoal", Setup::MoveToGoal},    {"Place", Setup::Place}};
   for (const auto& [name, s] : names) {
     if (setup == name) {
       setup_ = s;
       return;
     }
   }
-  throw std::invalid_argument("warehouse: unknown set-up '" + setup + "' (task, task_eval, MoveToItem, Grasp, MoveToGoal, Place)");
+  throw std::invalid_argument("warehouse: unknown set-up '" + setup +
+                              "' (task, task_eval, MoveToItem, Grasp, MoveToGoal, Place)");
 }
 
 int Warehouse::maxSteps() const {
   switch (setup_) {
     case Setup::MoveToItem:
-    case Setup::MoveToGoal: return C::kMoveSteps;
-    case Setup::Grasp: return C::kGraspSteps;
-    case Setup::Place: return C::kPlaceSteps;
-    default: return C::kTaskSteps;
+    case Setup::MoveToGoal:
+      return C::kMoveSteps;
+    case Setup::Grasp:
+      return C::kGraspSteps;
+    case Setup::Place:
+      return C::kPlaceSteps;
+    default:
+      return C::kTaskSteps;
   }
 }
 
@@ -259,7 +264,8 @@ void Warehouse::stopArmAtContact(const std::array<double, 3>& from) {
   const Pose b = base();
   const std::array<double, 3> to = {arm_yaw_, arm_pitch_, arm_ext_};
   auto depthAt = [&](double t) {
-    const double yaw = from[0] + t * (to[0] - from[0]), pitch = from[1] + t * (to[1] - from[1]), ext = from[2] + t * (to[2] - from[2]);
+    const double yaw = from[0] + t * (to[0] - from[0]), pitch = from[1] + t * (to[1] - from[1]),
+                 ext = from[2] + t * (to[2] - from[2]);
     return penetration(carriedItemAt(b, yaw, pitch, ext), b.yaw + yaw);
   };
   const double allowed = std::max(depthAt(0), C::kContactSlop);
@@ -304,7 +310,8 @@ void Warehouse::buildStaticGeometry() {
   w.addBox(X / 2, Y + 0.5, H / 2, X + 2, 1, H, 0, kGroupStatic, static_mask);
   w.addBox(-0.5, Y / 2, H / 2, 1, Y, H, 0, kGroupStatic, static_mask);
   w.addBox(X + 0.5, Y / 2, H / 2, 1, Y, H, 0, kGroupStatic, static_mask);
-  for (const auto& s : layout_.shelves) w.addBox(s.x, s.y, s.height / 2, s.size_x, s.size_y, s.height, 0, kGroupStatic, static_mask);
+  for (const auto& s : layout_.shelves)
+    w.addBox(s.x, s.y, s.height / 2, s.size_x, s.size_y, s.height, 0, kGroupStatic, static_mask);
   const double T = WarehouseLayout::kTableSize, TH = WarehouseLayout::kTableHeight;
   for (const auto& t : layout_.pick_tables) w.addBox(t.x, t.y, TH / 2, T, T, TH, 0, kGroupStatic, static_mask);
   for (const auto& t : layout_.delivery_tables) w.addBox(t.x, t.y, TH / 2, T, T, TH, 0, kGroupStatic, static_mask);
@@ -494,7 +501,9 @@ void Warehouse::poseArmAndItem(const StartKind& kind) {
       const double half = C::kItemSize / 2, gap = C::kSuctionReach * unit(rng_);
       const int face = static_cast<int>(rng_() % 4);
       const double u = (unit(rng_) * 2 - 1) * (half - 0.02), v = (unit(rng_) * 2 - 1) * (half - 0.02), out = half + gap;
-      const V3 cup = face == 0 ? V3{u, v, out} : face == 1 ? V3{-out, u, v} : V3{u, face == 2 ? out : -out, v};  // from the item's centre
+      const V3 cup = face == 0   ? V3{u, v, out}
+                     : face == 1 ? V3{-out, u, v}
+                                 : V3{u, face == 2 ? out : -out, v};  // from the item's centre
       carry_offset_ = {-cup[0], -cup[1], -cup[2]};
     }
     for (int attempt = 0; arm_anywhere && attempt < 1000; ++attempt) {
@@ -508,8 +517,8 @@ void Warehouse::poseArmAndItem(const StartKind& kind) {
     const V3 ee = endEffector();
     btTransform t;
     t.setIdentity();
-    t.setOrigin(btVector3(static_cast<btScalar>(ee[0]), static_cast<btScalar>(ee[1]),
-                          static_cast<btScalar>(ee[2] + carry_offset_[2])));
+    t.setOrigin(
+        btVector3(static_cast<btScalar>(ee[0]), static_cast<btScalar>(ee[1]), static_cast<btScalar>(ee[2] + carry_offset_[2])));
     w.item->setWorldTransform(t);
     w.item->getMotionState()->setWorldTransform(t);
   }
@@ -548,7 +557,8 @@ double Warehouse::moveDistance(bool holding) const {
   // free path around the static layout (distance_field.h).
   const Pose b = base();
   const MoveFields& f = setup_ == Setup::TaskEvaluation ? MoveFields::evaluation() : MoveFields::training();
-  const auto& field = holding ? f.towards(target(), true) : f.towards(layout_.pick_tables[static_cast<std::size_t>(pick_table_)], false);
+  const auto& field =
+      holding ? f.towards(target(), true) : f.towards(layout_.pick_tables[static_cast<std::size_t>(pick_table_)], false);
   return field({b.x, b.y});
 }
 
@@ -659,8 +669,10 @@ void Warehouse::simulate(const C::Command& c) {
       const btCollisionObject* b = manifold->getBody1();
       if (a != w.base && b != w.base) continue;
       const btCollisionObject* other = a == w.base ? b : a;
-      if (other == w.forklift) hit_forklift_ = true;
-      else if (w.isStatic(other)) hit_static_ = true;
+      if (other == w.forklift)
+        hit_forklift_ = true;
+      else if (w.isStatic(other))
+        hit_static_ = true;
     }
   }
 }
@@ -668,7 +680,8 @@ void Warehouse::simulate(const C::Command& c) {
 void Warehouse::recordCupMotion(const C::Command& c, const StepStart& start) {
   // The cup's velocity over this step: a released item leaves with it.
   const V3 ee = endEffector();
-  ee_velocity_ = {(ee[0] - start.ee_before[0]) / C::kDt, (ee[1] - start.ee_before[1]) / C::kDt, (ee[2] - start.ee_before[2]) / C::kDt};
+  ee_velocity_ = {(ee[0] - start.ee_before[0]) / C::kDt, (ee[1] - start.ee_before[1]) / C::kDt,
+                  (ee[2] - start.ee_before[2]) / C::kDt};
   const double yw = base().yaw + arm_yaw_;
   const double yaw_rate = c.yaw * C::kJointRateStep, pitch_rate = c.pitch * C::kJointRateStep;
   const double base_rate = wrap(base().yaw - start.yaw_before) / C::kDt;
@@ -683,7 +696,8 @@ bool Warehouse::applySuction(bool suction) {
   if (suction && !attached_) {
     const V3 i = item();
     const btTransform& it = w.item->getWorldTransform();
-    const btVector3 local = it.invXform(btVector3(static_cast<btScalar>(ee[0]), static_cast<btScalar>(ee[1]), static_cast<btScalar>(ee[2])));
+    const btVector3 local =
+        it.invXform(btVector3(static_cast<btScalar>(ee[0]), static_cast<btScalar>(ee[1]), static_cast<btScalar>(ee[2])));
     const double half = C::kItemSize / 2;
     const double dx = std::max(0.0, std::abs(local.x()) - half), dy = std::max(0.0, std::abs(local.y()) - half),
                  dz = std::max(0.0, std::abs(local.z()) - half);
@@ -785,7 +799,8 @@ StepResult Warehouse::episodeEnd(bt::Valuation after, bool dropped) const {
 }
 
 void Warehouse::writeObservation(std::span<float> o) const {
-  if (static_cast<int>(o.size()) != C::kObservations) throw std::invalid_argument("warehouse: observation span must hold 37 values");
+  if (static_cast<int>(o.size()) != C::kObservations)
+    throw std::invalid_argument("warehouse: observation span must hold 37 values");
   const Pose b = base();
   const V3 base_pos = {b.x, b.y, world_->base->getWorldTransform().getOrigin().z()};
   const V3 ee = endEffector(), it = item();
@@ -818,7 +833,8 @@ void Warehouse::logState(std::span<double> values) const {
   if (values.size() != spec_.state_columns.size()) throw std::invalid_argument("warehouse: logState span has the wrong size");
   const Pose b = base(), f = forklift();
   const V3 i = item();
-  const double row[] = {b.x, b.y, b.yaw, arm_yaw_, arm_pitch_, arm_ext_, attached_ ? 1.0 : 0.0, i[0], i[1], i[2], f.x, f.y, f.yaw};
+  const double row[] = {b.x,  b.y,  b.yaw, arm_yaw_, arm_pitch_, arm_ext_, attached_ ? 1.0 : 0.0,
+                        i[0], i[1], i[2],  f.x,      f.y,        f.yaw};
   std::copy(std::begin(row), std::end(row), values.begin());
   const bt::Valuation v = conditions();
   for (std::size_t k = 0; k < spec_.conditions.size(); ++k) values[std::size(row) + k] = static_cast<double>(v >> k & 1);

@@ -24,9 +24,7 @@ std::vector<FloorBox> shelfRows(double second_column_shift) {
 // ways round. (An earlier route also swept the bottom and top aisles: no way across
 // was ever safe but by timing, and BTRL stopped in 88% of evaluation episodes
 // against the paper's 19%; docs/warehouse.md.)
-std::vector<Vec2> route() {
-  return {{15, 6.75}, {9.5, 6.75}, {15, 6.75}, {15, 11.25}, {9.5, 11.25}, {15, 11.25}};
-}
+std::vector<Vec2> route() { return {{15, 6.75}, {9.5, 6.75}, {15, 6.75}, {15, 11.25}, {9.5, 11.25}, {15, 11.25}}; }
 }  // namespace
 
 WarehouseLayout WarehouseLayout::training(bool sides_swapped) {

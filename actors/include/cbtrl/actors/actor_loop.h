@@ -53,21 +53,21 @@ struct ActorConfig {
   float mask_threshold = 0.0f;
   /// Per action node (by name) a threshold of its own instead of mask_threshold.
   std::map<std::string, float> node_mask_thresholds;
-  float penalty = 0.0f;               ///< BT-Penalty: subtracted when the learning node leaves its C_i
-  bool greedy = false;                ///< every controller acts greedily (evaluation)
-  bool record_next_masks = false;     ///< fill TransitionBatch::next_mask (DQN needs it)
+  float penalty = 0.0f;            ///< BT-Penalty: subtracted when the learning node leaves its C_i
+  bool greedy = false;             ///< every controller acts greedily (evaluation)
+  bool record_next_masks = false;  ///< fill TransitionBatch::next_mask (DQN needs it)
   std::uint64_t seed = 0;
-  int record_trajectories = 0;        ///< keep the states of the first K episodes
+  int record_trajectories = 0;  ///< keep the states of the first K episodes
 };
 
 /// One transition that left the acting node's convergence set.
 struct ViolationEvent {
-  int step = 0;                       ///< its index in the episode
-  std::string node;                   ///< the node that was active (and answers for it)
+  int step = 0;      ///< its index in the episode
+  std::string node;  ///< the node that was active (and answers for it)
   int action = 0;
-  bool mask_fallback = false;         ///< the mask allowed no action and fell back to the least-bad
-  std::vector<std::string> blamed;    ///< conditions whose change broke C_i
-  std::vector<float> observation;     ///< the raw (unnormalised) observation before the step
+  bool mask_fallback = false;       ///< the mask allowed no action and fell back to the least-bad
+  std::vector<std::string> blamed;  ///< conditions whose change broke C_i
+  std::vector<float> observation;   ///< the raw (unnormalised) observation before the step
 };
 
 /// One episode: finished, or cut where it stood at the end of a stage.
@@ -81,12 +81,12 @@ struct EpisodeRecord {
   std::map<std::string, int> violations_by_condition;  ///< blamed condition -> count
   int mask_fallbacks = 0;
   std::vector<ViolationEvent> violation_events;  ///< one per violation, in order
-  std::vector<double> trajectory;  ///< (state_columns..., active node) per state, if recorded
+  std::vector<double> trajectory;                ///< (state_columns..., active node) per state, if recorded
   /// Steps each node acted, by 1-based progression index (index 0: none); sized
   /// to the progression plus one.
   std::vector<int> steps_by_node;
   std::vector<int> mask_fallbacks_by_node;  ///< mask fallbacks, indexed as steps_by_node
-  int end_node = 0;  ///< the node that acted at the last step (0: none)
+  int end_node = 0;                         ///< the node that acted at the last step (0: none)
 };
 
 class ActorLoop {
@@ -149,12 +149,12 @@ class ActorLoop {
   ActorConfig config_;
   envs::EnvSpec spec_;
   std::unique_ptr<ConditionMap> conditions_;
-  std::vector<int> node_of_action_;        // tree action -> 1-based progression index
-  std::vector<float> threshold_of_node_;   // the mask threshold by progression index
+  std::vector<int> node_of_action_;       // tree action -> 1-based progression index
+  std::vector<float> threshold_of_node_;  // the mask threshold by progression index
   // Controllers by index, resolved at construction: the tree's, then a flat set-up's own.
   std::vector<std::string> controllers_;
-  std::vector<int> controller_of_node_;    // 1-based node -> controller index
-  int acting_controller_ = -1;             // a flat set-up's controller
+  std::vector<int> controller_of_node_;  // 1-based node -> controller index
+  int acting_controller_ = -1;           // a flat set-up's controller
   int learning_controller_ = -1;
   std::vector<const rl::Policy*> policies_;  // by controller index
   std::vector<int> reward_channel_;          // by controller index; -1: the environment has none

@@ -27,8 +27,7 @@ bt::Tree loadTreeFile(const std::filesystem::path& path, const LoadOptions& opti
 
 /// `source_name` is what errors call the text; <include path> resolves relative to
 /// `base_directory`.
-bt::Tree loadTreeString(std::string_view xml, const std::string& source_name = "<string>",
-                        const LoadOptions& options = {},
+bt::Tree loadTreeString(std::string_view xml, const std::string& source_name = "<string>", const LoadOptions& options = {},
                         const std::filesystem::path& base_directory = std::filesystem::current_path());
 
 }  // namespace cbtrl::btxml

@@ -39,9 +39,9 @@ class DeliveryLedger {
  private:
   struct Actor {
     bool seen = false;
-    std::uint64_t joined_at = 0;       // joining late: the first sequence number received
-    std::uint64_t contiguous = 0;      // 0..contiguous-1 have all arrived (or were before joined_at)
-    std::set<std::uint64_t> ahead;     // arrived beyond a gap
+    std::uint64_t joined_at = 0;    // joining late: the first sequence number received
+    std::uint64_t contiguous = 0;   // 0..contiguous-1 have all arrived (or were before joined_at)
+    std::set<std::uint64_t> ahead;  // arrived beyond a gap
     std::uint64_t duplicates = 0;
     std::uint64_t max_policy_version = 0, max_estimator_version = 0;
   };

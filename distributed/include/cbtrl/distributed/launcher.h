@@ -22,7 +22,7 @@ struct LaunchOptions {
   std::filesystem::path run_dir;
   std::string profiles;
   std::string security_dir;  ///< DDS Security files for every process (scripts/make-certs.sh); empty: none
-  int stall_seconds = 300;        ///< passed to the learner (--stall-timeout)
+  int stall_seconds = 300;   ///< passed to the learner (--stall-timeout)
   /// Times a feasibility trainer that dies is started again (it goes on from its
   /// log and checkpoints); 0: its death ends the run, like any other process's.
   int feasibility_restarts = 0;

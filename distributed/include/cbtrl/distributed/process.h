@@ -24,7 +24,7 @@ struct ProcessOptions {
   std::string run_id;  ///< control of other runs on the domain is ignored
   std::string id;      ///< the process's name: "actor-0", "learner", "feasibility"
   int domain = 0;
-  std::string profiles;  ///< Fast DDS XML profiles; empty: local-only defaults
+  std::string profiles;       ///< Fast DDS XML profiles; empty: local-only defaults
   bool shared_memory = true;  ///< with the local-only defaults: false is UDP on 127.0.0.1 alone
   std::string security_dir;   ///< DDS Security files (scripts/make-certs.sh); empty: none
   /// Across hosts (docs/deploy.md): --network udp, --interface IP, --discovery-server
@@ -38,7 +38,7 @@ struct ProcessOptions {
   /// Learner, feasibility trainer: actors to wait for at the end (0: those seen).
   /// Actors: how many share the run, for each one's share of a PPO batch.
   int actors = 0;
-  int index = 0;   ///< actor: its index, for its seed
+  int index = 0;  ///< actor: its index, for its seed
   /// Learner: a stage that receives no transitions for this long ends the run with
   /// an error naming what the actors last reported (0: wait for ever).
   int stall_seconds = 300;

@@ -48,8 +48,8 @@ bool isActorName(const std::string& process);
 /// `consume`; duplicates are counted by the ledger) until at least `expected_actors` actors have finished, every actor
 /// that sent anything has finished (or been superseded by a replacement), and all their batches arrived. Returns an
 /// empty string when done, else what is missing after `limit`.
-std::string drainActors(transport::TransitionSubscriber& transitions, transport::StatsSubscriber& stats,
-                        BatchGate& gate, DeliveryLedger& ledger, ActorRoster& roster, int expected_actors,
+std::string drainActors(transport::TransitionSubscriber& transitions, transport::StatsSubscriber& stats, BatchGate& gate,
+                        DeliveryLedger& ledger, ActorRoster& roster, int expected_actors,
                         const std::function<void(transport::ReceivedTransitions&&)>& consume, std::chrono::seconds limit);
 
 /// How long a consumer waits for the actors at the end: shorter when this process

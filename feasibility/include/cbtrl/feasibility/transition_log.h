@@ -54,8 +54,7 @@ struct LoggedBatch {
 /// With `expected` known, a log whose header names another identity throws before
 /// any record is read; `found` (if given) receives the header's identity.
 std::uint64_t readTransitionLog(const std::filesystem::path& path, const std::function<void(LoggedBatch&&)>& replay,
-                                long* records = nullptr, const DatasetIdentity& expected = {},
-                                DatasetIdentity* found = nullptr);
+                                long* records = nullptr, const DatasetIdentity& expected = {}, DatasetIdentity* found = nullptr);
 
 class TransitionLog {
  public:

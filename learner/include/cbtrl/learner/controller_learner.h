@@ -22,7 +22,7 @@ struct LearnerStats {
   bool updated = false;      ///< a new version was made
   bool ppo_updated = false;  ///< a PPO update ran: `ppo` holds its statistics
   rl::PpoStats ppo;
-  int dqn_steps = 0;         ///< DQN gradient steps on this batch: `dqn` holds their mean
+  int dqn_steps = 0;  ///< DQN gradient steps on this batch: `dqn` holds their mean
   rl::DqnStats dqn;
 };
 

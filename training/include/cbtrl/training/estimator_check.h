@@ -15,22 +15,22 @@
 namespace cbtrl::training {
 
 struct EstimatorCheckOptions {
-  int episodes = 300;              ///< greedy evaluation episodes whose Goal states are checked
-  int states_per_region = 1500;    ///< uniform states per region (velocity uniform in [-1.5, 1.5]^2)
+  int episodes = 300;            ///< greedy evaluation episodes whose Goal states are checked
+  int states_per_region = 1500;  ///< uniform states per region (velocity uniform in [-1.5, 1.5]^2)
   std::uint64_t seed = 20261213;
 };
 
 /// Counts over a set of states where the Goal node is active (off U and L).
 struct MaskAccuracy {
-  std::string name;                ///< "visited", or the region's name
+  std::string name;  ///< "visited", or the region's name
   std::string description;
   long states = 0;
-  long actions = 0, feasible = 0;  ///< state-action pairs, and those truly feasible
+  long actions = 0, feasible = 0;            ///< state-action pairs, and those truly feasible
   long allowed = 0, allowed_infeasible = 0;  ///< what the mask allows (Q >= threshold), and of it what is doomed
-  long masked_feasible = 0;        ///< feasible actions the mask refuses
-  long fallbacks = 0;              ///< states where no action reached the threshold
-  long savable_fallbacks = 0;      ///< ... of them, states with a feasible action
-  long wrong_fallbacks = 0;        ///< ... of those, where the fallback (largest Q) is doomed
+  long masked_feasible = 0;                  ///< feasible actions the mask refuses
+  long fallbacks = 0;                        ///< states where no action reached the threshold
+  long savable_fallbacks = 0;                ///< ... of them, states with a feasible action
+  long wrong_fallbacks = 0;                  ///< ... of those, where the fallback (largest Q) is doomed
 };
 
 struct EstimatorCheck {

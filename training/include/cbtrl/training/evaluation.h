@@ -16,8 +16,8 @@ namespace cbtrl::training {
 struct EvalOptions {
   int episodes = 1000;
   std::uint64_t seed = 20261213;
-  bool with_pc = false;          ///< mask with the feasibility estimators ("w. pc")
-  int record_trajectories = 0;   ///< keep the states of the first K episodes
+  bool with_pc = false;         ///< mask with the feasibility estimators ("w. pc")
+  int record_trajectories = 0;  ///< keep the states of the first K episodes
   /// The environment's set-up; empty: the config's evaluation set-up.
   std::string setup;
   /// >= 0: stage `stage`'s controller acts alone in its own set-up (the subtask's
@@ -26,17 +26,17 @@ struct EvalOptions {
 };
 
 struct ViolationStat {
-  long count = 0;             ///< violating transitions
-  double episodes_pct = 0;    ///< % of episodes with at least one
+  long count = 0;           ///< violating transitions
+  double episodes_pct = 0;  ///< % of episodes with at least one
 };
 
 /// Where the evaluation's time went and where its episodes ended, by the node
 /// that acted (a timeout in MoveToGoal is a Move that never arrived).
 struct NodeOutcome {
   std::string node;
-  double steps_pct = 0;  ///< % of all evaluation steps this node acted
+  double steps_pct = 0;                           ///< % of all evaluation steps this node acted
   int successes = 0, timeouts = 0, failures = 0;  ///< episodes whose last step it acted
-  double fallback_pct = 0;  ///< % of its steps whose mask allowed no action (it took the estimator's best)
+  double fallback_pct = 0;                        ///< % of its steps whose mask allowed no action (it took the estimator's best)
 };
 
 struct EvalResult {
@@ -44,7 +44,7 @@ struct EvalResult {
   bool with_pc = false;
   int episodes = 0;
   double success_rate = 0, timeout_rate = 0, failure_rate = 0;
-  double steps_mean = 0, steps_sd = 0;  ///< over successful episodes
+  double steps_mean = 0, steps_sd = 0;              ///< over successful episodes
   std::map<std::string, ViolationStat> violations;  ///< by blamed condition
   long mask_fallbacks = 0;
   long env_steps = 0;

@@ -13,9 +13,9 @@ namespace cbtrl::training {
 /// One row of the learning curves of a stage.
 struct CurvePoint {
   long controller_steps = 0;
-  double episode_return = 0;   ///< NaN: no episode finished
-  double eval_success = -1;    ///< -1: no evaluation at this point
-  long violations = 0;         ///< cumulative, during this stage
+  double episode_return = 0;  ///< NaN: no episode finished
+  double eval_success = -1;   ///< -1: no evaluation at this point
+  long violations = 0;        ///< cumulative, during this stage
 };
 
 struct StageCurve {

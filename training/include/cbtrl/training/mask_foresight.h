@@ -27,25 +27,25 @@ namespace cbtrl::training {
 
 struct ForesightOptions {
   std::vector<int> lead_steps = {1, 2, 5, 10, 20, 30, 50};  ///< k = 1: the state the violating step left
-  int clean_stride = 7;          ///< every n-th state of an episode is a candidate clean state
-  long max_clean_states = 20000; ///< per node; the first ones found
+  int clean_stride = 7;                                     ///< every n-th state of an episode is a candidate clean state
+  long max_clean_states = 20000;                            ///< per node; the first ones found
 };
 
 struct NodeForesight {
   int node = 0;  ///< 1-based progression index
   std::string name;
   float threshold = 0;
-  long violations = 0;          ///< transitions under the node that left C_i
-  long clean_states = 0;        ///< checked states under the node in episodes where it never left C_i
-  double clean_open = 0;        ///< share of those where some action reached the threshold
-  double clean_allowed = 0;     ///< mean share of actions allowed there
+  long violations = 0;       ///< transitions under the node that left C_i
+  long clean_states = 0;     ///< checked states under the node in episodes where it never left C_i
+  double clean_open = 0;     ///< share of those where some action reached the threshold
+  double clean_allowed = 0;  ///< mean share of actions allowed there
   /// Transitions under the node that ended their episode without leaving C_i (a
   /// set-up's goal reached, a placement), and the share of them whose action the
   /// mask allowed: a mask that refuses the finishing move (a release) shows here.
   long finishes = 0;
   double finish_taken = 0;
-  std::vector<long> lead_states;   ///< per lead: states under the node k steps before a violation
-  std::vector<double> lead_open;   ///< per lead: share of those where the mask still allowed an action
+  std::vector<long> lead_states;  ///< per lead: states under the node k steps before a violation
+  std::vector<double> lead_open;  ///< per lead: share of those where the mask still allowed an action
   /// per lead: share where it allowed the action the data took there (at k = 1 the
   /// violating action itself: a violation the action chose, a drop, shows here
   /// and not in lead_open)
@@ -98,7 +98,7 @@ class ForesightScanner {
   ForesightOptions options_;
   int max_lead_;
   std::vector<float> q_values_;
-  std::vector<Tally> tallies_;  // by position in constrained_
+  std::vector<Tally> tallies_;                                                          // by position in constrained_
   std::map<std::pair<std::string, std::uint32_t>, std::unique_ptr<Episode>> episodes_;  // by producer and slot
   long transitions_ = 0, finished_episodes_ = 0;
 };

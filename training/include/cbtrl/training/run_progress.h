@@ -15,9 +15,9 @@
 namespace cbtrl::training {
 
 struct RunProgress {
-  std::size_t stages_done = 0;       ///< stages 0..stages_done-1 are finished and checkpointed
-  long env_steps = 0;                ///< of the whole run at that point
-  double wall_seconds = 0;           ///< of the whole run at that point
+  std::size_t stages_done = 0;  ///< stages 0..stages_done-1 are finished and checkpointed
+  long env_steps = 0;           ///< of the whole run at that point
+  double wall_seconds = 0;      ///< of the whole run at that point
   long batches_from_an_earlier_stage = 0;
   /// Per actor: its batches 0..n-1 are in the totals above (a restarted learner,
   /// given them again from the actors' history, does not count them twice).

@@ -23,7 +23,7 @@ namespace cbtrl::training {
 
 /// What the schedule tells the stage about the estimators.
 struct EstimatorReport {
-  std::uint64_t version = 0;                ///< of the stage's first constrained node; 0 if none
+  std::uint64_t version = 0;                  ///< of the stage's first constrained node; 0 if none
   std::optional<rl::FeasibilityStats> stats;  ///< its last update, if known here
 };
 

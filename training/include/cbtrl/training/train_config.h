@@ -68,7 +68,7 @@ struct TrainConfig {
   std::string source;  ///< the file it was read from
   Method method = Method::Cbtrl;
   std::string env = "goal_reach_2d";
-  std::string tree;    ///< BT XML file; relative paths are relative to the repository root
+  std::string tree;               ///< BT XML file; relative paths are relative to the repository root
   std::string algorithm = "ppo";  ///< a name of learner::algorithms(): ppo | dqn
   std::uint64_t seed = 1;
   int num_envs = 8;
@@ -80,10 +80,10 @@ struct TrainConfig {
   learner::PpoLearnerSettings ppo;
   learner::DqnLearnerSettings dqn;
   FeasibilitySettings feasibility;
-  float penalty = 100.0f;  ///< BT-Penalty's P
-  int eval_episodes = 50;  ///< periodic evaluations of the full task while training
+  float penalty = 100.0f;           ///< BT-Penalty's P
+  int eval_episodes = 50;           ///< periodic evaluations of the full task while training
   std::string eval_setup = "task";  ///< the environment's set-up of evaluations (warehouse: task_eval)
-  long eval_every = 10'000;  ///< controller steps between them
+  long eval_every = 10'000;         ///< controller steps between them
   int final_eval_episodes = 1000;
   /// Environments an evaluation runs its episodes in, in parallel. Episode k starts
   /// from the same state whatever this is; only float rounding of the batched

@@ -32,8 +32,8 @@ struct StageSummary {
   std::string controller;
   long controller_steps = 0;
   long env_steps = 0;
-  long violations = 0;           ///< of its convergence sets, during its training
-  long steps_to_target = -1;     ///< controller steps when the evaluation first reached the target
+  long violations = 0;        ///< of its convergence sets, during its training
+  long steps_to_target = -1;  ///< controller steps when the evaluation first reached the target
   double final_success = -1;
   double wall_seconds = 0;
   /// With evaluation.keep_best: the periodic evaluation of the policy the stage

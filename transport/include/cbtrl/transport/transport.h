@@ -241,11 +241,11 @@ struct ProcessStats {
   std::uint32_t stage = 0;
   std::uint64_t env_steps = 0;
   std::uint64_t episodes = 0, successes = 0, violations = 0, mask_fallbacks = 0;  ///< actors: this stage's
-  double episode_return_sum = 0;                                                 ///< actors: this stage's
+  double episode_return_sum = 0;                                                  ///< actors: this stage's
   std::uint64_t policy_version = 0, estimator_version = 0;
-  std::uint64_t batches_published = 0;  ///< actors
+  std::uint64_t batches_published = 0;                  ///< actors
   std::uint64_t controller_steps = 0, stage_steps = 0;  ///< learner: this stage's
-  double eval_success = -1;             ///< learner: last evaluation, -1 if none
+  double eval_success = -1;                             ///< learner: last evaluation, -1 if none
   double steps_per_second = 0;
   bool finished = false;  ///< the process has sent everything and ends
   /// Actors: the violations of the episodes finished in each stage so far, indexed

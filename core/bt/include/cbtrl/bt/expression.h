@@ -53,10 +53,18 @@ V Expression::fold(V truth, V falsity, VarFn var, NotFn negate, AndFn conj, OrFn
   stack.reserve(program_.size());
   for (const Op& op : program_) {
     switch (op.kind) {
-      case Op::Kind::Var: stack.push_back(var(op.var)); break;
-      case Op::Kind::True: stack.push_back(truth); break;
-      case Op::Kind::False: stack.push_back(falsity); break;
-      case Op::Kind::Not: stack.back() = negate(stack.back()); break;
+      case Op::Kind::Var:
+        stack.push_back(var(op.var));
+        break;
+      case Op::Kind::True:
+        stack.push_back(truth);
+        break;
+      case Op::Kind::False:
+        stack.push_back(falsity);
+        break;
+      case Op::Kind::Not:
+        stack.back() = negate(stack.back());
+        break;
       case Op::Kind::And:
       case Op::Kind::Or: {
         V rhs = std::move(stack.back());

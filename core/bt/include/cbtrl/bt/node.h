@@ -16,14 +16,14 @@ enum class NodeKind : std::uint8_t {
   Fallback,          ///< BT.CPP <Fallback>; memory-less here
   ReactiveSequence,  ///< ticks every child from the first at every tick
   ReactiveFallback,
-  Inverter,          ///< Success <-> Failure, Running stays
-  ForceSuccess,      ///< Failure -> Success
-  ForceFailure,      ///< Success -> Failure
+  Inverter,      ///< Success <-> Failure, Running stays
+  ForceSuccess,  ///< Failure -> Success
+  ForceFailure,  ///< Success -> Failure
   AlwaysSuccess,
   AlwaysFailure,
-  Condition,         ///< a boolean of the state: Success or Failure
-  Action,            ///< a controller: Running unless its expressions say otherwise
-  SubTree,           ///< transparent wrapper around another <BehaviorTree>
+  Condition,  ///< a boolean of the state: Success or Failure
+  Action,     ///< a controller: Running unless its expressions say otherwise
+  SubTree,    ///< transparent wrapper around another <BehaviorTree>
 };
 
 /// The BT.CPP element name of a kind ("ReactiveSequence", "Action", ...).
@@ -43,13 +43,13 @@ bool isFallback(NodeKind kind);   ///< Fallback or ReactiveFallback
 
 struct Node {
   NodeKind kind = NodeKind::Sequence;
-  std::string name;          ///< `name` attribute, else the ID, else the kind
-  std::string id;            ///< condition ID, controller ID or subtree ID; empty otherwise
+  std::string name;  ///< `name` attribute, else the ID, else the kind
+  std::string id;    ///< condition ID, controller ID or subtree ID; empty otherwise
   std::vector<int> children;
-  int condition = -1;        ///< Condition: index into Tree::conditions()
-  int action = -1;           ///< Action: index into Tree::actions()
-  Expression success_if;     ///< BT.CPP `_successIf`: checked after `_failureIf`
-  Expression failure_if;     ///< BT.CPP `_failureIf`: checked first
+  int condition = -1;                                     ///< Condition: index into Tree::conditions()
+  int action = -1;                                        ///< Action: index into Tree::actions()
+  Expression success_if;                                  ///< BT.CPP `_successIf`: checked after `_failureIf`
+  Expression failure_if;                                  ///< BT.CPP `_failureIf`: checked first
   std::map<std::string, std::string, std::less<>> ports;  ///< other attributes, kept for controllers
   SourceLocation where;
 };

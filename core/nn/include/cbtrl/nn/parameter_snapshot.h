@@ -13,7 +13,7 @@ namespace cbtrl::nn {
 
 struct ParameterSnapshot {
   std::uint64_t version = 0;
-  std::string signature;     ///< e.g. "mlp 37-256t-256t-6250i" (see Mlp::signature)
+  std::string signature;  ///< e.g. "mlp 37-256t-256t-6250i" (see Mlp::signature)
   std::vector<float> values;
 };
 

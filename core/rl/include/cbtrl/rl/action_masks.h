@@ -32,7 +32,10 @@ class ActionMasks {
   /// Appends one mask (wordsPerMask() words; bits past actions() must be 0).
   void append(std::span<const std::uint64_t> mask);
   void appendAllAllowed();
-  void clear() { bits_.clear(); count_ = 0; }
+  void clear() {
+    bits_.clear();
+    count_ = 0;
+  }
   void reserve(int count) { bits_.reserve(static_cast<std::size_t>(count) * words_); }
 
   /// Row indices to a new batch (for minibatches).

@@ -64,7 +64,7 @@ class ActorCritic {
   ActorCriticSpec spec_;
   nn::Mlp policy_;
   nn::Mlp value_;
-  std::unique_ptr<PolicyHead> head_;                 // scratch inside: used by one thread
+  std::unique_ptr<PolicyHead> head_;  // scratch inside: used by one thread
   float exploration_ = 0;
   mutable nn::MlpCache policy_cache_, value_cache_;  // inference scratch
 };

@@ -23,7 +23,7 @@ struct DqnConfig {  // defaults of Stable-Baselines3's DQN
   int batch_size = 32;
   int buffer_size = 100'000;
   int learning_starts = 100;
-  int train_frequency = 4;          ///< environment steps per gradient step
+  int train_frequency = 4;            ///< environment steps per gradient step
   int target_update_interval = 1000;  ///< in environment steps; tau-weighted copy
   float tau = 1.0f;
   float exploration_fraction = 0.1f;
@@ -64,8 +64,9 @@ class DqnLearner {
 
   /// Records one environment step and trains / syncs on the configured cadence.
   /// Returns the gradient step's statistics if one ran.
-  std::optional<DqnStats> observe(std::span<const float> observation, int action, float reward, std::span<const float> next_observation,
-               bool terminated, std::span<const std::uint64_t> next_mask, std::mt19937_64& rng);
+  std::optional<DqnStats> observe(std::span<const float> observation, int action, float reward,
+                                  std::span<const float> next_observation, bool terminated,
+                                  std::span<const std::uint64_t> next_mask, std::mt19937_64& rng);
   long steps() const { return steps_; }
 
  private:

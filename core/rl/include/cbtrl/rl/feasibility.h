@@ -25,9 +25,9 @@ struct FeasibilityConfig {
   nn::Activation activation = nn::Activation::ReLU;
   float learning_rate = 1e-3f;
   int batch_size = 256;
-  float gamma_start = 0.9f;   ///< Fisac et al. anneal gamma towards 1
+  float gamma_start = 0.9f;  ///< Fisac et al. anneal gamma towards 1
   float gamma_end = 0.999f;
-  int anneal_updates = 20'000;  ///< gradient steps over which gamma goes from start to end
+  int anneal_updates = 20'000;       ///< gradient steps over which gamma goes from start to end
   int target_update_interval = 200;  ///< gradient steps between hard target copies
   float max_grad_norm = 10.0f;
   /// Share of each minibatch drawn from the transitions whose label changes
@@ -106,8 +106,8 @@ class TransitionStore {
 
   /// Throws std::invalid_argument on a wrong size, a non-finite value or a
   /// negative action; the store is unchanged then.
-  void add(std::span<const float> x, int action, std::span<const float> next_x, bool terminal,
-           std::uint64_t conditions = 0, std::uint64_t next_conditions = 0);
+  void add(std::span<const float> x, int action, std::span<const float> next_x, bool terminal, std::uint64_t conditions = 0,
+           std::uint64_t next_conditions = 0);
 
   int observations() const { return observations_; }
   int size() const { return static_cast<int>(actions_.size()); }

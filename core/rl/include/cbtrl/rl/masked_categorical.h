@@ -19,8 +19,7 @@ namespace cbtrl::rl {
 /// no allowed action is an error (std::invalid_argument naming it).
 void maskedLogSoftmax(const nn::ConstMatrixRef& logits, const ActionMasks* masks, nn::Matrix& log_probs);
 /// One sample: `mask` of ceil(actions/64) words, empty: all allowed.
-void maskedLogSoftmax(std::span<const float> logits, std::span<const std::uint64_t> mask,
-                      Eigen::Ref<Eigen::VectorXf> log_probs);
+void maskedLogSoftmax(std::span<const float> logits, std::span<const std::uint64_t> mask, Eigen::Ref<Eigen::VectorXf> log_probs);
 
 /// Entropy of one column of log-probabilities, over the allowed actions.
 float entropy(const Eigen::Ref<const Eigen::VectorXf>& log_probs);
@@ -38,7 +37,6 @@ int greedyAction(const Eigen::Ref<const Eigen::VectorXf>& log_probs);
 void addLogProbGradient(const Eigen::Ref<const Eigen::VectorXf>& log_probs, int action, float c,
                         Eigen::Ref<Eigen::VectorXf> d_logits);
 /// Adds c * dH/d logits = c * (-p * (log p + H)) over the allowed entries.
-void addEntropyGradient(const Eigen::Ref<const Eigen::VectorXf>& log_probs, float c,
-                        Eigen::Ref<Eigen::VectorXf> d_logits);
+void addEntropyGradient(const Eigen::Ref<const Eigen::VectorXf>& log_probs, float c, Eigen::Ref<Eigen::VectorXf> d_logits);
 
 }  // namespace cbtrl::rl

@@ -15,8 +15,8 @@ class Policy {
  public:
   virtual ~Policy() = default;
   /// `mask` empty: every action allowed. `greedy`: the most likely / best action.
-  virtual ActionChoice act(std::span<const float> observation, std::span<const std::uint64_t> mask,
-                               std::mt19937_64& rng, bool greedy) const = 0;
+  virtual ActionChoice act(std::span<const float> observation, std::span<const std::uint64_t> mask, std::mt19937_64& rng,
+                           bool greedy) const = 0;
   /// A batch: observations are inputs x B (one column a sample), masks[j] the
   /// mask of column j, rngs[j] its random stream. The default acts column by column;
   /// network policies override it with one forward pass for the batch.
@@ -29,7 +29,7 @@ class ActorCriticPolicy final : public Policy {
  public:
   explicit ActorCriticPolicy(const ActorCritic& model) : model_(model) {}
   ActionChoice act(std::span<const float> observation, std::span<const std::uint64_t> mask, std::mt19937_64& rng,
-                       bool greedy) const override {
+                   bool greedy) const override {
     return model_.act(observation, mask, rng, greedy);
   }
   void actBatch(const nn::ConstMatrixRef& observations, std::span<const std::span<const std::uint64_t>> masks,
@@ -58,7 +58,7 @@ class QPolicy final : public Policy {
  public:
   QPolicy(const nn::Mlp& q, const float& epsilon) : q_(q), epsilon_(epsilon) {}
   ActionChoice act(std::span<const float> observation, std::span<const std::uint64_t> mask, std::mt19937_64& rng,
-                       bool greedy) const override;
+                   bool greedy) const override;
 
  private:
   const nn::Mlp& q_;

@@ -22,12 +22,12 @@ struct PolicyLossTerms {
 /// network's outputs (one column a sample). Writes dL/doutputs (0 at masked
 /// logits of a flat head, exactly) and returns L.
 float policyLoss(const nn::ConstMatrixRef& outputs, PolicyHead& head, const ActionMasks& masks, std::span<const int> actions,
-                 std::span<const float> behaviour_log_probs, std::span<const float> advantages, float clip,
-                 float entropy_coef, nn::Matrix& d_outputs, PolicyLossTerms* terms = nullptr);
+                 std::span<const float> behaviour_log_probs, std::span<const float> advantages, float clip, float entropy_coef,
+                 nn::Matrix& d_outputs, PolicyLossTerms* terms = nullptr);
 
 /// L = 0.5 mean_b max((v - R)^2, (v_old + clip(v - v_old, -c, c) - R)^2), or the
 /// unclipped 0.5 mean (v - R)^2 when clip <= 0. Writes dL/dv (1 x B), returns L.
-float valueLoss(const nn::ConstMatrixRef& values, std::span<const float> returns, std::span<const float> old_values,
-                float clip, nn::Matrix& d_values);
+float valueLoss(const nn::ConstMatrixRef& values, std::span<const float> returns, std::span<const float> old_values, float clip,
+                nn::Matrix& d_values);
 
 }  // namespace cbtrl::rl

@@ -26,8 +26,8 @@ class ReplayBuffer {
   ReplayBuffer(int observations, int actions, int capacity);
 
   /// next_mask empty: all actions allowed at x'.
-  void add(std::span<const float> observation, int action, float reward, std::span<const float> next_observation,
-           bool terminated, std::span<const std::uint64_t> next_mask = {});
+  void add(std::span<const float> observation, int action, float reward, std::span<const float> next_observation, bool terminated,
+           std::span<const std::uint64_t> next_mask = {});
   int size() const { return size_; }
   int capacity() const { return capacity_; }
   /// Uniform sample with replacement.

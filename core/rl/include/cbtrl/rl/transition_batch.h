@@ -22,17 +22,17 @@ struct TransitionBatch {
   int observations = 0;  ///< values per observation
   int mask_words = 0;    ///< 64-bit words per action mask
 
-  std::vector<std::uint32_t> env;        ///< environment slot of the producing actor
-  std::vector<std::uint64_t> episode;    ///< episode id, unique per actor
-  std::vector<std::int32_t> node;        ///< 1-based progression index of the acting node; 0: none
-  std::vector<float> obs, next_obs;      ///< normalised observations, size() x observations
+  std::vector<std::uint32_t> env;      ///< environment slot of the producing actor
+  std::vector<std::uint64_t> episode;  ///< episode id, unique per actor
+  std::vector<std::int32_t> node;      ///< 1-based progression index of the acting node; 0: none
+  std::vector<float> obs, next_obs;    ///< normalised observations, size() x observations
   std::vector<std::int32_t> action;
-  std::vector<float> reward;             ///< the acting set-up's reward (penalties included)
-  std::vector<std::uint8_t> flags;       ///< TransitionFlag bits
-  std::vector<std::uint64_t> mask;       ///< size() x mask_words: what the actor allowed at x
-  std::vector<std::uint64_t> next_mask;  ///< what that node would allow at x' (DQN's bootstrap)
-  std::vector<float> log_prob;           ///< behaviour log-probability (PPO); 0 for DQN
-  std::vector<float> value;              ///< V(x) when acting (PPO); 0 otherwise
+  std::vector<float> reward;                               ///< the acting set-up's reward (penalties included)
+  std::vector<std::uint8_t> flags;                         ///< TransitionFlag bits
+  std::vector<std::uint64_t> mask;                         ///< size() x mask_words: what the actor allowed at x
+  std::vector<std::uint64_t> next_mask;                    ///< what that node would allow at x' (DQN's bootstrap)
+  std::vector<float> log_prob;                             ///< behaviour log-probability (PPO); 0 for DQN
+  std::vector<float> value;                                ///< V(x) when acting (PPO); 0 otherwise
   std::vector<std::uint64_t> conditions, next_conditions;  ///< condition bits of x and x' (tree order)
   std::vector<std::uint64_t> policy_version, estimator_version;
 

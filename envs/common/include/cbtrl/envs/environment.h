@@ -24,7 +24,7 @@ struct EnvSpec {
   /// near (the warehouse's target - end effector) that saturates far away. Empty: none.
   std::vector<float> observation_clip;
   int actions = 0;
-  std::string action_decoding;          ///< how an action index maps to a command
+  std::string action_decoding;  ///< how an action index maps to a command
   /// The action space as a mixed-radix product a = a_0 + n_0 (a_1 + n_1 (...)),
   /// first factor fastest (goal-reach-2d: {5, 5}; the warehouse: {5, 5, 5, 5, 5, 2});
   /// empty if it is not one. Factored policy heads need it.

@@ -18,8 +18,8 @@ namespace cbtrl::envs {
 struct WarehouseConstants {
   static constexpr int kObservations = 37;
   static constexpr int kActions = 6250;
-  static constexpr double kDt = 0.1;        ///< control step (10 Hz)
-  static constexpr int kSubsteps = 12;      ///< physics at 120 Hz
+  static constexpr double kDt = 0.1;    ///< control step (10 Hz)
+  static constexpr int kSubsteps = 12;  ///< physics at 120 Hz
   static constexpr double kBaseLength = 0.6, kBaseWidth = 0.5, kBaseHeight = 0.3, kBaseMass = 20, kTrack = 0.5;
   static constexpr double kWheelSpeedStep = 0.5;  ///< m/s per level
   static constexpr double kPivotHeight = 0.5;

@@ -22,7 +22,7 @@ struct WarehouseLayout {
   static constexpr double kTableSize = 1.0, kTableHeight = 0.6;
   std::vector<FloorBox> shelves;
   std::array<Vec2, 3> pick_tables, delivery_tables;  ///< centres
-  std::vector<Vec2> forklift_route;                   ///< a closed loop of waypoints
+  std::vector<Vec2> forklift_route;                  ///< a closed loop of waypoints
 
   /// The layout training uses. `sides_swapped`: the pick tables stand where the
   /// delivery tables do and the other way round; training draws it per episode, so
