@@ -3,6 +3,8 @@
 //   ./build/bench/bench_nn --benchmark_counters_tabular=true
 #include <benchmark/benchmark.h>
 
+#include <cmath>
+
 #include "cbtrl/nn/adam.h"
 #include "cbtrl/nn/mlp.h"
 #include "cbtrl/rl/masked_categorical.h"
@@ -43,7 +45,7 @@ void BM_EigenGemmSameFlops(benchmark::State& state) {
   const nn::Mlp net(specOf(in, hidden, out), 1);
   const double flops = net.flopsPerSample() * batch;
   const int m = out, k = hidden;
-  const int n = static_cast<int>(flops / (2.0 * m * k) + 0.5);
+  const int n = static_cast<int>(std::lround(flops / (2.0 * m * k)));
   const nn::Matrix a = nn::Matrix::Random(m, k), b = nn::Matrix::Random(k, n);
   nn::Matrix c(m, n);
   for (auto _ : state) {

@@ -202,7 +202,7 @@ void weightsLatency(int domain, int repeats) {
   std::this_thread::sleep_for(500ms);  // discovery
   std::vector<double> ms;
   for (int r = 0; r < repeats; ++r) {
-    s.version = static_cast<std::uint64_t>(r + 1);
+    s.version = static_cast<std::uint64_t>(r) + 1;
     const auto start = Clock::now();
     out.publish("controller/Bench/0", s);
     for (bool got = false; !got;) {
@@ -217,7 +217,8 @@ void weightsLatency(int domain, int repeats) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+// An exception ends the bench with std::terminate and its message: a failed measurement stops loudly.
+int main(int argc, char** argv) {  // NOLINT(bugprone-exception-escape)
   // Optional: the one figure to measure (processes, processes-udp, processes-profile, bare-processes, transitions,
   // weights, bare), e.g. under perf.
   const std::string only = argc > 1 ? argv[1] : "";

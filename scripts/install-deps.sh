@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs every Debian 12 package cbtrl needs. Idempotent; silent when all is present.
-# Usage: bash scripts/install-deps.sh [fuzz|cluster]   (fuzz: Clang and libFuzzer, for scripts/fuzz.sh;
-#        cluster: podman and debootstrap, for scripts/test-cluster.sh)
+# Usage: bash scripts/install-deps.sh [fuzz|cluster|tidy]   (fuzz: Clang and libFuzzer, for scripts/fuzz.sh;
+#        cluster: podman and debootstrap, for scripts/test-cluster.sh; tidy: clang-tidy-14, for scripts/tidy.sh)
 set -euo pipefail
 
 packages=(
@@ -20,8 +20,9 @@ packages=(
 case "${1:-}" in
   fuzz) packages+=(clang libclang-rt-14-dev) ;;  # libFuzzer and the sanitizers' runtimes
   cluster) packages+=(podman runc catatonit debootstrap uidmap python3) ;;  # scripts/test-cluster.sh (toolchain.md, "Containers")
+  tidy) packages+=(clang-tidy-14) ;;  # scripts/tidy.sh
   "") ;;
-  *) echo "install-deps: unknown extra '$1' (fuzz or cluster)" >&2; exit 2 ;;
+  *) echo "install-deps: unknown extra '$1' (fuzz, cluster or tidy)" >&2; exit 2 ;;
 esac
 
 missing=()

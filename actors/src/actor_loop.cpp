@@ -55,13 +55,14 @@ ActorLoop::ActorLoop(const EnvFactory& make_env, const analysis::ConvergenceAnal
   std::vector<ActorConfig::FlatSetup> options{{config_.setup, config_.acting_node}};
   options.insert(options.end(), config_.rehearsals.begin(), config_.rehearsals.end());
   std::vector<int> option_nodes;
+  option_nodes.reserve(options.size());
   for (const auto& o : options) option_nodes.push_back(config_.under_tree ? 0 : flatNode(o.node));
   node_of_action_.assign(analysis_.tree().actions().size(), 0);
   for (const auto& n : analysis_.progression()) node_of_action_[n.action] = n.index;
   threshold_of_node_.assign(analysis_.progression().size() + 1, config_.mask_threshold);
   for (const auto& [name, threshold] : config_.node_mask_thresholds) {
     const auto& nodes = analysis_.progression();
-    const auto it = std::find_if(nodes.begin(), nodes.end(), [&](const auto& n) { return n.name == name; });
+    const auto it = std::find_if(nodes.begin(), nodes.end(), [&name = name](const auto& n) { return n.name == name; });
     if (it == nodes.end())
       throw std::invalid_argument("ActorLoop: node_mask_thresholds names '" + name + "', which is no action node of the tree");
     threshold_of_node_[static_cast<std::size_t>(it->index)] = threshold;

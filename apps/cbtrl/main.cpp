@@ -21,9 +21,7 @@ void addServeOptions(CLI::App* cmd, std::optional<int>& port, std::string& bind,
       ->check(CLI::Range(0, 65535));
   cmd->add_option("--bind", bind, "Address the live view listens on (default 127.0.0.1, this host only)");
 }
-}  // namespace
-
-int main(int argc, char** argv) {
+int runCli(int argc, char** argv) {
   CLI::App app{"cbtrl: behaviour-tree controllers learned with progress constraints"};
   app.require_subcommand(1);
 
@@ -196,4 +194,15 @@ int main(int argc, char** argv) {
   if (summary_cmd->parsed()) return cbtrl::apps::runSummarize(summary_dir, std::cout, std::cerr, summary_figures);
   if (rollout_cmd->parsed()) return cbtrl::apps::runRollout(rollout, std::cout, std::cerr);
   return 1;
+}
+}  // namespace
+
+// An error no command caught (a refused allocation, say) is still a message and exit code 1, not std::terminate.
+int main(int argc, char** argv) {
+  try {
+    return runCli(argc, argv);
+  } catch (const std::exception& e) {
+    std::cerr << "cbtrl: error: " << e.what() << std::endl;
+    return 1;
+  }
 }

@@ -5,6 +5,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 
@@ -35,8 +36,8 @@ class ProgressLine {
     char line[256];
     std::snprintf(line, sizeof line, "[%s] steps %ld/%ld  %.0f env steps/s  success %s  violations %ld  ETA %.0fs",
                   p.controller.c_str(), p.controller_steps, p.stage_steps, p.steps_per_second,
-                  p.success_rate < 0 ? "-" : (std::to_string(static_cast<int>(p.success_rate * 100 + 0.5)) + "%").c_str(),
-                  p.violations, std::max(0.0, p.eta_seconds));
+                  p.success_rate < 0 ? "-" : (std::to_string(std::lround(p.success_rate * 100)) + "%").c_str(), p.violations,
+                  std::max(0.0, p.eta_seconds));
     err_ << (tty_ ? "\r" : "") << line << (tty_ ? "\033[K" : "\n") << std::flush;
   }
   void finish() {

@@ -49,7 +49,7 @@ training::RunProgress resumeRun(training::RunContext& run, const ProcessOptions&
     for (auto& s : snapshots) s.version = first_version + s.version % kVersionsPerIncarnation;
     l->load(snapshots);
   }
-  const training::RunProgress from = done.value_or(training::RunProgress{});
+  training::RunProgress from = done.value_or(training::RunProgress{});
   std::cout << "learner: restart " << o.incarnation << " of this run: going on from stage " << from.stages_done
             << (from.stages_done > 0 ? " with the checkpoints of the stages before it" : " (no stage had finished)")
             << "; policy versions from " << first_version << std::endl;

@@ -7,8 +7,8 @@
 
 namespace cbtrl::distributed {
 
-LiveStatus::LiveStatus(std::filesystem::path run_dir, int nodes)
-    : path_(std::move(run_dir) / "live" / "processes.json"), nodes_(nodes) {}
+LiveStatus::LiveStatus(const std::filesystem::path& run_dir, int nodes)
+    : path_(run_dir / "live" / "processes.json"), nodes_(nodes) {}
 
 nlohmann::ordered_json LiveStatus::update(const std::map<std::string, transport::ProcessStats>& stats,
                                           const std::vector<ProcessState>& processes, double seconds) {

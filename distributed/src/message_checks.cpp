@@ -15,8 +15,9 @@ std::string controlProblem(const transport::RunControl& c, const training::Train
            ", which trains " + config.stages[c.stage].controller;
   }
   for (const auto& [controller, version] : c.policy_versions) {
-    const bool trained = std::any_of(config.stages.begin(), config.stages.end(),
-                                     [&](const training::StageConfig& s) { return s.controller == controller; });
+    const bool trained =
+        std::any_of(config.stages.begin(), config.stages.end(),
+                    [&controller = controller](const training::StageConfig& s) { return s.controller == controller; });
     if (!trained) return "a policy version of '" + controller.substr(0, 64) + "', which this run does not train";
   }
   return {};

@@ -17,7 +17,7 @@ Color paletteColor(int index) {
 
 Color divergingColor(double v) {
   v = std::clamp(v, -1.0, 1.0);
-  const auto mix = [](double a, double b, double t) { return static_cast<std::uint8_t>(a + (b - a) * t + 0.5); };
+  const auto mix = [](double a, double b, double t) { return static_cast<std::uint8_t>(std::lround(a + (b - a) * t)); };
   if (v < 0) return {mix(255, 202, -v), mix(255, 0, -v), mix(255, 32, -v)};
   return {mix(255, 5, v), mix(255, 113, v), mix(255, 176, v)};
 }

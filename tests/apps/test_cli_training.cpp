@@ -34,7 +34,7 @@ std::string slurp(const fs::path& p) {
 // adds settings to its feasibility map.
 fs::path tinyConfig(const fs::path& dir, const std::string& method, const std::string& feasibility = "") {
   fs::create_directories(dir);
-  const fs::path p = dir / (method + ".yaml");
+  fs::path p = dir / (method + ".yaml");
   std::ofstream(p) << "method: " << method << "\ntree: " << CBTRL_SOURCE_DIR << R"(/trees/goal_reach_2d.xml
 seed: 3
 num_envs: 2

@@ -52,7 +52,7 @@ nlohmann::json readJson(const fs::path& p) {
 }
 
 fs::path freshDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("cbtrl-launch-" + name + "-" + std::to_string(::getpid()));
+  fs::path dir = fs::temp_directory_path() / ("cbtrl-launch-" + name + "-" + std::to_string(::getpid()));
   fs::remove_all(dir);
   return dir;
 }

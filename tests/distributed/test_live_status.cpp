@@ -46,8 +46,8 @@ TEST(LiveStatus, LagIsHowFarAnActorActsBehindTheNewestNetworksAndNodeStepsCountO
   const auto& a0 = j["processes"][2];
   EXPECT_EQ(a0["policy_lag"], 2);
   EXPECT_EQ(a0["estimator_lag"], 0);
-  EXPECT_EQ(a0["active_nodes"], nlohmann::json({2, 1}));
-  EXPECT_EQ(a0["node_steps_interval"], nlohmann::json({0, 100, 50}));
+  EXPECT_EQ(a0["active_nodes"], nlohmann::ordered_json({2, 1}));
+  EXPECT_EQ(a0["node_steps_interval"], nlohmann::ordered_json({0, 100, 50}));
   EXPECT_FALSE(j["processes"][3].contains("policy_lag")) << "another stage's policy: no lag to speak of";
   EXPECT_EQ(j["processes"][3]["estimator_lag"], 5);
   EXPECT_FALSE(j["processes"][3]["running"].get<bool>());
@@ -65,10 +65,10 @@ TEST(LiveStatus, LagIsHowFarAnActorActsBehindTheNewestNetworksAndNodeStepsCountO
   all["actor-0"].node_steps = {0, 140, 95};
   j = live.update(all, procs, 3.75);
   EXPECT_DOUBLE_EQ(j["interval_seconds"].get<double>(), 1.75);
-  EXPECT_EQ(j["processes"][2]["node_steps_interval"], nlohmann::json({0, 40, 45}));
+  EXPECT_EQ(j["processes"][2]["node_steps_interval"], nlohmann::ordered_json({0, 40, 45}));
   // A restarted actor counts from 0 again: its new counts are the interval's (since the call of 3.5 s).
   all["actor-0"].node_steps = {0, 5, 0};
   j = live.update(all, procs, 4.5);
-  EXPECT_EQ(j["processes"][2]["node_steps_interval"], nlohmann::json({0, 5, 0}));
+  EXPECT_EQ(j["processes"][2]["node_steps_interval"], nlohmann::ordered_json({0, 5, 0}));
   fs::remove_all(dir);
 }

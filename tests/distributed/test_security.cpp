@@ -26,7 +26,7 @@ namespace {
 // One CA and set of credentials for every test of this binary.
 const fs::path& credentials() {
   static const fs::path dir = [] {
-    const fs::path d = fs::temp_directory_path() / ("cbtrl-security-" + std::to_string(::getpid()));
+    fs::path d = fs::temp_directory_path() / ("cbtrl-security-" + std::to_string(::getpid()));
     fs::remove_all(d);
     const std::string cmd = "bash " + std::string(CBTRL_SOURCE_DIR) + "/scripts/make-certs.sh " + d.string() + " 30 > /dev/null";
     if (std::system(cmd.c_str()) != 0) throw std::runtime_error("make-certs.sh failed");

@@ -25,7 +25,8 @@ Step stepOnce(GoalReach2d& env, int action) {
 
 // The spec's model, independently of Box2D: one step of (x, y, vx, vy).
 std::array<double, 4> modelStep(std::array<double, 4> s, int a) {
-  double vx = s[2] + (a / 5 - 2) * 0.2, vy = s[3] + (a % 5 - 2) * 0.2;
+  const int ix = a / 5 - 2, iy = a % 5 - 2;  // a = 5 (ix + 2) + (iy + 2)
+  double vx = s[2] + ix * 0.2, vy = s[3] + iy * 0.2;
   if (s[0] >= 2 && s[0] < 10 && s[1] >= 3 && s[1] <= 7) vx = 2.0, vy = 0.0;
   vx = std::clamp(vx, -1.5, 1.5);
   vy = std::clamp(vy, -1.5, 1.5);

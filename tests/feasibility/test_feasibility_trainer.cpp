@@ -81,7 +81,7 @@ TEST(FeasibilityTrainer, ABatchThatDoesNotFitIsRefusedWholeWithWhatIsWrong) {
   const auto analysis = warehouseTree();
   feasibility::FeasibilityTrainer trainer(analysis, 3, 6, rl::FeasibilityConfig{.hidden = {4}}, 1);
   trainer.add(batchOf({{1, 1}}));
-  auto refused = [&](rl::TransitionBatch b) {
+  auto refused = [&](const rl::TransitionBatch& b) {
     try {
       trainer.add(b);
     } catch (const std::invalid_argument& e) {

@@ -26,7 +26,7 @@ std::string errorOf(const fs::path& p, std::uintmax_t max_bytes) {
 fs::path scratch(const std::string& name) {
   const fs::path dir = fs::temp_directory_path() / ("cbtrl_io_" + std::to_string(::getpid()));
   fs::create_directories(dir);
-  const fs::path p = dir / name;
+  fs::path p = dir / name;
   fs::remove(p);
   return p;
 }

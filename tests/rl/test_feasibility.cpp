@@ -16,7 +16,7 @@ namespace {
 // slope that carries the agent one cell right whatever it does. Actions: 0 left,
 // 1 stay, 2 right. From 6 the violation comes three steps later.
 struct SlopeWorld {
-  static constexpr int kCells = 10, kActions = 3, kUnsafe = 9;
+  static constexpr int kCells = 10, kUnsafe = 9;  // actions 0, 1, 2
   static int next(int s, int a) {
     if (s == kUnsafe) return s;
     if (s >= 6) return s + 1;

@@ -30,7 +30,7 @@ struct Fixture {
     for (int a : allowed) p[p.size() - 25 + a] = 1.0f;
   }
 
-  std::unique_ptr<actors::ActorLoop> make(actors::ActorConfig c) {
+  std::unique_ptr<actors::ActorLoop> make(const actors::ActorConfig& c) {
     auto loop = std::make_unique<actors::ActorLoop>([] { return std::make_unique<envs::GoalReach2d>(); }, analysis, c);
     loop->setPolicy("Safety", &safety_policy);
     loop->setPolicy("Goal", &goal_policy);

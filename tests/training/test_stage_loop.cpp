@@ -37,7 +37,7 @@ training::TrainConfig shortConfig(std::vector<std::string> more = {}) {
 }
 
 fs::path freshDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("cbtrl_stage_loop_" + name + "_" + std::to_string(::getpid()));
+  fs::path dir = fs::temp_directory_path() / ("cbtrl_stage_loop_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   return dir;
 }

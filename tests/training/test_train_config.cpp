@@ -82,7 +82,7 @@ TEST(TrainConfig, MistakesNameTheFileAndTheKey) {
       << "cut short";
   EXPECT_NE(errorOf(std::string(kMinimal) + "# \xc0\xaf\n").find("not printable UTF-8"), std::string::npos) << "overlong";
   EXPECT_EQ(errorOf(std::string(kMinimal) + "# π_2 ≥ 95% — ok\n").find("UTF-8"), std::string::npos);
-  EXPECT_NE(errorOf(std::string(kMinimal) + std::string("env: go\0al\n", 12)).find("cfg.yaml:7: not printable UTF-8"),
+  EXPECT_NE(errorOf(std::string(kMinimal) + std::string("env: go\0al\n", 11)).find("cfg.yaml:7: not printable UTF-8"),
             std::string::npos)
       << "a NUL byte";
   EXPECT_NE(errorOf(std::string(kMinimal) + "env: \"go\\0al\"\n").find("cfg.yaml:7: a value that is not printable UTF-8"),

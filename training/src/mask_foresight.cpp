@@ -181,6 +181,7 @@ ForesightCheck checkMaskForesight(RunContext& run, const std::filesystem::path& 
   if (!run.feasibility) throw std::runtime_error("a standard-RL run has no estimators to check");
   const auto& constrained = run.feasibility->constraints();
   std::vector<float> thresholds;
+  thresholds.reserve(constrained.size());
   for (const int node : constrained) thresholds.push_back(maskThresholdOf(run, node));
   const feasibility::FeasibilityTrainer& estimators = *run.feasibility;
   QFunction q = [&estimators](int node, std::span<const float> x, std::span<float> out) {

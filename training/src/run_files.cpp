@@ -83,7 +83,7 @@ CsvWriter::CsvWriter(const std::filesystem::path& path, std::vector<std::string>
   out_.flush();
 }
 
-CsvWriter CsvWriter::appending(const std::filesystem::path& path, std::vector<std::string> columns) {
+CsvWriter CsvWriter::appending(const std::filesystem::path& path, const std::vector<std::string>& columns) {
   std::ofstream out(path, std::ios::app);
   if (!out) throw std::runtime_error("cannot write " + path.string());
   return CsvWriter(std::move(out), columns.size());

@@ -14,7 +14,7 @@
 namespace cbtrl::training {
 
 std::filesystem::path resolvePath(const std::string& path, const std::string& config_source) {
-  const std::filesystem::path p(path);
+  std::filesystem::path p(path);
   if (p.is_absolute() || std::filesystem::exists(p)) return p;
   for (auto dir = std::filesystem::absolute(config_source).parent_path(); !dir.empty(); dir = dir.parent_path()) {
     if (std::filesystem::exists(dir / p)) return dir / p;
@@ -124,7 +124,7 @@ std::unique_ptr<RunContext> makeRunContext(const TrainConfig& config) {
   }
   for (const auto& [node, threshold] : config.feasibility.node_thresholds) {
     const auto& nodes = ctx->analysis->progression();
-    if (std::none_of(nodes.begin(), nodes.end(), [&](const auto& n) { return n.name == node; })) {
+    if (std::none_of(nodes.begin(), nodes.end(), [&node = node](const auto& n) { return n.name == node; })) {
       throw std::runtime_error(config.source + ": feasibility.node_thresholds." + node + ": the tree " + config.tree +
                                " has no action node of that name");
     }

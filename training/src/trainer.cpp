@@ -134,7 +134,7 @@ TrainSummary Trainer::run() {
   // anything of it is written.
   PriorDataset prior = loadPriorDataset(run);
   RunRecorder recorder(run.config, run_dir_, run.spec.observation_names);
-  recorder.notePrior(std::move(prior));
+  recorder.notePrior(prior);
   std::optional<feasibility::TransitionLog> dataset_log;
   if (config_.feasibility.save_dataset && run.feasibility) {
     std::filesystem::create_directories(run_dir_ / "feasibility");

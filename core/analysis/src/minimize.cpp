@@ -18,6 +18,7 @@ bool covers(const Cube& c, std::uint64_t minterm) { return (minterm & c.care) ==
 std::vector<Cube> primeImplicants(const std::vector<std::uint64_t>& minterms, int m) {
   const std::uint64_t all = (std::uint64_t{1} << m) - 1;
   std::vector<Cube> current;
+  current.reserve(minterms.size());
   for (const auto t : minterms) current.push_back({t, all});
   std::vector<Cube> primes;
   while (!current.empty()) {
@@ -113,9 +114,11 @@ std::vector<Cube> minimalSumOfProducts(const BooleanFunction& f) {
   if (m <= kMaxExactVariables) {
     projected = cover(primeImplicants(minterms, m), minterms);
   } else {
+    projected.reserve(minterms.size());
     for (const auto t : minterms) projected.push_back({t, (std::uint64_t{1} << m) - 1});
   }
   std::vector<Cube> cubes;
+  cubes.reserve(projected.size());
   for (const Cube& c : projected) cubes.push_back({expand(c.value), expand(c.care)});
   // Short terms first, then by the conditions they mention (in tree order).
   std::sort(cubes.begin(), cubes.end(), [](const Cube& a, const Cube& b) {

@@ -46,7 +46,9 @@ void throwIfFailed(SoftmaxOutcome outcome, const std::string& sample) {
 }
 }  // namespace
 
-void maskedLogSoftmax(std::span<const float> logits, std::span<const std::uint64_t> mask, Eigen::Ref<Eigen::VectorXf> log_probs) {
+// A writable Eigen::Ref is a view: by value, as Eigen advises.
+void maskedLogSoftmax(std::span<const float> logits, std::span<const std::uint64_t> mask,
+                      Eigen::Ref<Eigen::VectorXf> log_probs) {  // NOLINT(performance-unnecessary-value-param)
   if (log_probs.size() != static_cast<Eigen::Index>(logits.size())) {
     throw std::invalid_argument("maskedLogSoftmax: output size differs from the logits'");
   }

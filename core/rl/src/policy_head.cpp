@@ -44,7 +44,7 @@ void ActionFactors::expandSum(std::span<const float> per_level, std::span<float>
   for (std::size_t d = 0; d < sizes_.size(); ++d) {
     const int n = sizes_[d];
     for (int k = n - 1; k >= 0; --k) {
-      const float v = per_level[static_cast<std::size_t>(offsets_[d] + k)];
+      const float v = per_level[static_cast<std::size_t>(offsets_[d]) + static_cast<std::size_t>(k)];
       float* dst = joint.data() + static_cast<std::size_t>(k) * filled;
       const float* src = joint.data();
       for (std::size_t i = 0; i < filled; ++i) dst[i] = src[i] + v;

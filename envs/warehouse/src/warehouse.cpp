@@ -146,7 +146,7 @@ Warehouse::Warehouse() : layout_(WarehouseLayout::training()) {
   // vectors within +-0.8, where the 3.7 m that decide Safe are 0.1; magnified 4x
   // they span +-3. The base position (/18, in [0, 1.7]) is centred.
   for (const int first : {16, 25}) {
-    for (int k = 0; k < 3; ++k) spec_.observation_scale[static_cast<std::size_t>(first + k)] = 0.25f;
+    for (int k = 0; k < 3; ++k) spec_.observation_scale[static_cast<std::size_t>(first) + static_cast<std::size_t>(k)] = 0.25f;
   }
   // Target - end effector decides a placement within 0.15 m, 0.016 at the scale
   // above: in units of 0.37 m instead, clipped at +-3 (1.1 m; the target - base
@@ -812,7 +812,8 @@ void Warehouse::writeObservation(std::span<float> o) const {
     if (body) v = toBody(v, b.yaw);
     for (double& x : v) x /= divisor;
     const double n = norm(v);
-    for (int d = 0; d < 3; ++d) o[static_cast<std::size_t>(k + d)] = static_cast<float>(n > 1 ? v[d] / n : v[d]);
+    for (int d = 0; d < 3; ++d)
+      o[static_cast<std::size_t>(k) + static_cast<std::size_t>(d)] = static_cast<float>(n > 1 ? v[d] / n : v[d]);
     k += 3;
   };
   put(sub(ee, base_pos), 1, true);

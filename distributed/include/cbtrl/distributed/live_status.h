@@ -24,7 +24,7 @@ struct ProcessState {
 class LiveStatus {
  public:
   /// `nodes`: the tree's action nodes (node_steps has nodes + 1 entries, 0: none).
-  LiveStatus(std::filesystem::path run_dir, int nodes);
+  LiveStatus(const std::filesystem::path& run_dir, int nodes);
 
   /// The status at `seconds` since the launch: per process its statistics, the
   /// lag of its policy and estimator behind the learner's and the trainer's, and

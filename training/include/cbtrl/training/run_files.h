@@ -26,7 +26,7 @@ class CsvWriter {
   CsvWriter(const std::filesystem::path& path, std::vector<std::string> columns);
   /// Goes on writing rows after those already in `path` (whose header is `columns`: a
   /// resumed run; the caller has checked it).
-  static CsvWriter appending(const std::filesystem::path& path, std::vector<std::string> columns);
+  static CsvWriter appending(const std::filesystem::path& path, const std::vector<std::string>& columns);
   /// One value per column, already formatted.
   void row(const std::vector<std::string>& values);
 

@@ -29,7 +29,10 @@ struct GoalReach2dConstants {
   static double goalDistance(double x, double y);
   static bool atGoal(double x, double y) { return goalDistance(x, y) <= kGoalRadius; }
   /// Acceleration of action a: (a / 5 - 2, a % 5 - 2) m/s^2.
-  static double accelX(int a) { return a / 5 - 2; }
+  static double accelX(int a) {
+    const int level = a / 5 - 2;  // the action's first digit in base 5
+    return level;
+  }
   static double accelY(int a) { return a % 5 - 2; }
 };
 
