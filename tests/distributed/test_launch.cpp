@@ -87,6 +87,14 @@ const std::string kLittleLearning =
     " --set evaluation.final_episodes=5 --set ppo.epochs=2 --set feasibility.pretrain_updates=200"
     " --set feasibility.updates_per_collect=5";
 
+// Lines of the launch's metrics.csv so far (its header included).
+long metricsRows(const fs::path& dir) {
+  std::ifstream metrics(dir / "metrics.csv");
+  long rows = 0;
+  for (std::string line; std::getline(metrics, line);) ++rows;
+  return rows;
+}
+
 // Waits until the launch in `dir` has written `rows` lines of metrics.csv, then
 // kills its process `name` with SIGKILL. Returns launch.json as it was then, or
 // null if that never happened within `limit`.
@@ -94,11 +102,7 @@ nlohmann::json killOnceMetricsHave(const fs::path& dir, int rows, const std::str
   for (const auto deadline = std::chrono::steady_clock::now() + limit; std::chrono::steady_clock::now() < deadline;) {
     std::this_thread::sleep_for(100ms);
     if (!fs::exists(dir / "launch.json") || !fs::exists(dir / "metrics.csv")) continue;
-    std::ifstream metrics(dir / "metrics.csv");
-    std::string line;
-    int written = 0;
-    while (std::getline(metrics, line)) ++written;
-    if (written < rows) continue;
+    if (metricsRows(dir) < rows) continue;
     nlohmann::json launch = readJson(dir / "launch.json");
     ::kill(launch["processes"][name]["pid"].get<pid_t>(), SIGKILL);
     return launch;
@@ -642,15 +646,6 @@ TEST(Launch, AFeasibilityTrainerKilledInAStageIsRestartedAndGoesOnWithoutLosingA
   fs::remove_all(dir);
   fs::remove(log);
 }
-
-namespace {
-long metricsRows(const fs::path& dir) {
-  std::ifstream metrics(dir / "metrics.csv");
-  long rows = 0;
-  for (std::string line; std::getline(metrics, line);) ++rows;
-  return rows;
-}
-}  // namespace
 
 TEST(Launch, RandomRolesKilledThreeTimesInOneRunAreRestartedAndTheRunFinishesWithEveryBatchLoggedOnce) {
   // The suite's short form of scripts/chaos-launch.sh: --restarts 3, and three
