@@ -666,7 +666,9 @@ TEST(Launch, RandomRolesKilledThreeTimesInOneRunAreRestartedAndTheRunFinishesWit
   std::vector<std::string> roles = {"actor", "feasibility", "learner"};  // each once, in a drawn order
   std::shuffle(roles.begin(), roles.end(), draw);
   std::vector<std::pair<std::string, pid_t>> kills;
-  std::set<pid_t> dead;
+  auto killedBefore = [&](pid_t pid) {
+    return std::any_of(kills.begin(), kills.end(), [pid](const auto& k) { return k.second == pid; });
+  };
   long rows_when_up = -1;  // metrics.csv's rows once every process was up again
   long gap = 4;            // new rows to wait for after that
   for (const auto deadline = std::chrono::steady_clock::now() + 240s;
@@ -683,7 +685,7 @@ TEST(Launch, RandomRolesKilledThreeTimesInOneRunAreRestartedAndTheRunFinishesWit
     }
     if (stages_done >= 2) break;  // the run is at its end: too late for a restart
     bool all_up = processes.size() == 4;
-    for (const auto& [name, pid] : processes) all_up = all_up && !dead.count(pid) && ::kill(pid, 0) == 0;
+    for (const auto& [name, pid] : processes) all_up = all_up && !killedBefore(pid) && ::kill(pid, 0) == 0;
     if (!all_up) {
       rows_when_up = -1;
       continue;
@@ -697,7 +699,6 @@ TEST(Launch, RandomRolesKilledThreeTimesInOneRunAreRestartedAndTheRunFinishesWit
     const auto [victim, pid] = of_role.at(draw() % of_role.size());
     ::kill(pid, SIGKILL);
     kills.emplace_back(victim, pid);
-    dead.insert(pid);
     rows_when_up = -1;
     gap = 4 + static_cast<long>(draw() % 40);
   }
@@ -715,7 +716,8 @@ TEST(Launch, RandomRolesKilledThreeTimesInOneRunAreRestartedAndTheRunFinishesWit
   }
 
   // Every batch in the trainer's log once: each actor that lived to the end had
-  // all it published logged, in order; a killed one at most what it published.
+  // all it published logged, in order; a killed one (no report of its own) was
+  // superseded by its successor.
   const auto trainer = readJson(dir / "delivery" / "feasibility.json");
   EXPECT_TRUE(trainer["complete"].get<bool>()) << "killed" << killed << ": " << trainer.dump();
   long received = 0;

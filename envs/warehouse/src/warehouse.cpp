@@ -592,12 +592,13 @@ StepResult Warehouse::step(int action, std::span<float> observation, std::span<f
   const StepStart start = stepStart();
   moveArm(c);
   simulate(c);
-  recordCupMotion(c, start);
-  const bool dropped = applySuction(c.suction);
+  const V3 ee = endEffector();  // the cup after the motion; suction does not move it
+  recordCupMotion(c, start, ee);
+  const bool dropped = applySuction(c.suction, ee);
   suction_ = c.suction;
   ++steps_;
   const bt::Valuation after = conditions();
-  writeRewards(start, after, dropped, rewards);
+  writeRewards(start, ee, after, dropped, rewards);
   const StepResult r = episodeEnd(after, dropped);
   writeObservation(observation);
   return r;
@@ -607,9 +608,9 @@ Warehouse::StepStart Warehouse::stepStart() const {
   StepStart s;
   s.before = conditions();
   s.move_before = moveDistance(attached_);
-  s.grasp_before = norm(sub(item(), endEffector()));
-  s.place_before = placeDistance();
   s.ee_before = endEffector();
+  s.grasp_before = norm(sub(item(), s.ee_before));
+  s.place_before = placeDistance();
   s.yaw_before = base().yaw;
   s.was_attached = attached_;
   return s;
@@ -677,9 +678,8 @@ void Warehouse::simulate(const C::Command& c) {
   }
 }
 
-void Warehouse::recordCupMotion(const C::Command& c, const StepStart& start) {
+void Warehouse::recordCupMotion(const C::Command& c, const StepStart& start, const V3& ee) {
   // The cup's velocity over this step: a released item leaves with it.
-  const V3 ee = endEffector();
   ee_velocity_ = {(ee[0] - start.ee_before[0]) / C::kDt, (ee[1] - start.ee_before[1]) / C::kDt,
                   (ee[2] - start.ee_before[2]) / C::kDt};
   const double yw = base().yaw + arm_yaw_;
@@ -690,9 +690,8 @@ void Warehouse::recordCupMotion(const C::Command& c, const StepStart& start) {
 
 // Suction: on attaches an item within reach of the cup, off releases it. Returns
 // whether a release dropped the item away from the placing point.
-bool Warehouse::applySuction(bool suction) {
+bool Warehouse::applySuction(bool suction, const V3& ee) {
   World& w = *world_;
-  const V3 ee = endEffector();
   if (suction && !attached_) {
     const V3 i = item();
     const btTransform& it = w.item->getWorldTransform();
@@ -720,7 +719,7 @@ bool Warehouse::applySuction(bool suction) {
   return false;
 }
 
-void Warehouse::writeRewards(const StepStart& start, bt::Valuation after, bool dropped, std::span<float> rewards) {
+void Warehouse::writeRewards(const StepStart& start, const V3& ee, bt::Valuation after, bool dropped, std::span<float> rewards) {
   const bool safe = after >> kSafe & 1, placed = after >> kItemPlaced & 1;
   // Rewards: potentials of the paper's distances, clamped to [-1, 1] a step.
   auto clamp1 = [](double r) { return static_cast<float>(std::clamp(r, -1.0, 1.0)); };
@@ -745,7 +744,7 @@ void Warehouse::writeRewards(const StepStart& start, bt::Valuation after, bool d
   if (hit_static_ && !touched_static_) move -= 0.1;
   touched_forklift_ = hit_forklift_;
   touched_static_ = hit_static_;
-  double grasp = 0.75 * (start.grasp_before - norm(sub(item(), endEffector()))) / 2.5;
+  double grasp = 0.75 * (start.grasp_before - norm(sub(item(), ee))) / 2.5;
   if (attached_ && !start.was_attached) grasp += 0.25;
   double place = 0.75 * (start.place_before - placeDistance()) / 1.5;
   if (placed && !(start.before >> kItemPlaced & 1)) place += 0.25;

@@ -119,9 +119,11 @@ class Warehouse final : public Environment {
   StepStart stepStart() const;
   void moveArm(const WarehouseConstants::Command& c);
   void simulate(const WarehouseConstants::Command& c);
-  void recordCupMotion(const WarehouseConstants::Command& c, const StepStart& start);
-  bool applySuction(bool suction);
-  void writeRewards(const StepStart& start, bt::Valuation after, bool dropped, std::span<float> rewards);
+  // `ee`: the cup after this step's motion, computed once.
+  void recordCupMotion(const WarehouseConstants::Command& c, const StepStart& start, const std::array<double, 3>& ee);
+  bool applySuction(bool suction, const std::array<double, 3>& ee);
+  void writeRewards(const StepStart& start, const std::array<double, 3>& ee, bt::Valuation after, bool dropped,
+                    std::span<float> rewards);
   StepResult episodeEnd(bt::Valuation after, bool dropped) const;
   /// Place's distance: the item to the placing point on the target table.
   double placeDistance() const;
