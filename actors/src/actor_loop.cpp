@@ -90,6 +90,7 @@ ActorLoop::ActorLoop(const EnvFactory& make_env, const analysis::ConvergenceAnal
   for (auto& s : slots_) {
     const auto option = static_cast<std::size_t>(s->index) % options.size();
     s->env->setSetup(options[option].setup);
+    for (const auto& [term, scale] : config_.reward_scales) s->env->setRewardScale(term, scale);
     s->flat_node = option_nodes[option];
     const auto n = static_cast<std::size_t>(observationSize());
     s->raw.resize(n), s->obs.resize(n), s->next_raw.resize(n), s->next_obs.resize(n);

@@ -13,10 +13,15 @@ rollout_steps: 128
 # Move serves MoveToItem and MoveToGoal: its second stage keeps MoveToItem's
 # set-up running in every other environment (rehearse); trained for MoveToGoal
 # alone, it forgot MoveToItem (59% -> 3.5%, docs/results/warehouse).
+# Move trains without the task's -0.1 for hitting a wall or shelf (reward_scales:
+# static_hit 0): with it PPO settles against the first wall it touches, where it
+# pays nothing more (BTRL's Move to item alone, seed 1: 60.5-66% -> 76.5%; CBTRL
+# 56% -> 72%; without the forklift 27-79% over seeds 1-3 -> 98.5-100%); a second
+# stage that brings it back undoes the gain (docs/results/warehouse, change 14).
 stages:
-  - {controller: Move, setup: MoveToItem, node: MoveToItem, under_tree: false, steps: 2000000}
+  - {controller: Move, setup: MoveToItem, node: MoveToItem, under_tree: false, steps: 2000000, reward_scales: {static_hit: 0}}
   - {controller: Grasp, setup: Grasp, under_tree: false, steps: 1500000}   # BTRL seed 1 alone: 77.5% at 5e5, 94.5% at 1.5e6, with the starts at NearItem's edge (docs/results/warehouse, change 12)
-  - {controller: Move, setup: MoveToGoal, node: MoveToGoal, under_tree: false, steps: 10000000, rehearse: [MoveToItem]}   # BTRL seed 1 alone: 15.5% at 3M, 34.5% at 10M (docs/results/warehouse)
+  - {controller: Move, setup: MoveToGoal, node: MoveToGoal, under_tree: false, steps: 10000000, rehearse: [MoveToItem], reward_scales: {static_hit: 0}}   # BTRL seed 1 alone: 15.5% at 3M, 34.5% at 10M (docs/results/warehouse)
   - {controller: Place, setup: Place, under_tree: false, steps: 1000000}
 scripted: {SelectNewItem: 1562}   # all levels 0, suction off
 ppo:

@@ -122,6 +122,17 @@ std::unique_ptr<RunContext> makeRunContext(const TrainConfig& config) {
     }
     ctx->scripted[id] = std::make_unique<rl::FixedActionPolicy>(action);
   }
+  for (std::size_t i = 0; i < config.stages.size(); ++i) {
+    const auto& terms = ctx->spec.reward_terms;
+    for (const auto& [term, scale] : config.stages[i].reward_scales) {
+      if (std::find(terms.begin(), terms.end(), term) != terms.end()) continue;
+      std::string known;
+      for (const auto& t : terms) known += (known.empty() ? "" : ", ") + t;
+      throw std::runtime_error(config.source + ": stages[" + std::to_string(i) + "].reward_scales." + term + ": " + config.env +
+                               " has no reward term of that name (" + (known.empty() ? "it has none" : "its terms: " + known) +
+                               ")");
+    }
+  }
   for (const auto& [node, threshold] : config.feasibility.node_thresholds) {
     const auto& nodes = ctx->analysis->progression();
     if (std::none_of(nodes.begin(), nodes.end(), [&node = node](const auto& n) { return n.name == node; })) {
@@ -161,6 +172,7 @@ actors::ActorConfig actorConfigFor(const TrainConfig& config, std::size_t stage_
   ac.progress_constraints = config.method == Method::Cbtrl;
   ac.mask_threshold = config.feasibility.threshold;
   ac.node_mask_thresholds = config.feasibility.node_thresholds;
+  ac.reward_scales = stage.reward_scales;
   ac.penalty = config.method == Method::BtPenalty ? config.penalty : 0.0f;
   ac.record_next_masks = learner::algorithm(config.algorithm).needs_next_masks;
   ac.seed = seed;

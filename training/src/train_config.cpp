@@ -348,6 +348,15 @@ TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& so
     s.get("reward", stage.reward);
     s.get("node", stage.node);
     s.get("rehearse", stage.rehearse);
+    if (const YAML::Node scales = s.raw("reward_scales"); scales && !scales.IsNull()) {
+      MapReader per_term(scales, "stages[" + std::to_string(i) + "].reward_scales", source, &set);  // each term once
+      for (const auto& kv : scales) {
+        const std::string term = kv.first.as<std::string>();
+        double scale = 1;
+        per_term.get(term.c_str(), scale, Range{0, 100});
+        stage.reward_scales[term] = scale;
+      }
+    }
     s.finish();
     const std::string where = source + ": stages[" + std::to_string(i) + "]";
     if (stage.controller.empty()) throw std::runtime_error(where + ".controller is missing");
@@ -526,6 +535,11 @@ std::string toYaml(const TrainConfig& c) {
         << YAML::Key << "reward" << YAML::Value << s.reward;
     if (!s.node.empty()) out << YAML::Key << "node" << YAML::Value << s.node;
     if (!s.rehearse.empty()) out << YAML::Key << "rehearse" << YAML::Value << YAML::Flow << s.rehearse;
+    if (!s.reward_scales.empty()) {
+      out << YAML::Key << "reward_scales" << YAML::Value << YAML::Flow << YAML::BeginMap;
+      for (const auto& [term, scale] : s.reward_scales) out << YAML::Key << term << YAML::Value << scale;
+      out << YAML::EndMap;
+    }
     out << YAML::EndMap;
   }
   out << YAML::EndSeq;

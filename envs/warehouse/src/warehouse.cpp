@@ -168,6 +168,7 @@ Warehouse::Warehouse() : layout_(WarehouseLayout::training()) {
   spec_.conditions = {"Safe", "ItemPlaced", "HaveItem", "AtGoal", "NearItem"};
   spec_.reward_channels = {"Move", "Grasp", "Place", "Standard"};
   spec_.setups = {"task", "task_eval", "MoveToItem", "Grasp", "MoveToGoal", "Place"};
+  spec_.reward_terms = {"static_hit", "forklift_hit"};
   spec_.max_episode_steps = C::kTaskSteps;
   spec_.state_columns = {"base_x", "base_y", "base_yaw", "arm_yaw",    "arm_pitch",  "arm_ext",     "grasp",
                          "item_x", "item_y", "item_z",   "forklift_x", "forklift_y", "forklift_yaw"};
@@ -188,6 +189,18 @@ void Warehouse::setSetup(const std::string& setup) {
   }
   throw std::invalid_argument("warehouse: unknown set-up '" + setup +
                               "' (task, task_eval, MoveToItem, Grasp, MoveToGoal, Place)");
+}
+
+void Warehouse::setRewardScale(const std::string& term, double scale) {
+  if (!std::isfinite(scale) || scale < 0) {
+    throw std::invalid_argument("warehouse: reward term '" + term + "' scale must be finite and >= 0");
+  }
+  if (term == "static_hit")
+    static_hit_scale_ = scale;
+  else if (term == "forklift_hit")
+    forklift_hit_scale_ = scale;
+  else
+    throw std::invalid_argument("warehouse: unknown reward term '" + term + "' (static_hit, forklift_hit)");
 }
 
 int Warehouse::maxSteps() const {
@@ -740,8 +753,8 @@ void Warehouse::writeRewards(const StepStart& start, const V3& ee, bt::Valuation
   }
   // A hit is the step a contact begins: resting or sliding against geometry is
   // not hit again at every step (docs/warehouse.md).
-  if (hit_forklift_ && !touched_forklift_) move -= 0.4;
-  if (hit_static_ && !touched_static_) move -= 0.1;
+  if (hit_forklift_ && !touched_forklift_) move -= 0.4 * forklift_hit_scale_;
+  if (hit_static_ && !touched_static_) move -= 0.1 * static_hit_scale_;
   touched_forklift_ = hit_forklift_;
   touched_static_ = hit_static_;
   double grasp = 0.75 * (start.grasp_before - norm(sub(item(), ee))) / 2.5;

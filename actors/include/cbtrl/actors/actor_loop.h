@@ -53,6 +53,9 @@ struct ActorConfig {
   float mask_threshold = 0.0f;
   /// Per action node (by name) a threshold of its own instead of mask_threshold.
   std::map<std::string, float> node_mask_thresholds;
+  /// Reward term -> scale, given to every environment (Environment::setRewardScale):
+  /// a stage's training schedule. Empty: the task's rewards.
+  std::map<std::string, double> reward_scales;
   float penalty = 0.0f;            ///< BT-Penalty: subtracted when the learning node leaves its C_i
   bool greedy = false;             ///< every controller acts greedily (evaluation)
   bool record_next_masks = false;  ///< fill TransitionBatch::next_mask (DQN needs it)

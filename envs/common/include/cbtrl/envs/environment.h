@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <span>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -36,6 +37,8 @@ struct EnvSpec {
   /// Start distributions by name: "task" (the full task) and dedicated training
   /// set-ups of controllers (goal-reach-2d: "Safety").
   std::vector<std::string> setups;
+  /// Reward terms a training stage may scale (setRewardScale), by name; empty: none.
+  std::vector<std::string> reward_terms;
   int max_episode_steps = 0;
   /// Columns of logState() for rollouts (goal-reach-2d: x, y, vx, vy).
   std::vector<std::string> state_columns;
@@ -66,6 +69,15 @@ class Environment {
   virtual void logState(std::span<double> values) const = 0;
   /// Steps taken in the current episode.
   virtual int elapsedSteps() const = 0;
+  /// Multiplies the reward term `term` (one of spec().reward_terms) by `scale` >= 0
+  /// from the next step on, for a training schedule (the warehouse's Move learns to
+  /// drive before its collisions cost: docs/warehouse.md). 1 is the task's reward.
+  /// Throws std::invalid_argument for another name or a scale that is negative or
+  /// not finite.
+  virtual void setRewardScale(const std::string& term, double scale) {
+    (void)scale;
+    throw std::invalid_argument(spec().name + " has no reward term '" + term + "' to scale");
+  }
 };
 
 }  // namespace cbtrl::envs
