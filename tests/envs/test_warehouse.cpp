@@ -105,6 +105,33 @@ TEST(Warehouse, ObservationsAreInTheBodyFrameScaledAndClipped) {
   EXPECT_EQ(o[0], 0.0f) << "nothing grasped";
 }
 
+// Drives from x = 29 into the wall at x = 30 and returns Move's reward at the hit.
+float moveRewardAtWallHit(Episode& r) {
+  r.farForklift();
+  r.env.placeBase(29.0, 9.0, 0);
+  for (int k = 0; k < 20; ++k) {
+    r.step(act(2, 2));
+    if (r.env.hitStatic()) return r.rewards[Warehouse::kMoveReward];
+  }
+  ADD_FAILURE() << "the base never reached the wall";
+  return 0;
+}
+
+TEST(Warehouse, AStageCanScaleTheHitPenaltiesAndNamesWhatItCannotScale) {
+  Episode full("task"), off("task"), half("task");
+  off.env.setRewardScale("static_hit", 0);
+  half.env.setRewardScale("static_hit", 0.5);
+  const float with_hit = moveRewardAtWallHit(full), without = moveRewardAtWallHit(off), halved = moveRewardAtWallHit(half);
+  // Only the hit's -0.1 changes: the same steps earn the same progress.
+  EXPECT_NEAR(with_hit - without, -0.1f, 1e-4f);
+  EXPECT_NEAR(halved - without, -0.05f, 1e-4f);
+  const auto& terms = full.env.spec().reward_terms;
+  EXPECT_EQ(terms, (std::vector<std::string>{"static_hit", "forklift_hit"}));
+  EXPECT_THROW(full.env.setRewardScale("progress", 0), std::invalid_argument);
+  EXPECT_THROW(full.env.setRewardScale("static_hit", -1), std::invalid_argument);
+  EXPECT_THROW(full.env.setRewardScale("forklift_hit", std::nan("")), std::invalid_argument);
+}
+
 TEST(Warehouse, TheBaseDrivesAndTurnsAsCommandedAndWallsStopIt) {
   Episode r("task");
   r.farForklift();

@@ -269,3 +269,23 @@ TEST(RunSetup, AThresholdForANodeTheTreeLacksIsAnErrorNamingIt) {
   EXPECT_FLOAT_EQ(training::maskThresholdOf(*run, 2), 0.25f);
   EXPECT_FLOAT_EQ(training::maskThresholdOf(*run, 1), run->config.feasibility.threshold);
 }
+
+TEST(RunSetup, AStagesRewardScalesMustNameTheEnvironmentsTermsAndReachItsEnvironments) {
+  try {
+    training::makeRunContext(shortConfig({"stages[1].reward_scales.static_hit=0"}));
+    FAIL() << "goal-reach-2d has no reward term to scale";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("stages[1].reward_scales.static_hit: goal_reach_2d has no reward term of that name"),
+              std::string::npos)
+        << e.what();
+  }
+  // Past the check (a config of another environment), the actors hand the scales
+  // to every environment, which refuses a term it lacks.
+  const auto run = training::makeRunContext(shortConfig({}));
+  training::TrainConfig config = run->config;
+  config.stages[1].reward_scales = {{"static_hit", 0.0}};
+  const actors::ActorConfig ac = training::actorConfigFor(config, 1, 3);
+  EXPECT_EQ(ac.reward_scales, (std::map<std::string, double>{{"static_hit", 0.0}}));
+  EXPECT_TRUE(training::actorConfigFor(config, 0, 3).reward_scales.empty()) << "the scales are the stage's own";
+  EXPECT_THROW(actors::ActorLoop(run->make_env, *run->analysis, ac), std::invalid_argument);
+}

@@ -1,6 +1,10 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <map>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "cbtrl/training/train_config.h"
 
@@ -161,6 +165,35 @@ stages:
     const std::string error = errorOf(std::string(base) + bad + "\n");
     EXPECT_NE(error.find("stages[2].rehearse"), std::string::npos) << bad << " gave: " << error;
   }
+}
+
+TEST(TrainConfig, AStagesRewardScalesAreReadCheckedAndWrittenBack) {
+  const char* base = R"(
+method: btrl
+tree: trees/warehouse.xml
+stages:
+  - {controller: Move, setup: MoveToItem, node: MoveToItem, under_tree: false, steps: 100, reward_scales: {static_hit: 0, forklift_hit: 0.5}}
+  - {controller: Grasp, setup: Grasp, under_tree: false, steps: 100}
+)";
+  const TrainConfig c = parseTrainConfig(base, "cfg.yaml");
+  EXPECT_EQ(c.stages[0].reward_scales, (std::map<std::string, double>{{"static_hit", 0.0}, {"forklift_hit", 0.5}}));
+  EXPECT_TRUE(c.stages[1].reward_scales.empty());
+  const TrainConfig back = parseTrainConfig(toYaml(c), "resolved.yaml");
+  EXPECT_EQ(back.stages[0].reward_scales, c.stages[0].reward_scales) << "the resolved config keeps them";
+  const std::string given = "{static_hit: 0, forklift_hit: 0.5}";
+  const std::string replaced = std::string(base).replace(std::string(base).find(given), given.size(), "%");
+  for (const auto& [scales, expected] : std::vector<std::pair<std::string, std::string>>{
+           {"{static_hit: -1}", "stages[0].reward_scales.static_hit must be in [0, 100]"},
+           {"{static_hit: .nan}", "stages[0].reward_scales.static_hit must be in [0, 100]"},
+           {"{static_hit: off}", "stages[0].reward_scales.static_hit has the wrong type"},
+           {"{static_hit: 0, static_hit: 1}", "stages[0].reward_scales.static_hit is given twice"},
+           {"[static_hit]", "stages[0].reward_scales must be a map"}}) {
+    std::string yaml = replaced;
+    yaml.replace(yaml.find('%'), 1, scales);
+    EXPECT_NE(errorOf(yaml).find(expected), std::string::npos) << scales << " gave: " << errorOf(yaml);
+  }
+  const TrainConfig set = parseTrainConfig(base, "cfg.yaml", {"stages[1].reward_scales.static_hit=0.25"});
+  EXPECT_EQ(set.stages[1].reward_scales, (std::map<std::string, double>{{"static_hit", 0.25}}));
 }
 
 TEST(TrainConfig, OverridesSetValuesAndAreCheckedLikeTheFilesKeys) {
