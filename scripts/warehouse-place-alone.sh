@@ -1,17 +1,17 @@
 #!/usr/bin/env bash
 # The warehouse's Place controller alone, for BTRL and then CBTRL (whose Place
-# estimator is pretrained on BTRL's Place dataset), each 10^6 steps (STEPS) in the Place
+# estimator is pretrained on BTRL's Place dataset), each 4·10^6 steps (STEPS, the configs') in the Place
 # set-up with the other controllers scripted; then each evaluated alone in its
-# set-up, greedy and sampled (200 episodes). About 6 minutes here. What
+# set-up, greedy and sampled (200 episodes). Change 15's two 4·10^6-step runs took 4 and 8 min. What
 # docs/results/warehouse ("Place alone") reports.
 #
 # Usage: bash scripts/warehouse-place-alone.sh [OUT=runs/place-alone]
-#   SEED=1; STEPS=1000000 Place steps a method; CBTRL_CLI=path runs that cbtrl binary instead of building ./build/apps/cbtrl
+#   SEED=1; STEPS=4000000 Place steps a method; CBTRL_CLI=path runs that cbtrl binary instead of building ./build/apps/cbtrl
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-runs/place-alone}
 seed=${SEED:-1}
-steps=${STEPS:-1000000}
+steps=${STEPS:-4000000}
 cli=${CBTRL_CLI:-./build/apps/cbtrl}
 if [[ -z ${CBTRL_CLI:-} ]]; then
   cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null

@@ -16,7 +16,7 @@ rollout_steps: 128
 # Move trains without the task's -0.1 for hitting a wall or shelf (reward_scales:
 # static_hit 0): with it PPO settles against the first wall it touches, where it
 # pays nothing more (BTRL's Move to item alone, seed 1: 60.5-66% -> 76.5%; CBTRL
-# 56% -> 72%; without the forklift 27-79% over seeds 1-3 -> 98.5-100%); a second
+# 56% -> 72%; without the forklift 27-79% over seeds 1-3, and seed 2 98.5-100% without the term); a second
 # stage that brings it back undoes the gain (docs/results/warehouse, change 14).
 stages:
   - {controller: Move, setup: MoveToItem, node: MoveToItem, under_tree: false, steps: 2000000, reward_scales: {static_hit: 0}}

@@ -13,6 +13,7 @@ stages:
     steps: 2000000
     reward: Move
     node: MoveToItem
+    reward_scales: {static_hit: 0}
   - controller: Grasp
     setup: Grasp
     under_tree: false
@@ -25,10 +26,11 @@ stages:
     reward: Move
     node: MoveToGoal
     rehearse: [MoveToItem]
+    reward_scales: {static_hit: 0}
   - controller: Place
     setup: Place
     under_tree: false
-    steps: 1000000
+    steps: 4000000
     reward: Place
 scripted:
   SelectNewItem: 1562
@@ -95,7 +97,7 @@ feasibility:
   node_thresholds:
     Place: 0
   save_dataset: false
-  prior_dataset: runs/warehouse12/btrl/seed1/feasibility/transitions.log
+  prior_dataset: runs/warehouse-15/btrl/seed1/feasibility/transitions.log
   concurrent: true
 evaluation:
   episodes: 50
