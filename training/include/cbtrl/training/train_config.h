@@ -37,8 +37,9 @@ struct StageConfig {
   /// MoveToItem episodes afterwards, against 59% at the end of its own stage.
   std::vector<std::string> rehearse;
   /// Reward terms of the environment (EnvSpec::reward_terms) scaled in this stage
-  /// only, e.g. {static_hit: 0}: the warehouse's Move first learns to drive, then
-  /// to drive without hitting shelves (docs/warehouse.md). Empty: the task's rewards.
+  /// only, e.g. {static_hit: 0}: the warehouse's Move trains without its -0.1 for
+  /// hitting a wall, which pinned it against the first one (docs/warehouse.md).
+  /// Empty: the task's rewards.
   std::map<std::string, double> reward_scales;
 };
 

@@ -70,8 +70,8 @@ class Environment {
   /// Steps taken in the current episode.
   virtual int elapsedSteps() const = 0;
   /// Multiplies the reward term `term` (one of spec().reward_terms) by `scale` >= 0
-  /// from the next step on, for a training schedule (the warehouse's Move learns to
-  /// drive before its collisions cost: docs/warehouse.md). 1 is the task's reward.
+  /// from the next step on, for a training schedule (the warehouse's Move trains
+  /// without its -0.1 for hitting a wall: docs/warehouse.md). 1 is the task's reward.
   /// Throws std::invalid_argument for another name or a scale that is negative or
   /// not finite.
   virtual void setRewardScale(const std::string& term, double scale) {
