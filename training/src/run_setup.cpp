@@ -122,8 +122,8 @@ std::unique_ptr<RunContext> makeRunContext(const TrainConfig& config) {
     }
     ctx->scripted[id] = std::make_unique<rl::FixedActionPolicy>(action);
   }
+  const auto& terms = ctx->spec.reward_terms;
   for (std::size_t i = 0; i < config.stages.size(); ++i) {
-    const auto& terms = ctx->spec.reward_terms;
     for (const auto& [term, scale] : config.stages[i].reward_scales) {
       if (std::find(terms.begin(), terms.end(), term) != terms.end()) continue;
       std::string known;

@@ -28,11 +28,8 @@ struct GoalReach2dConstants {
   static bool onSlope(double x, double y) { return x >= kSlopeX0 && x < kSlopeX1 && y >= kSlopeY0 && y <= kSlopeY1; }
   static double goalDistance(double x, double y);
   static bool atGoal(double x, double y) { return goalDistance(x, y) <= kGoalRadius; }
-  /// Acceleration of action a: (a / 5 - 2, a % 5 - 2) m/s^2.
-  static double accelX(int a) {
-    const int level = a / 5 - 2;  // the action's first digit in base 5
-    return level;
-  }
+  /// Acceleration of action a: (a / 5 - 2, a % 5 - 2) m/s^2, the base-5 digits (the integer division is meant).
+  static double accelX(int a) { return a / 5 - 2; }  // NOLINT(bugprone-integer-division)
   static double accelY(int a) { return a % 5 - 2; }
 };
 
