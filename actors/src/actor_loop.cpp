@@ -138,13 +138,7 @@ int ActorLoop::nodeOfController(const std::string& controller) const {
   return 0;
 }
 
-void ActorLoop::normalise(std::span<const float> raw, std::span<float> out) const {
-  for (std::size_t i = 0; i < raw.size(); ++i) out[i] = (raw[i] - spec_.observation_offset[i]) / spec_.observation_scale[i];
-  for (std::size_t i = 0; i < spec_.observation_clip.size() && i < raw.size(); ++i) {
-    const float c = spec_.observation_clip[i];
-    if (c > 0) out[i] = std::clamp(out[i], -c, c);
-  }
-}
+void ActorLoop::normalise(std::span<const float> raw, std::span<float> out) const { envs::normaliseObservation(spec_, raw, out); }
 
 bt::Valuation ActorLoop::treeValuation(const envs::Environment& env) const { return (*conditions_)(env.conditions()); }
 

@@ -144,6 +144,13 @@ int runCli(int argc, char** argv) {
                    "Instead, for any environment: how far ahead the run's masks see the violations in this transition "
                    "log (mask_foresight.json / .md; default for other environments: RUN/feasibility/transitions.log)")
       ->check(CLI::ExistingFile);
+  check_cmd
+      ->add_option("--escapes", check.escapes_setup,
+                   "Instead: run the controller of this flat set-up (masked as it trained) and test, for each failure, "
+                   "whether short open-loop programs k steps before would have avoided it and whether the mask allowed "
+                   "them (escapes_<set-up>.json / .md; --episodes, --seed)")
+      ->excludes("--dataset");
+  check_cmd->add_option("--horizon", check.horizon, "With --escapes: steps an escape must last")->check(CLI::PositiveNumber);
 
   std::string info_env;
   bool info_json = false;

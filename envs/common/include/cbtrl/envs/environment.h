@@ -4,6 +4,7 @@
 // small C++ base. One environment instance is single-threaded; run several for
 // parallelism. Both goal-reach-2d and the warehouse implement it.
 
+#include <algorithm>
 #include <cstdint>
 #include <span>
 #include <stdexcept>
@@ -43,6 +44,18 @@ struct EnvSpec {
   /// Columns of logState() for rollouts (goal-reach-2d: x, y, vx, vy).
   std::vector<std::string> state_columns;
 };
+
+/// The networks' view of a raw observation: (raw - offset) / scale, clipped where
+/// the spec clips. `out` has raw's size.
+inline void normaliseObservation(const EnvSpec& spec, std::span<const float> raw, std::span<float> out) {
+  for (std::size_t i = 0; i < raw.size(); ++i) {
+    float v = (raw[i] - spec.observation_offset[i]) / spec.observation_scale[i];
+    if (i < spec.observation_clip.size() && spec.observation_clip[i] > 0) {
+      v = std::clamp(v, -spec.observation_clip[i], spec.observation_clip[i]);
+    }
+    out[i] = v;
+  }
+}
 
 struct StepResult {
   bool terminated = false;  ///< the task ended (goal reached, or an emergency stop)
