@@ -10,9 +10,11 @@ using namespace cbtrl;
 namespace {
 
 // A corridor: x starts at 0; factor 0 of the action moves by -1, 0 or +1, factor 1
-// does nothing. From x >= 8 a slope carries the walker +1 a step whatever it does;
-// reaching x = 10 is a failure. So walking on from x = 0 fails at step 9 (the
-// tenth), and an escape exists from every state before x = 8.
+// does nothing, factor 2 holds a load (1) or lets it fall (0: a failure, as the
+// warehouse's item dropped in Move to goal). From x >= 8 a slope carries the
+// walker +1 a step whatever it does; reaching x = 10 is a failure. So walking on
+// from x = 0 with the load fails at step 9 (the tenth), and an escape exists from
+// every state before x = 8, if it keeps holding.
 class Corridor final : public envs::Environment {
  public:
   Corridor() {
@@ -20,8 +22,8 @@ class Corridor final : public envs::Environment {
     spec_.observation_names = {"x"};
     spec_.observation_offset = {0};
     spec_.observation_scale = {1};
-    spec_.actions = 9;
-    spec_.action_factors = {3, 3};
+    spec_.actions = 18;
+    spec_.action_factors = {3, 3, 2};
     spec_.reward_channels = {"Walk"};
     spec_.setups = {"corridor"};
     spec_.max_episode_steps = 50;
@@ -39,7 +41,7 @@ class Corridor final : public envs::Environment {
     observation[0] = static_cast<float>(x_);
     rewards[0] = 0;
     envs::StepResult r;
-    r.terminated = x_ >= 10;
+    r.terminated = x_ >= 10 || action / 9 == 0;
     r.truncated = !r.terminated && steps_ >= spec_.max_episode_steps;
     return r;
   }
@@ -62,7 +64,7 @@ training::RunContext corridorRun() {
   run.config.stages = {stage};
   run.make_env = [] { return std::make_unique<Corridor>(); };
   run.spec = Corridor().spec();
-  run.scripted["Walk"] = std::make_unique<rl::FixedActionPolicy>(2);  // factor 0 at +1
+  run.scripted["Walk"] = std::make_unique<rl::FixedActionPolicy>(2 + 9);  // factor 0 at +1, holding
   return run;
 }
 
@@ -76,7 +78,8 @@ TEST(FailureEscapes, AFailureIsEscapableExactlyFromTheStatesBeforeItBecameUnavoi
   o.horizon = 30;
   // The failing step is step 9, from x = 9; k = 1 replaces that step's own action.
   // k = 1, 2 start at x = 9, 8 (the slope: no escape); k = 3 at x = 7, where
-  // standing still or walking back escapes; k = 10 at the start; k = 11 before it.
+  // standing still or walking back escapes (holding on, as the walker chose);
+  // k = 10 at the start; k = 11 before it.
   o.lead_steps = {1, 2, 3, 5, 10, 11};
   const training::EscapeCheck c = training::checkFailureEscapes(run, o);
   EXPECT_EQ(c.failures, 3);

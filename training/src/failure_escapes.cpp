@@ -5,6 +5,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "cbtrl/bt/name_list.h"
 #include "cbtrl/rl/feasibility_mask.h"
 #include "cbtrl/training/run_files.h"
 
@@ -17,16 +18,12 @@ struct Program {
   int first = 0, steps = 0, then = 0;
 };
 
-std::vector<Program> escapePrograms(const envs::EnvSpec& spec, int horizon) {
+/// The programs from a state where the controller chose `chosen`: its other
+/// factors (the warehouse's arm and suction) kept, the first two varied.
+std::vector<Program> escapePrograms(const envs::EnvSpec& spec, int horizon, int chosen) {
   const std::vector<int>& f = spec.action_factors;
-  if (f.size() < 2) throw std::invalid_argument(spec.name + ": the escape check needs an action space of at least two factors");
-  // The other factors at their middle level (an even one, such as a switch, at 0).
-  int still = 0, stride = f[0] * f[1];
-  for (std::size_t i = 2; i < f.size(); ++i) {
-    still += (f[i] % 2 ? f[i] / 2 : 0) * stride;
-    stride *= f[i];
-  }
-  auto action = [&](int a, int b) { return still + a + f[0] * b; };
+  const int rest = chosen - chosen % (f[0] * f[1]);
+  auto action = [&](int a, int b) { return rest + a + f[0] * b; };
   std::vector<Program> programs;
   for (int b = 0; b < f[1]; ++b) {
     for (int a = 0; a < f[0]; ++a) programs.push_back({action(a, b), horizon, action(a, b)});
@@ -45,12 +42,12 @@ std::size_t flatStage(const TrainConfig& config, const std::string& setup) {
   for (std::size_t i = 0; i < config.stages.size(); ++i) {
     if (!config.stages[i].under_tree && config.stages[i].setup == setup) return i;
   }
-  std::string known;
+  std::vector<std::string> flat;
   for (const StageConfig& s : config.stages) {
-    if (!s.under_tree) known += (known.empty() ? "" : ", ") + s.setup;
+    if (!s.under_tree) flat.push_back(s.setup);
   }
   throw std::invalid_argument("no flat stage trains in set-up '" + setup +
-                              "' (flat stages' set-ups: " + (known.empty() ? "none" : known) + ")");
+                              "' (flat stages' set-ups: " + (flat.empty() ? "none" : bt::nameList(flat)) + ")");
 }
 
 /// One environment replaying episodes of a set-up from their seeds.
@@ -96,7 +93,8 @@ EscapeCheck checkFailureEscapes(const RunContext& run, const EscapeOptions& opti
   const std::size_t stage_index = flatStage(run.config, options.setup);
   const StageConfig& stage = run.config.stages[stage_index];
   Replayer env(run, stage);
-  const std::vector<Program> programs = escapePrograms(env.spec(), options.horizon);
+  if (env.spec().action_factors.size() < 2)
+    throw std::invalid_argument(env.spec().name + ": the escape check needs an action space of at least two factors");
   const rl::Policy* policy = nullptr;
   if (const auto it = run.learners.find(stage.controller); it != run.learners.end()) policy = &it->second->policy();
   if (const auto it = run.scripted.find(stage.controller); !policy && it != run.scripted.end()) policy = it->second.get();
@@ -107,7 +105,7 @@ EscapeCheck checkFailureEscapes(const RunContext& run, const EscapeOptions& opti
   c.controller = stage.controller;
   c.episodes = options.episodes;
   c.horizon = options.horizon;
-  c.programs = static_cast<int>(programs.size());
+  c.programs = static_cast<int>(escapePrograms(env.spec(), options.horizon, 0).size());
   for (const int k : options.lead_steps) c.leads.push_back({k});
   // The stage's own node masks, as in training (CBTRL only).
   const rl::FeasibilityEstimator* estimator = nullptr;
@@ -162,6 +160,7 @@ EscapeCheck checkFailureEscapes(const RunContext& run, const EscapeOptions& opti
       if (t < 0) continue;
       ++l.failures;
       l.mask_open += open[static_cast<std::size_t>(t)];
+      const std::vector<Program> programs = escapePrograms(env.spec(), options.horizon, taken[static_cast<std::size_t>(t)]);
       const Program* escape = nullptr;
       for (const Program& p : programs) {
         env.replay(seed, taken, t);

@@ -3,9 +3,9 @@
 // controller in its set-up (under its node's mask for CBTRL, as it trained) and,
 // for every episode that ends in a failure (the warehouse's emergency stop), goes
 // back k steps and tries short open-loop programs: the first two action factors
-// (the warehouse's wheels) held at each pair of levels, the other factors at
-// their middle level, for the whole horizon or for 5, 10 or 20 steps and then
-// both at the top or both at the bottom level. A failure is escapable at k if one
+// (the warehouse's wheels) held at each pair of levels, the other factors (arm,
+// suction) as the controller chose them there, for the whole horizon or for 5,
+// 10 or 20 steps and then both at the top or both at the bottom level. A failure is escapable at k if one
 // of them keeps the episode from failing for `horizon` steps. Beside that: whether
 // the mask was still open there, and whether it allowed the first action of the
 // escape found. The environment must replay a seed's episode exactly (both do;
