@@ -4,6 +4,8 @@
 #include <string>
 #include <vector>
 
+#include "cbtrl/bt/name_list.h"
+
 namespace cbtrl::apps {
 
 namespace {
@@ -32,10 +34,8 @@ bt::Valuation parseValuation(std::string_view text, const bt::Tree& tree) {
     const std::string_view value = trim(item.substr(eq + 1));
     const int k = tree.conditionIndex(name);
     if (k < 0) {
-      std::string known;
-      for (const auto& c : conditions) known += (known.empty() ? "" : ", ") + c;
-      throw std::runtime_error("state: tree '" + tree.name() + "' has no condition '" + name + "' (its conditions: " + known +
-                               ")");
+      throw std::runtime_error("state: tree '" + tree.name() + "' has no condition '" + name +
+                               "' (its conditions: " + bt::nameList(conditions) + ")");
     }
     if (assigned[k]) throw std::runtime_error("state: condition '" + name + "' is assigned twice");
     assigned[k] = true;

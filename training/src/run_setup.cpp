@@ -6,6 +6,7 @@
 #include <iostream>
 #include <stdexcept>
 
+#include "cbtrl/bt/name_list.h"
 #include "cbtrl/btxml/xml_loader.h"
 #include "cbtrl/envs/registry.h"
 #include "cbtrl/feasibility/transition_log.h"
@@ -126,8 +127,7 @@ std::unique_ptr<RunContext> makeRunContext(const TrainConfig& config) {
   for (std::size_t i = 0; i < config.stages.size(); ++i) {
     for (const auto& [term, scale] : config.stages[i].reward_scales) {
       if (std::find(terms.begin(), terms.end(), term) != terms.end()) continue;
-      std::string known;
-      for (const auto& t : terms) known += (known.empty() ? "" : ", ") + t;
+      const std::string known = bt::nameList(terms);
       throw std::runtime_error(config.source + ": stages[" + std::to_string(i) + "].reward_scales." + term + ": " + config.env +
                                " has no reward term of that name (" + (known.empty() ? "it has none" : "its terms: " + known) +
                                ")");

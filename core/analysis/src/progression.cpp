@@ -4,6 +4,8 @@
 #include <map>
 #include <stdexcept>
 
+#include "cbtrl/bt/name_list.h"
+
 namespace cbtrl::analysis {
 
 std::vector<std::string> actionDisplayNames(const bt::Tree& tree) {
@@ -31,12 +33,6 @@ void collect(const bt::Tree& tree, int index, std::vector<int>& out) {
     for (const int child : node.children) collect(tree, child, out);
   }
 }
-
-std::string joined(const std::vector<std::string>& names) {
-  std::string out;
-  for (const auto& n : names) out += (out.empty() ? "" : ", ") + n;
-  return out;
-}
 }  // namespace
 
 std::vector<int> defaultProgression(const bt::Tree& tree) {
@@ -53,7 +49,7 @@ std::vector<int> progressionFromNames(const bt::Tree& tree, std::span<const std:
     const auto it = std::find(display.begin(), display.end(), name);
     if (it == display.end()) {
       throw std::runtime_error("progression order: '" + name + "' is not an action of tree '" + tree.name() +
-                               "' (its actions: " + joined(display) + ")");
+                               "' (its actions: " + bt::nameList(display) + ")");
     }
     const auto a = static_cast<std::size_t>(it - display.begin());
     if (used[a]) throw std::runtime_error("progression order: action '" + name + "' is listed twice");

@@ -2,6 +2,7 @@
 
 #include <stdexcept>
 
+#include "cbtrl/bt/name_list.h"
 #include "cbtrl/envs/goal_reach_2d.h"
 #include "cbtrl/envs/warehouse.h"
 
@@ -12,9 +13,7 @@ std::vector<std::string> environmentNames() { return {"goal_reach_2d", "warehous
 std::unique_ptr<Environment> makeEnvironment(const std::string& name) {
   if (name == "goal_reach_2d") return std::make_unique<GoalReach2d>();
   if (name == "warehouse") return std::make_unique<Warehouse>();
-  std::string known;
-  for (const auto& n : environmentNames()) known += (known.empty() ? "" : ", ") + n;
-  throw std::invalid_argument("unknown environment '" + name + "' (known: " + known + ")");
+  throw std::invalid_argument("unknown environment '" + name + "' (known: " + bt::nameList(environmentNames()) + ")");
 }
 
 }  // namespace cbtrl::envs

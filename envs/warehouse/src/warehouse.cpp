@@ -1,5 +1,6 @@
 #include "cbtrl/envs/warehouse.h"
 
+#include "cbtrl/bt/name_list.h"
 #include "cbtrl/envs/distance_field.h"
 
 #include <btBulletDynamicsCommon.h>
@@ -200,7 +201,7 @@ void Warehouse::setRewardScale(const std::string& term, double scale) {
   else if (term == "forklift_hit")
     forklift_hit_scale_ = scale;
   else
-    throw std::invalid_argument("warehouse: unknown reward term '" + term + "' (static_hit, forklift_hit)");
+    throw std::invalid_argument("warehouse: unknown reward term '" + term + "' (" + bt::nameList(spec_.reward_terms) + ")");
 }
 
 int Warehouse::maxSteps() const {
