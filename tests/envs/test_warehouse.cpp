@@ -126,7 +126,7 @@ TEST(Warehouse, AStageCanScaleTheHitPenaltiesAndNamesWhatItCannotScale) {
   EXPECT_NEAR(with_hit - without, -0.1f, 1e-4f);
   EXPECT_NEAR(halved - without, -0.05f, 1e-4f);
   const auto& terms = full.env.spec().reward_terms;
-  EXPECT_EQ(terms, (std::vector<std::string>{"static_hit", "forklift_hit"}));
+  EXPECT_EQ(terms, (std::vector<std::string>{"static_hit", "forklift_hit", "drop"}));
   EXPECT_THROW(full.env.setRewardScale("progress", 0), std::invalid_argument);
   EXPECT_THROW(full.env.setRewardScale("static_hit", -1), std::invalid_argument);
   EXPECT_THROW(full.env.setRewardScale("forklift_hit", std::nan("")), std::invalid_argument);
@@ -224,13 +224,21 @@ TEST(Warehouse, AnItemReleasedOverThePlacingPointIsPlacedAndOneDroppedElsewhereI
   EXPECT_TRUE(placed) << "item at " << r.env.item()[0] << ", " << r.env.item()[1] << ", " << r.env.item()[2];
   EXPECT_TRUE(r.condition(Warehouse::kItemPlaced));
 
-  Episode d("Place", 5);
-  d.farForklift();
-  for (int k = 0; k < 20; ++k) d.step(act(0, 0, 0, 2, 0, true));  // swing the item away from the table
-  const StepResult dropped = d.step(act(0, 0));
-  EXPECT_TRUE(dropped.terminated);
-  EXPECT_FALSE(dropped.success);
-  EXPECT_LT(d.rewards[Warehouse::kPlaceReward], -0.2f);
+  // The same drop with the term scaled away (a training stage's reward_scales:
+  // {drop: 0}) earns the same progress without the -0.25.
+  float drop_reward[2] = {0, 0};
+  for (const double scale : {1.0, 0.0}) {
+    Episode d("Place", 5);
+    d.env.setRewardScale("drop", scale);
+    d.farForklift();
+    for (int k = 0; k < 20; ++k) d.step(act(0, 0, 0, 2, 0, true));  // swing the item away from the table
+    const StepResult dropped = d.step(act(0, 0));
+    EXPECT_TRUE(dropped.terminated);
+    EXPECT_FALSE(dropped.success);
+    drop_reward[scale == 0] = d.rewards[Warehouse::kPlaceReward];
+  }
+  EXPECT_LT(drop_reward[0], -0.2f);
+  EXPECT_NEAR(drop_reward[0] - drop_reward[1], -0.25f, 1e-4f);
 }
 
 TEST(Warehouse, AnItemSetDownOnThePlacingPointIsPlacedByTheReleaseItselfOneDroppedFromAboveOnceItRests) {

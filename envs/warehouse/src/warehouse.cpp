@@ -169,7 +169,7 @@ Warehouse::Warehouse() : layout_(WarehouseLayout::training()) {
   spec_.conditions = {"Safe", "ItemPlaced", "HaveItem", "AtGoal", "NearItem"};
   spec_.reward_channels = {"Move", "Grasp", "Place", "Standard"};
   spec_.setups = {"task", "task_eval", "MoveToItem", "Grasp", "MoveToGoal", "Place"};
-  spec_.reward_terms = {"static_hit", "forklift_hit"};
+  spec_.reward_terms = {"static_hit", "forklift_hit", "drop"};
   spec_.max_episode_steps = C::kTaskSteps;
   spec_.state_columns = {"base_x", "base_y", "base_yaw", "arm_yaw",    "arm_pitch",  "arm_ext",     "grasp",
                          "item_x", "item_y", "item_z",   "forklift_x", "forklift_y", "forklift_yaw"};
@@ -200,6 +200,8 @@ void Warehouse::setRewardScale(const std::string& term, double scale) {
     static_hit_scale_ = scale;
   else if (term == "forklift_hit")
     forklift_hit_scale_ = scale;
+  else if (term == "drop")
+    drop_scale_ = scale;
   else
     throw std::invalid_argument("warehouse: unknown reward term '" + term + "' (" + bt::nameList(spec_.reward_terms) + ")");
 }
@@ -762,7 +764,7 @@ void Warehouse::writeRewards(const StepStart& start, const V3& ee, bt::Valuation
   if (attached_ && !start.was_attached) grasp += 0.25;
   double place = 0.75 * (start.place_before - placeDistance()) / 1.5;
   if (placed && !(start.before >> kItemPlaced & 1)) place += 0.25;
-  if (dropped) place -= 0.25;
+  if (dropped) place -= 0.25 * drop_scale_;
   rewards[kMoveReward] = clamp1(move);
   rewards[kGraspReward] = clamp1(grasp);
   rewards[kPlaceReward] = clamp1(place);

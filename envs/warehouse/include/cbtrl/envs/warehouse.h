@@ -60,7 +60,8 @@ class Warehouse final : public Environment {
   bt::Valuation conditions() const override;
   void logState(std::span<double> values) const override;
   int elapsedSteps() const override { return steps_; }
-  /// "static_hit" (Move's -0.1 on hitting static geometry) or "forklift_hit" (its -0.4).
+  /// "static_hit" (Move's -0.1 on hitting static geometry), "forklift_hit" (its -0.4)
+  /// or "drop" (Place's -0.25 for letting the item go away from the placing point).
   void setRewardScale(const std::string& term, double scale) override;
 
   // The state, in the warehouse frame (for tests and plots).
@@ -155,7 +156,7 @@ class Warehouse final : public Environment {
   std::array<double, 3> ee_velocity_{}, ee_angular_{};
   bool hit_forklift_ = false, hit_static_ = false, arrived_ = false;
   bool touched_forklift_ = false, touched_static_ = false;  // contact at the previous step
-  double static_hit_scale_ = 1, forklift_hit_scale_ = 1;    // setRewardScale
+  double static_hit_scale_ = 1, forklift_hit_scale_ = 1, drop_scale_ = 1;  // setRewardScale
   int steps_ = 0;
 };
 
