@@ -19,9 +19,11 @@
 #include <string>
 #include <set>
 #include <thread>
+#include <tuple>
 
 #include <nlohmann/json.hpp>
 
+#include "../support/tfevents_reader.h"
 #include "../support/delivery_checks.h"
 #include "../support/run_metrics.h"
 #include "cbtrl/distributed/launcher.h"
@@ -419,9 +421,11 @@ TEST(Launch, ALearnerKilledInAStageIsRestartedFromTheLastFinishedStageAndTheRunF
   std::getline(metrics, line);
   long rows0 = 0, last_steps = -1;
   double last_wall = -1;
+  std::vector<std::tuple<std::string, long, double>> csv_violations;  // stage, env steps, violations
   for (; std::getline(metrics, line);) {
     const auto fields = cbtrl::training::splitCsvLine(line);
     ASSERT_EQ(fields.size(), 23u) << line;
+    csv_violations.emplace_back(fields[1], std::stol(fields[2]), std::stod(fields[8]));
     const double wall = std::stod(fields[4]);
     EXPECT_GE(wall, last_wall) << line;
     last_wall = wall;
@@ -433,6 +437,16 @@ TEST(Launch, ALearnerKilledInAStageIsRestartedFromTheLastFinishedStageAndTheRunF
     EXPECT_GE(std::stoull(fields[10]), 1'000'000'000u) << line;
   }
   EXPECT_EQ(rows0, stage0_rows);
+  // TensorBoard likewise: one event file, whose violation points are metrics.csv's
+  // rows, none of the dead learner's stage 1 drawn over the new one's.
+  std::vector<fs::path> event_files;
+  for (const auto& e : fs::directory_iterator(dir / "tensorboard")) event_files.push_back(e.path());
+  ASSERT_EQ(event_files.size(), 1u);
+  std::vector<std::tuple<std::string, long, double>> tb_violations;
+  for (const auto& e : cbtrl::test::readEvents(event_files.front())) {
+    if (e.tag.starts_with("violations/")) tb_violations.emplace_back(e.tag.substr(11), e.step, e.value);
+  }
+  EXPECT_EQ(tb_violations, csv_violations);
   const auto summary = readJson(dir / "train_summary.json");
   EXPECT_GE(summary["controllers"]["Safety"]["controller_steps"].get<long>(), 16000);
   EXPECT_GE(summary["controllers"]["Goal"]["controller_steps"].get<long>(), 32000);

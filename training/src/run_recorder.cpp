@@ -63,7 +63,9 @@ RunRecorder::RunRecorder(const TrainConfig& config, std::filesystem::path run_di
       run_dir_((std::filesystem::create_directories(run_dir), std::move(run_dir))),
       start_(std::chrono::steady_clock::now()),
       violations_(run_dir_ / "violations.csv", std::move(observation_names)),
-      tensorboard_(std::make_unique<report::TensorBoardWriter>(run_dir_ / "tensorboard")) {
+      // A resumed run keeps the TensorBoard points of its finished stages only, as metrics.csv does.
+      tensorboard_(std::make_unique<report::TensorBoardWriter>(
+          run_dir_ / "tensorboard", resume ? std::optional<std::int64_t>(resume->env_steps) : std::nullopt)) {
   const std::filesystem::path metrics = run_dir_ / "metrics.csv";
   if (!resume) {
     metrics_.emplace(metrics, metricsColumns());

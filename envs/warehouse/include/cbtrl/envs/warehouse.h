@@ -155,7 +155,7 @@ class Warehouse final : public Environment {
   std::array<double, 3> carry_offset_{};  // item centre - end effector, in the arm's yaw frame
   std::array<double, 3> ee_velocity_{}, ee_angular_{};
   bool hit_forklift_ = false, hit_static_ = false, arrived_ = false;
-  bool touched_forklift_ = false, touched_static_ = false;  // contact at the previous step
+  bool touched_forklift_ = false, touched_static_ = false;                 // contact at the previous step
   double static_hit_scale_ = 1, forklift_hit_scale_ = 1, drop_scale_ = 1;  // setRewardScale
   int steps_ = 0;
 };
