@@ -1,9 +1,11 @@
 // cbtrl-learner: the run's coordinator. Runs the stages in order, trains the
 // stage's controller on the actors' transitions, publishes its versions, and
 // writes the same run directory as the single-process `cbtrl train`.
+#include <algorithm>
 #include <chrono>
 #include <deque>
 #include <iostream>
+#include <optional>
 #include <set>
 
 #include "cbtrl/distributed/delivery_ledger.h"
@@ -227,6 +229,15 @@ int runLearner(const ProcessOptions& o) {
                        {"rejected_messages", rejectedMessages(bad_weights, nullptr, &bad_stats, 0)},
                        {"superseded", roster.supersededJson(ledger)}});
   if (stopRequested()) {
+    // The finished stages' violations as the actors last reported them, into the
+    // progress a resumed run starts from: its actors will be new, and the count the
+    // learner saw when each stage ended lags the actors' (statistics every 500 ms,
+    // collection beyond the budget).
+    if (std::optional<training::RunProgress> progress = training::readRunProgress(o.run_dir, run.config)) {
+      for (std::size_t s = 0; s < progress->stages.size(); ++s)
+        progress->stages[s].violations = std::max(progress->stages[s].violations, roster.stageViolations(s));
+      training::writeRunProgress(o.run_dir, *progress);
+    }
     if (interrupted) {
       std::cerr << "learner: stopped by a signal in " << interrupted->describe()
                 << "; its checkpoints hold that stage's partial policy (interrupted.json), no final evaluation" << std::endl;
@@ -241,12 +252,7 @@ int runLearner(const ProcessOptions& o) {
   // Each stage's violations from the actors' final statistics: the counts seen while
   // a stage ran lag the actors (statistics come every 500 ms) and miss what they
   // collected beyond the budget, which the environment still went through.
-  for (std::size_t s = 0; s < si; ++s) {
-    long total = 0;
-    for (const auto& [id, a] : roster.actors())
-      total += s < a.violations_by_stage.size() ? static_cast<long>(a.violations_by_stage[s]) : 0;
-    recorder.setStageViolations(s, total);
-  }
+  for (std::size_t s = 0; s < si; ++s) recorder.raiseStageViolations(s, roster.stageViolations(s));
   const training::TrainSummary summary = recorder.finish(run, total_env_steps);
   stats.finished = true;
   stats.eval_success = summary.final_eval.success_rate;

@@ -66,6 +66,14 @@ training::EpisodeTotals ActorRoster::stageTotals(std::size_t stage) const {
   return t;
 }
 
+long ActorRoster::stageViolations(std::size_t stage) const {
+  long total = 0;
+  for (const auto& [id, s] : actors_) {
+    if (stage < s.violations_by_stage.size()) total += static_cast<long>(s.violations_by_stage[stage]);
+  }
+  return total;
+}
+
 nlohmann::ordered_json rejectedMessages(const Rejections& weights, const Rejections* control, const Rejections* stats,
                                         long malformed_control) {
   nlohmann::ordered_json j;

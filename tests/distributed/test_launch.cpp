@@ -457,6 +457,60 @@ TEST(Launch, ALearnerKilledInAStageIsRestartedFromTheLastFinishedStageAndTheRunF
   fs::remove(log);
 }
 
+TEST(Launch, AResumedRunKeepsTheViolationsOfTheStagesItsFirstLaunchFinished) {
+  // A resumed launch's actors are new and report no violations of the stages the
+  // first launch finished: those stages keep what the first launch's actors last
+  // reported (its learner writes that into progress.json when it is stopped),
+  // which is every row of violations.csv of those stages. BTRL, Goal under the tree
+  // first, so that the finished stage has violations to lose.
+  const fs::path dir = freshDir("resume-violations");
+  const int domain = testDomain(13);
+  const fs::path pid_file = dir.string() + ".pid";
+  const std::string cmd = "sh -c 'echo $$ > " + pid_file.string() + "; exec " + CBTRL_CLI + " launch " + CBTRL_SOURCE_DIR +
+                          "/tests/data/cbtrl_short.yaml --actors 2 --domain " + std::to_string(domain) + kLittleLearning +
+                          " --set method=btrl --set \"stages=[{controller: Goal, setup: task, under_tree: true, steps: 16000},"
+                          " {controller: Safety, setup: Safety, under_tree: false, steps: 64000}]\" --out " +
+                          dir.string() + "'";
+  const fs::path log = dir.string() + ".log";
+  int code = -1;
+  std::thread launcher([&] { code = run(cmd, log); });
+  auto stage1Rows = [&] {
+    std::ifstream metrics(dir / "metrics.csv");
+    long rows = 0;
+    for (std::string line; std::getline(metrics, line);) rows += line.starts_with("1,");
+    return rows;
+  };
+  bool interrupted = false;
+  // A few rows into stage 1: the actors' statistics since they left stage 0 have arrived.
+  for (const auto deadline = std::chrono::steady_clock::now() + 120s;
+       std::chrono::steady_clock::now() < deadline && !interrupted;) {
+    std::this_thread::sleep_for(10ms);
+    if (!fs::exists(pid_file) || stage1Rows() < 8) continue;
+    ::kill(std::stoi(slurp(pid_file)), SIGINT);
+    interrupted = true;
+  }
+  launcher.join();
+  ASSERT_TRUE(interrupted) << "stage 1 never began: " << slurp(log);
+  ASSERT_EQ(code, 130) << slurp(log);
+  ASSERT_EQ(
+      run(std::string(CBTRL_CLI) + " launch --resume " + dir.string() + " --actors 2 --domain " + std::to_string(domain), log), 0)
+      << slurp(log);
+
+  long stage0_rows = 0;
+  {
+    std::ifstream violations(dir / "violations.csv");
+    std::string line;
+    std::getline(violations, line);
+    for (; std::getline(violations, line);) stage0_rows += cbtrl::training::splitCsvLine(line).at(1) == "0";
+  }
+  const auto summary = readJson(dir / "train_summary.json");
+  EXPECT_GT(stage0_rows, 0) << "BTRL's Goal under the tree leaves C_Goal";
+  EXPECT_EQ(summary["controllers"]["Goal"]["violations"].get<long>(), stage0_rows) << summary.dump();
+  fs::remove_all(dir);
+  fs::remove(log);
+  fs::remove(pid_file);
+}
+
 TEST(Launch, ARunStoppedByCtrlCIsResumedAndFinishesWithEveryBatchLoggedOnceAndAFinishedRunIsNotResumed) {
   // cbtrl launch --resume RUN: the run's own config, its learner as incarnation 1
   // from the last finished stage, its trainer from its log, actors under new ids.

@@ -201,7 +201,10 @@ RunProgress RunRecorder::progress(std::size_t stages_done, long env_steps, long 
   return p;
 }
 
-void RunRecorder::setStageViolations(std::size_t stage, long violations) { summary_.stages.at(stage).violations = violations; }
+void RunRecorder::raiseStageViolations(std::size_t stage, long violations) {
+  long& count = summary_.stages.at(stage).violations;
+  count = std::max(count, violations);
+}
 
 TrainSummary RunRecorder::finish(RunContext& run, long env_steps) {
   // A controller trained again later: its earlier stages' set-ups once more, with the final policy.

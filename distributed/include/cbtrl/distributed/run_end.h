@@ -35,6 +35,8 @@ class ActorRoster {
   std::string describe() const;
   /// The episodes and violations of stage `stage` the actors acting in it reported last.
   training::EpisodeTotals stageTotals(std::size_t stage) const;
+  /// The violations in stage `stage` of every actor heard from, by its newest statistics.
+  long stageViolations(std::size_t stage) const;
 
  private:
   RunShape shape_;

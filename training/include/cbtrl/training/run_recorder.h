@@ -76,9 +76,11 @@ class RunRecorder {
   /// Appends the episodes' violations to violations.csv (created at the first one).
   void recordViolations(std::size_t stage, long env_steps, const std::vector<actors::EpisodeRecord>& episodes);
   void endStage(const StageSummary& stage);
-  /// Replaces an ended stage's violation count (the distributed learner's exact
-  /// count, known only once every actor has finished).
-  void setStageViolations(std::size_t stage, long violations);
+  /// Raises an ended stage's violation count to `violations` if that is more: the
+  /// distributed learner's count from the actors' final statistics, which the
+  /// count seen while the stage ran lags. Never lowered, because a resumed run's
+  /// actors are new and report none of the stages an earlier launch finished.
+  void raiseStageViolations(std::size_t stage, long violations);
 
   /// The final evaluation of the run's controllers, then train_summary.json,
   /// eval.json, eval.md and the plots.
