@@ -1,14 +1,15 @@
 #!/usr/bin/env bash
 # Reproduces docs/results/warehouse: the paper's Table I on the warehouse. For
-# each seed: BTRL and BT-Penalty side by side (two cores), then CBTRL, whose first
-# estimator is pretrained on that seed's BTRL dataset (its prior, as in the paper),
-# beside the "w. pc" evaluations of BTRL and BT-Penalty (cbtrl eval --with-pc).
+# each seed: BTRL, BT-Penalty and CBTRL, whose first estimator is pretrained on
+# that seed's BTRL dataset (its prior, as in the paper), and the "w. pc"
+# evaluations of BTRL and BT-Penalty (cbtrl eval --with-pc); one job a core
+# (JOBS, default nproc), each started as soon as what it needs is done.
 # Then the table over seeds (summary.md, cbtrl summarize) and the training figure
 # of every stage for the three methods (figures/). Each final evaluation runs
 # EPISODES episodes of the evaluation layout (task_eval).
 #
 # Usage: bash scripts/reproduce-warehouse.sh [OUT=runs/warehouse]
-#   SEEDS="1 2 3" EPISODES=1000 (environment variables); CBTRL_CLI=path runs that
+#   SEEDS="1 2 3" EPISODES=1000 JOBS=$(nproc) (environment variables); CBTRL_CLI=path runs that
 #   cbtrl binary instead of building ./build/apps/cbtrl (a copy leaves build/ free)
 # The BTRL datasets (feasibility/transitions.log, about 4.7 GB a seed) stay in OUT.
 set -euo pipefail
@@ -25,30 +26,70 @@ mkdir -p "$out"/{btrl,bt_penalty,cbtrl}
 start=$(date +%s)
 stamp() { echo "[$(( $(date +%s) - start )) s] $*"; }
 
+# The jobs, in the order they are started when a core is free and what they need
+# is done: every seed's BTRL first (each CBTRL needs its seed's BTRL dataset),
+# then the CBTRLs, then BT-Penalty and the "w. pc" evaluations. On two cores this
+# keeps both busy (the stages of one run are sequential): a CBTRL trains beside
+# the next seed's BTRL instead of beside two short evaluations.
+declare -a order=()
+declare -A needs=() task=() pid_of=() finished=()
+job() {  # name needs command...
+  local name=$1 need=$2
+  shift 2
+  order+=("$name")
+  needs[$name]=$need
+  task[$name]=$(printf '%q ' "$@")
+}
 train() {  # method seed config
   local method=$1 seed=$2 config=$3
+  rm -rf "$out/$method/seed$seed"
   "$cli" train "$config" --seed "$seed" --out "$out/$method/seed$seed" --quiet > "$out/$method/seed$seed.log" 2>&1 ||
     { echo "training $method seed $seed failed: $out/$method/seed$seed.log" >&2; tail -5 "$out/$method/seed$seed.log" >&2; exit 1; }
 }
-
-for seed in $seeds; do
-  stamp "seed $seed: BTRL and BT-Penalty"
-  rm -rf "$out/btrl/seed$seed" "$out/bt_penalty/seed$seed"
-  train btrl "$seed" configs/warehouse/btrl.yaml &
-  train bt_penalty "$seed" configs/warehouse/bt_penalty.yaml &
-  wait
-  # Then this seed's CBTRL, so that each seed's results are complete as it ends.
-  stamp "seed $seed: CBTRL on BTRL's dataset, and the w. pc evaluations"
-  rm -rf "$out/cbtrl/seed$seed"
-  # The prior dataset is this seed's BTRL log; the tree path stays relative to the repository.
+train_cbtrl() {  # seed: its prior dataset is this seed's BTRL log; the tree path stays relative to the repository
+  local seed=$1
   sed "s|^\( *\)prior_dataset: .*|\1prior_dataset: $out/btrl/seed$seed/feasibility/transitions.log|" configs/warehouse/cbtrl.yaml \
     > "$out/cbtrl/seed$seed.yaml"
-  train cbtrl "$seed" "$out/cbtrl/seed$seed.yaml" &
-  for method in btrl bt_penalty; do
-    "$cli" eval "$out/$method/seed$seed" --episodes "$episodes" --with-pc >> "$out/$method/seed$seed.log" 2>&1
-  done
-  wait
+  train cbtrl "$seed" "$out/cbtrl/seed$seed.yaml"
+}
+eval_with_pc() {  # method seed
+  "$cli" eval "$out/$1/seed$2" --episodes "$episodes" --with-pc >> "$out/$1/seed$2.log" 2>&1 ||
+    { echo "evaluating $1 seed $2 failed: $out/$1/seed$2.log" >&2; exit 1; }
+}
+for seed in $seeds; do job "btrl$seed" "" train btrl "$seed" configs/warehouse/btrl.yaml; done
+for seed in $seeds; do job "cbtrl$seed" "btrl$seed" train_cbtrl "$seed"; done
+for seed in $seeds; do job "bt_penalty$seed" "" train bt_penalty "$seed" configs/warehouse/bt_penalty.yaml; done
+for seed in $seeds; do
+  job "btrl$seed-pc" "btrl$seed" eval_with_pc btrl "$seed"
+  job "bt_penalty$seed-pc" "bt_penalty$seed" eval_with_pc bt_penalty "$seed"
 done
+
+cores=${JOBS:-$(nproc)}
+running=0
+trap 'kill $(jobs -p) 2>/dev/null' EXIT
+while ((${#finished[@]} < ${#order[@]})); do
+  for name in "${order[@]}"; do
+    ((running < cores)) || break
+    [[ -n ${pid_of[$name]:-} ]] && continue
+    [[ -z ${needs[$name]} || -n ${finished[${needs[$name]}]:-} ]] || continue
+    stamp "start $name"
+    eval "${task[$name]}" &
+    pid_of[$name]=$!
+    running=$((running + 1))
+  done
+  ((running > 0)) || { echo "no job can start: a job needs one that is not in the list" >&2; exit 1; }
+  done_pid=
+  status=0
+  wait -n -p done_pid || status=$?
+  for name in "${order[@]}"; do
+    [[ ${pid_of[$name]:-} == "$done_pid" ]] || continue
+    ((status == 0)) || { echo "$name failed (exit $status); stopping the others" >&2; exit 1; }
+    finished[$name]=1
+    running=$((running - 1))
+    stamp "done $name"
+  done
+done
+trap - EXIT
 stamp "table and figures"
 "$cli" summarize "$out" --figures "$out/figures" > "$out/summary.md"
 cat "$out/summary.md"
