@@ -11,7 +11,8 @@
 # Usage: bash scripts/reproduce-warehouse.sh [OUT=runs/warehouse]
 #   SEEDS="1 2 3" EPISODES=1000 JOBS=$(nproc) (environment variables); CBTRL_CLI=path runs that
 #   cbtrl binary instead of building ./build/apps/cbtrl (a copy leaves build/ free)
-# The BTRL datasets (feasibility/transitions.log, about 4.7 GB a seed) stay in OUT.
+# The BTRL datasets (feasibility/transitions.log, about 6.5 GB a seed) stay in OUT.
+# Two CBTRLs may train at once, each holding its prior in memory (about 7.4 GB).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-runs/warehouse}

@@ -12,6 +12,9 @@
 namespace cbtrl::report {
 
 namespace {
+// TensorBoard finds event files by this prefix.
+constexpr std::string_view kEventFilePrefix = "events.out.tfevents.";
+
 constexpr std::array<std::uint32_t, 256> makeCrcTable() {
   std::array<std::uint32_t, 256> table{};
   for (std::uint32_t i = 0; i < 256; ++i) {
@@ -100,7 +103,7 @@ std::optional<EventHead> readEventHead(std::string_view data) {
 // A new file in dir: the seconds of its creation, and a count if that name is taken
 // (a learner restarted within the second must not truncate its predecessor's file).
 std::filesystem::path freshEventFile(const std::filesystem::path& dir) {
-  const std::string stem = "events.out.tfevents." + std::to_string(static_cast<long long>(unixSeconds()));
+  const std::string stem = std::string(kEventFilePrefix) + std::to_string(static_cast<long long>(unixSeconds()));
   std::filesystem::path path = dir / (stem + ".cbtrl");
   for (int n = 1; std::filesystem::exists(path); ++n) path = dir / (stem + "." + std::to_string(n) + ".cbtrl");
   return path;
@@ -108,7 +111,7 @@ std::filesystem::path freshEventFile(const std::filesystem::path& dir) {
 
 // Where a file stands among a directory's: its creation second, then its count.
 std::pair<long long, long long> creationOrder(const std::filesystem::path& file) {
-  const std::string name = file.filename().string().substr(std::string_view("events.out.tfevents.").size());
+  const std::string name = file.filename().string().substr(kEventFilePrefix.size());
   std::pair<long long, long long> order{0, 0};
   std::size_t at = 0;
   for (long long* part : {&order.first, &order.second}) {
@@ -125,7 +128,6 @@ std::pair<long long, long long> creationOrder(const std::filesystem::path& file)
 }
 
 constexpr std::uint64_t kMaxRecordBytes = 1 << 20;  // a scalar event is under 200 bytes
-
 }  // namespace
 
 std::uint32_t crc32c(std::string_view data) {
@@ -144,7 +146,7 @@ TensorBoardWriter::TensorBoardWriter(const std::filesystem::path& dir, std::opti
   std::vector<std::filesystem::path> earlier;
   if (keep_through_step) {
     for (const auto& entry : std::filesystem::directory_iterator(dir)) {
-      if (entry.is_regular_file() && entry.path().filename().string().rfind("events.out.tfevents.", 0) == 0)
+      if (entry.is_regular_file() && entry.path().filename().string().starts_with(kEventFilePrefix))
         earlier.push_back(entry.path());
     }
     std::sort(earlier.begin(), earlier.end(), [](const auto& a, const auto& b) {

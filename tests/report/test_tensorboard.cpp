@@ -2,12 +2,13 @@
 // back by an independent reader (tests/support/tfevents_reader.h).
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <set>
 #include <tuple>
-#include <fstream>
-#include <unistd.h>
 
 #include "../support/tfevents_reader.h"
 #include "cbtrl/report/tensorboard.h"
