@@ -284,11 +284,25 @@ int runActor(const ProcessOptions& o) {
   // Everything sent must arrive: wait for the readers' acknowledgments, then report.
   const bool acknowledged = endpoints->transitions.waitForAcknowledgments(60s);
   publishStats(true);
+  // The learner and the feasibility trainer count the actors that finished from
+  // these statistics. An actor stopped at once (a resumed run with every stage
+  // done) may leave before their readers matched its writer: it stays until each
+  // consumer of its transitions has them (a fixed 300 ms stay lost an actor's
+  // report in 1 of 23 such resumes). Stopped by a signal, they may be gone: 1 s.
+  const auto report_deadline = Clock::now() + (stopRequested() ? 1s : 10s);
+  while (endpoints->transitions.matchedReaders() < consumers && Clock::now() < report_deadline) std::this_thread::sleep_for(5ms);
+  const bool report_acknowledged =
+      endpoints->stats_out.acknowledgedBy(endpoints->transitions.readerParticipants(),
+                                          std::chrono::duration_cast<std::chrono::milliseconds>(report_deadline - Clock::now()));
+  if (!report_acknowledged)
+    std::cerr << o.id << ": the final statistics were not acknowledged by the " << consumers
+              << " consumers of its transitions in time" << std::endl;
   nlohmann::ordered_json j;
   j["actor"] = o.id;
   j["batches_published"] = endpoints->transitions.published();
   j["transitions_published"] = stats.env_steps;  // every step an actor takes is published
   j["acknowledged"] = acknowledged;
+  j["final_statistics_acknowledged"] = report_acknowledged;
   j["env_steps"] = stats.env_steps;
   j["episodes"] = stats.episodes;
   j["networks_loaded"] = inbox.loads();
@@ -298,8 +312,6 @@ int runActor(const ProcessOptions& o) {
   j["rejected_messages"] =
       rejectedMessages(bad_weights, &bad_control, nullptr, malformed_control_before + endpoints->control_in.malformed());
   training::writeFileAtomically(std::filesystem::path(o.run_dir) / "actors" / (o.id + ".json"), j.dump(2) + "\n");
-  // Stay long enough for the final statistics to reach the learner (transient-local, reliable).
-  std::this_thread::sleep_for(300ms);
   return stopRequested() ? 130 : 0;
 }
 

@@ -44,7 +44,7 @@ namespace {
 // actor received the PPO test's weights and the PPO test hung. Each run is now in a
 // partition of its own as well (its run id), so a shared domain is harmless to the
 // run; the shared-memory check below still needs the domain to itself. Taken:
-// 210-222 here, 225 Security.ASecuredRun..., 226 LiveView, 7 MultiHost.
+// 210-224 here, 225 Security.ASecuredRun..., 226 LiveView, 7 MultiHost.
 int testDomain(int k) { return 210 + k; }
 
 nlohmann::json readJson(const fs::path& p) {
@@ -509,6 +509,54 @@ TEST(Launch, AResumedRunKeepsTheViolationsOfTheStagesItsFirstLaunchFinished) {
   fs::remove_all(dir);
   fs::remove(log);
   fs::remove(pid_file);
+}
+
+TEST(Launch, ARunWhoseLearnerDiedInTheFinalEvaluationIsFinishedByResume) {
+  // Killed after every stage and every actor finished, the learner is not
+  // restarted (it had published the run's stop) and the launch fails. The resumed
+  // launch has nothing to train: its learner stops the new actors at once, and
+  // must still hear each one's final report (an actor that left before the
+  // consumers' readers matched took it with it: 1 of 23 such resumes failed so
+  // before the actors waited for the acknowledgment this test checks).
+  const fs::path dir = freshDir("resume-final-eval");
+  const int domain = testDomain(14);
+  const std::string cmd = std::string(CBTRL_CLI) + " launch " + CBTRL_SOURCE_DIR +
+                          "/tests/data/cbtrl_short.yaml --actors 2 --domain " + std::to_string(domain) + kLittleLearning +
+                          " --set evaluation.final_episodes=10000 --out " + dir.string();
+  const fs::path log = dir.string() + ".log";
+  int code = -1;
+  std::thread launcher([&] { code = run(cmd, log); });
+  pid_t killed = -1;
+  for (const auto deadline = std::chrono::steady_clock::now() + 120s;
+       std::chrono::steady_clock::now() < deadline && killed < 0;) {
+    std::this_thread::sleep_for(10ms);
+    // The learner writes its delivery report once every actor finished, then evaluates.
+    if (!fs::exists(dir / "delivery" / "learner.json")) continue;
+    killed = readJson(dir / "launch.json")["processes"]["learner"]["pid"].get<pid_t>();
+    ::kill(killed, SIGKILL);
+  }
+  launcher.join();
+  ASSERT_GT(killed, 0) << "the actors never finished: " << slurp(log);
+  ASSERT_EQ(code, 1) << "the learner finished before it was killed: " << slurp(log);
+  ASSERT_EQ(readJson(dir / "progress.json")["stages_done"].get<long>(), 2);
+
+  ASSERT_EQ(
+      run(std::string(CBTRL_CLI) + " launch --resume " + dir.string() + " --actors 2 --domain " + std::to_string(domain), log), 0)
+      << slurp(log) << slurp(dir / "logs" / "learner.log");
+  const std::string learner_log = slurp(dir / "logs" / "learner.log");
+  EXPECT_NE(learner_log.find("learner: restart 1 of this run: going on from stage 2"), std::string::npos) << learner_log;
+  for (const std::string actor : {"actor-0.resume1", "actor-1.resume1"}) {
+    const auto report = readJson(dir / "actors" / (actor + ".json"));
+    EXPECT_EQ(report["batches_published"].get<long>(), 0) << actor;
+    EXPECT_TRUE(report["final_statistics_acknowledged"].get<bool>()) << actor;
+  }
+  EXPECT_TRUE(readJson(dir / "delivery" / "learner.json")["complete"].get<bool>());
+  EXPECT_EQ(readJson(dir / "eval.json")["episodes"].get<long>(), 10000);
+  const auto summary = readJson(dir / "train_summary.json");
+  EXPECT_GE(summary["controllers"]["Goal"]["controller_steps"].get<long>(), 16000);
+  EXPECT_TRUE(shmPortSegments(domain).empty());
+  fs::remove_all(dir);
+  fs::remove(log);
 }
 
 TEST(Launch, ARunStoppedByCtrlCIsResumedAndFinishesWithEveryBatchLoggedOnceAndAFinishedRunIsNotResumed) {

@@ -43,6 +43,28 @@ TEST(TrainConfig, DefaultsAndStages) {
   EXPECT_EQ(c.ppo.ppo.minibatch_size, 64);
 }
 
+TEST(TrainConfig, EveryStageHasANameOfItsOwn) {
+  // Summaries are keyed by stage name: two stages of one controller and one set-up
+  // (a reward schedule split in two) must not share one.
+  const TrainConfig c = parseTrainConfig(R"(
+method: btrl
+tree: trees/goal_reach_2d.xml
+stages:
+  - {controller: Safety, setup: Safety, under_tree: false, steps: 1000}
+  - {controller: Goal, setup: task, steps: 1000}
+  - {controller: Goal, setup: task, steps: 1000}
+  - {controller: Goal, setup: Safety, under_tree: false, steps: 1000}
+  - {controller: Goal, setup: task, steps: 1000}
+)",
+                                         "cfg.yaml");
+  std::vector<std::string> names;
+  for (std::size_t i = 0; i < c.stages.size(); ++i) names.push_back(stageName(c, i));
+  EXPECT_EQ(names, (std::vector<std::string>{"Safety", "Goal/task", "Goal/task#2", "Goal/Safety", "Goal/task#3"}));
+  const TrainConfig minimal = parseTrainConfig(kMinimal, "cfg.yaml");
+  EXPECT_EQ(stageName(minimal, 0), "Safety");
+  EXPECT_EQ(stageName(minimal, 1), "Goal");
+}
+
 TEST(TrainConfig, ResolvedYamlReadsBackUnchanged) {
   TrainConfig c = parseTrainConfig(std::string(kMinimal) +
                                        "seed: 7\npenalty: 25\nppo: {hidden: [32, 16], epochs: 4}\nfeasibility: {threshold: 0.5, "

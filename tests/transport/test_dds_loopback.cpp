@@ -292,6 +292,39 @@ TEST(DdsLoopback, ALateProcessGetsTheCurrentRunControlAndEveryProcessesNewestSta
   EXPECT_EQ(newest["actor-0"].eval_success, 0.5);
 }
 
+TEST(DdsLoopback, AFinalReportIsAcknowledgedOnlyOnceEveryConsumerOfTheTransitionsHoldsIt) {
+  // An actor that publishes its final statistics and exits at once loses them if
+  // the consumers' readers had not matched its writer yet. acknowledgedBy() waits
+  // for a reader of each named participant and its acknowledgment.
+  transport::TransportOptions o = testOptions(150);
+  transport::Participant actor(o);
+  transport::TransitionPublisher transitions(actor, "actor-r");
+  transport::StatsPublisher stats(actor);
+  transport::ProcessStats report;
+  report.process = "actor-r";
+  report.finished = true;
+  report.batches_published = 3;
+  stats.publish(report);  // before any consumer exists
+  EXPECT_TRUE(transitions.readerParticipants().empty());
+  EXPECT_FALSE(stats.acknowledgedBy({"01.0f.00.00.00.00.00.00.00.00.00.00"}, 200ms)) << "no such participant";
+
+  transport::Participant learner(o), trainer(o);
+  transport::TransitionSubscriber learner_transitions(learner), trainer_transitions(trainer);
+  transport::StatsSubscriber learner_stats(learner), trainer_stats(trainer);
+  ASSERT_TRUE(waitFor([&] { return transitions.matchedReaders() == 2; }, 10s));
+  const std::vector<std::string> consumers = transitions.readerParticipants();
+  ASSERT_EQ(consumers.size(), 2u);
+  EXPECT_NE(consumers[0], consumers[1]);
+  ASSERT_TRUE(stats.acknowledgedBy(consumers, 10s));
+  // Acknowledged means held: each consumer has the report without waiting.
+  for (transport::StatsSubscriber* in : {&learner_stats, &trainer_stats}) {
+    const std::vector<transport::ProcessStats> got = in->take(0ms);
+    ASSERT_EQ(got.size(), 1u);
+    EXPECT_TRUE(got[0].finished);
+    EXPECT_EQ(got[0].batches_published, 3u);
+  }
+}
+
 TEST(DdsLoopback, BatchesCarryTheirStageAndAreAcknowledged) {
   transport::TransportOptions o = testOptions(150);
   transport::Participant a(o), b(o);

@@ -499,10 +499,17 @@ TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& so
 }
 
 std::string stageName(const TrainConfig& config, std::size_t stage) {
-  const StageConfig& sc = config.stages.at(stage);
-  int stages_of = 0;
-  for (const auto& s : config.stages) stages_of += s.controller == sc.controller;
-  return stages_of > 1 ? sc.controller + "/" + (sc.node.empty() ? sc.setup : sc.node) : sc.controller;
+  auto baseName = [&](const StageConfig& sc) {
+    int stages_of = 0;
+    for (const auto& s : config.stages) stages_of += s.controller == sc.controller;
+    return stages_of > 1 ? sc.controller + "/" + (sc.node.empty() ? sc.setup : sc.node) : sc.controller;
+  };
+  // Stages that would share a name (a reward schedule in two stages of one set-up)
+  // are told apart by their ordinal: summaries are keyed by the name.
+  const std::string name = baseName(config.stages.at(stage));
+  int same_before = 0;
+  for (std::size_t i = 0; i < stage; ++i) same_before += baseName(config.stages[i]) == name;
+  return same_before > 0 ? name + "#" + std::to_string(same_before + 1) : name;
 }
 
 const StageConfig* rehearsedStage(std::span<const StageConfig> earlier, const StageConfig& stage, const std::string& node) {

@@ -4,6 +4,7 @@
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 #include <fastdds/dds/publisher/qos/PublisherQos.hpp>
@@ -13,11 +14,15 @@
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
 #include <fastdds/dds/subscriber/qos/SubscriberQos.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
+#include <fastdds/rtps/common/InstanceHandle.h>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 
+#include <algorithm>
 #include <filesystem>
+#include <map>
 #include <mutex>
+#include <sstream>
 #include <thread>
 
 #include "cbtrl/transport/transport.h"
@@ -111,18 +116,58 @@ void copyIn(Seq& dst, const Vec& src) {
   dst.assign(src.begin(), src.end());
 }
 
+eprosima::fastrtps::Duration_t ddsDuration(std::chrono::milliseconds d) {
+  const auto ms = std::max<std::chrono::milliseconds::rep>(0, d.count());
+  return eprosima::fastrtps::Duration_t(static_cast<int32_t>(ms / 1000), static_cast<uint32_t>((ms % 1000) * 1000000));
+}
+
 void waitUpTo(dds::WaitSet& waitset, std::chrono::milliseconds wait) {
   if (wait.count() <= 0) return;
   dds::ConditionSeq active;
-  const auto ms = wait.count();
-  waitset.wait(active,
-               eprosima::fastrtps::Duration_t(static_cast<int32_t>(ms / 1000), static_cast<uint32_t>((ms % 1000) * 1000000)));
+  waitset.wait(active, ddsDuration(wait));
 }
+
+// A participant's key: its GUID prefix, as Fast DDS prints it.
+std::string participantKey(const eprosima::fastrtps::rtps::GuidPrefix_t& prefix) {
+  std::ostringstream out;
+  out << prefix;
+  return out.str();
+}
+
+// The participants whose readers a writer is matched with, from its match events:
+// Fast DDS 2.9 does not implement DataWriter::get_matched_subscriptions().
+class MatchedParticipants : public dds::DataWriterListener {
+ public:
+  void on_publication_matched(dds::DataWriter*, const dds::PublicationMatchedStatus& status) override {
+    const std::string key = participantKey(eprosima::fastrtps::rtps::iHandle2GUID(status.last_subscription_handle).guidPrefix);
+    std::lock_guard lock(mutex_);
+    if (status.current_count_change > 0) ++readers_[key];
+    if (status.current_count_change < 0) {
+      if (const auto it = readers_.find(key); it != readers_.end() && --it->second <= 0) readers_.erase(it);
+    }
+  }
+  bool contains(const std::string& participant) const {
+    std::lock_guard lock(mutex_);
+    return readers_.contains(participant);
+  }
+  std::vector<std::string> list() const {
+    std::lock_guard lock(mutex_);
+    std::vector<std::string> out;
+    for (const auto& [key, n] : readers_) out.push_back(key);
+    return out;
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  std::map<std::string, int> readers_;
+};
 
 }  // namespace
 
 struct Participant::Impl {
   std::unique_ptr<ServerDiscoveryListener> servers;  // a Discovery Server client's: outlives the participant
+  // Listeners of this participant's writers: members outlive the entities, which ~Impl deletes first.
+  std::vector<std::unique_ptr<MatchedParticipants>> writer_listeners;
   dds::DomainParticipant* participant = nullptr;
   dds::Publisher* publisher = nullptr;
   dds::Subscriber* subscriber = nullptr;
@@ -242,9 +287,11 @@ dds::DataReaderQos durableReaderQos(dds::Subscriber* subscriber, int depth = 1) 
 }
 
 dds::DataWriter* makeWriter(Participant& participant, dds::Topic* Participant::Impl::*topic, const dds::DataWriterQos& qos,
-                            const char* what) {
+                            const char* what, MatchedParticipants* listener = nullptr) {
   auto& p = participant.impl();
-  dds::DataWriter* writer = p.publisher->create_datawriter(p.*topic, qos);
+  dds::DataWriter* writer = listener
+                                ? p.publisher->create_datawriter(p.*topic, qos, listener, dds::StatusMask::publication_matched())
+                                : p.publisher->create_datawriter(p.*topic, qos);
   if (!writer) throw TransportError(std::string("cannot create the ") + what + " writer");
   return writer;
 }
@@ -388,6 +435,7 @@ ReceivedTransitions decodeTransitionSample(std::span<const std::uint8_t> seriali
 
 struct TransitionPublisher::Impl {
   dds::DataWriter* writer = nullptr;
+  MatchedParticipants* readers = nullptr;  // owned by the participant
   std::string actor;
   std::uint64_t next = 0;
   msg::TransitionBatch sample;
@@ -408,7 +456,8 @@ TransitionPublisher::TransitionPublisher(Participant& participant, std::string a
   qos.resource_limits().max_samples = 64;
   qos.resource_limits().max_instances = 1;
   qos.resource_limits().max_samples_per_instance = 64;
-  impl_->writer = makeWriter(participant, &Participant::Impl::transitions, qos, "transitions");
+  impl_->readers = participant.impl().writer_listeners.emplace_back(std::make_unique<MatchedParticipants>()).get();
+  impl_->writer = makeWriter(participant, &Participant::Impl::transitions, qos, "transitions", impl_->readers);
   impl_->actor = std::move(actor);
 }
 
@@ -443,10 +492,10 @@ void TransitionPublisher::publish(const rl::TransitionBatch& b, std::uint32_t st
 std::uint64_t TransitionPublisher::published() const { return impl_->next; }
 
 bool TransitionPublisher::waitForAcknowledgments(std::chrono::milliseconds limit) {
-  const auto ms = limit.count();
-  return impl_->writer->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(
-             static_cast<int32_t>(ms / 1000), static_cast<uint32_t>((ms % 1000) * 1000000))) == ReturnCode_t::RETCODE_OK;
+  return impl_->writer->wait_for_acknowledgments(ddsDuration(limit)) == ReturnCode_t::RETCODE_OK;
 }
+
+std::vector<std::string> TransitionPublisher::readerParticipants() const { return impl_->readers->list(); }
 
 int TransitionPublisher::matchedReaders() const {
   dds::PublicationMatchedStatus s;
@@ -632,11 +681,29 @@ std::vector<RunControl> ControlSubscriber::take(std::chrono::milliseconds wait) 
 
 struct StatsPublisher::Impl {
   dds::DataWriter* writer = nullptr;
+  MatchedParticipants* readers = nullptr;  // owned by the participant
   msg::ProcessStats sample;
 };
 
 StatsPublisher::StatsPublisher(Participant& participant) : impl_(std::make_unique<Impl>()) {
-  impl_->writer = makeWriter(participant, &Participant::Impl::stats, durableWriterQos(participant.impl().publisher), "stats");
+  impl_->readers = participant.impl().writer_listeners.emplace_back(std::make_unique<MatchedParticipants>()).get();
+  impl_->writer =
+      makeWriter(participant, &Participant::Impl::stats, durableWriterQos(participant.impl().publisher), "stats", impl_->readers);
+}
+
+bool StatsPublisher::acknowledgedBy(const std::vector<std::string>& participants, std::chrono::milliseconds limit) {
+  const auto deadline = std::chrono::steady_clock::now() + limit;
+  auto allMatched = [&] {
+    return std::all_of(participants.begin(), participants.end(),
+                       [&](const std::string& p) { return impl_->readers->contains(p); });
+  };
+  while (!allMatched()) {
+    if (std::chrono::steady_clock::now() >= deadline) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  // Matched on this side; an acknowledgment comes only from a reader that matched this writer too.
+  const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+  return impl_->writer->wait_for_acknowledgments(ddsDuration(left)) == ReturnCode_t::RETCODE_OK;
 }
 
 StatsPublisher::~StatsPublisher() = default;

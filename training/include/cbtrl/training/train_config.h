@@ -108,7 +108,8 @@ struct TrainConfig {
 };
 
 /// A stage's name in summaries and plots: its controller, or "controller/node" for a
-/// controller trained in several stages (the warehouse's Move/MoveToItem).
+/// controller trained in several stages (the warehouse's Move/MoveToItem); a later
+/// stage of the same name gets "#2", "#3", ... so that no two stages share one.
 std::string stageName(const TrainConfig& config, std::size_t stage);
 /// What `stage` rehearses for `node`: the flat stage among `earlier` that trains
 /// the same controller for that node, or nullptr.

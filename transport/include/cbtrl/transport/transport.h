@@ -131,6 +131,9 @@ class TransitionPublisher {
   bool waitForAcknowledgments(std::chrono::milliseconds limit);
   /// Readers currently matched (for start-up: wait until the learner is there).
   int matchedReaders() const;
+  /// The participants of the readers currently matched (the learner, the feasibility
+  /// trainer), as keys that StatsPublisher::acknowledgedBy takes.
+  std::vector<std::string> readerParticipants() const;
 
  private:
   struct Impl;
@@ -268,6 +271,11 @@ class StatsPublisher {
   explicit StatsPublisher(Participant& participant);
   ~StatsPublisher();
   void publish(const ProcessStats& stats);
+  /// Waits up to `limit` until a reader of each of `participants` (as
+  /// TransitionPublisher::readerParticipants names them) is matched and every
+  /// matched reader has acknowledged what was published: a process that exits
+  /// after its last statistics must not take them with it.
+  bool acknowledgedBy(const std::vector<std::string>& participants, std::chrono::milliseconds limit);
 
  private:
   struct Impl;
