@@ -14,7 +14,7 @@ if(CBTRL_BUILD_TRANSPORT)  # `cbtrl launch` needs the distributed processes
 endif()
 
 add_executable(cbtrl cbtrl/main.cpp)
-target_link_libraries(cbtrl PRIVATE cbtrl_commands CLI11::CLI11 cbtrl::options)
+target_link_libraries(cbtrl PRIVATE cbtrl_commands cbtrl::environments CLI11::CLI11 cbtrl::options)
 if(CBTRL_BUILD_TRANSPORT)
   add_dependencies(cbtrl ${cbtrl_process_binaries})  # `cbtrl launch` runs them
 endif()

@@ -32,10 +32,11 @@ cbtrl_add_test(test_rl
   SOURCES rl/test_masked_categorical.cpp rl/test_policy_head.cpp rl/test_ppo.cpp rl/test_dqn.cpp rl/test_feasibility.cpp rl/test_exploration.cpp
   DEPS cbtrl::rl)
 cbtrl_add_test(test_envs SOURCES envs/test_goal_reach_2d.cpp envs/test_goal_reach_2d_feasibility.cpp envs/test_warehouse.cpp
-  DEPS cbtrl::env_goal_reach_2d cbtrl::env_warehouse cbtrl::env_registry)
+  DEPS cbtrl::env_goal_reach_2d cbtrl::env_warehouse)
 cbtrl_add_test(test_training
   SOURCES training/test_train_config.cpp training/test_actor_loop.cpp training/test_violation_log.cpp training/test_best_policy.cpp training/test_estimator_check.cpp training/test_background_worker.cpp training/test_run_files.cpp training/test_run_progress.cpp training/test_stage_loop.cpp training/test_algorithms.cpp training/test_mask_foresight.cpp training/test_failure_escapes.cpp
-  DEPS cbtrl::training cbtrl::env_goal_reach_2d cbtrl::env_warehouse)
+          training/test_environments.cpp support/registered_environments.cpp
+  DEPS cbtrl::training cbtrl::environments cbtrl::training_goal_reach_2d cbtrl::env_goal_reach_2d cbtrl::env_warehouse)
 cbtrl_add_test(test_cli_training SOURCES apps/test_cli_training.cpp DEPS nlohmann_json::nlohmann_json)
 add_dependencies(test_cli_training cbtrl)
 target_compile_definitions(test_cli_training PRIVATE CBTRL_CLI="$<TARGET_FILE:cbtrl>")
@@ -47,12 +48,14 @@ cbtrl_add_test(test_feasibility SOURCES feasibility/test_transition_log.cpp feas
   DEPS cbtrl::feasibility cbtrl::btxml)
 if(CBTRL_BUILD_TRANSPORT)
   cbtrl_add_test(test_distributed SOURCES distributed/test_launch.cpp distributed/test_delivery_ledger.cpp distributed/test_batch_gate.cpp distributed/test_message_checks.cpp distributed/test_security.cpp distributed/test_live_view.cpp distributed/test_live_status.cpp distributed/test_progress_line.cpp distributed/test_multi_host.cpp
-    DEPS cbtrl::distributed PkgConfig::CPP_HTTPLIB)
+          support/registered_environments.cpp
+    DEPS cbtrl::distributed cbtrl::environments PkgConfig::CPP_HTTPLIB)
   add_dependencies(test_distributed cbtrl)
   target_compile_definitions(test_distributed PRIVATE CBTRL_CLI="$<TARGET_FILE:cbtrl>")
 endif()
 find_package(yaml-cpp REQUIRED)
 # The live view and the deploy manifests: one binary (each link under ASan costs the suite time).
 cbtrl_add_test(test_view SOURCES view/test_run_view.cpp view/test_page_in_chromium.cpp deploy/test_manifests.cpp
-  DEPS cbtrl::view cbtrl::training PkgConfig::CPP_HTTPLIB yaml-cpp)
+                          support/registered_environments.cpp
+  DEPS cbtrl::view cbtrl::training cbtrl::environments PkgConfig::CPP_HTTPLIB yaml-cpp)
 cbtrl_add_test(test_io SOURCES io/test_bounded_file.cpp DEPS cbtrl::io)

@@ -4,7 +4,7 @@
 #include <ostream>
 #include <stdexcept>
 
-#include "cbtrl/training/estimator_check.h"
+#include "cbtrl/training/environments.h"
 #include "cbtrl/training/failure_escapes.h"
 #include "cbtrl/training/mask_foresight.h"
 #include "cbtrl/training/run_files.h"
@@ -19,11 +19,14 @@ int runCheckEstimator(const CheckEstimatorOptions& options, std::ostream& out, s
     auto run = training::makeRunContext(config);
     training::loadCheckpoints(*run, dir);
     // Either check writes RUN/<stem>.json and .md and prints one of them.
-    auto report = [&](const std::string& stem, const auto& check) {
-      const std::string json = training::toJson(check).dump(2) + "\n", md = training::toMarkdown(check);
+    auto write = [&](const std::string& stem, const nlohmann::ordered_json& j, const std::string& md) {
+      const std::string json = j.dump(2) + "\n";
       training::writeFileAtomically(dir / (stem + ".json"), json);
       training::writeFileAtomically(dir / (stem + ".md"), md);
       out << (options.json ? json : md);
+    };
+    auto report = [&](const std::string& stem, const auto& check) {
+      write(stem, training::toJson(check), training::toMarkdown(check));
     };
     if (!options.escapes_setup.empty()) {
       training::EscapeOptions eo;
@@ -35,7 +38,8 @@ int runCheckEstimator(const CheckEstimatorOptions& options, std::ostream& out, s
       return 0;
     }
     std::filesystem::path dataset = options.dataset;
-    if (dataset.empty() && config.env != "goal_reach_2d") {
+    const training::EnvironmentEntry& env = training::environment(config.env);
+    if (dataset.empty() && !env.check_estimator) {
       dataset = dir / "feasibility" / "transitions.log";
       if (!std::filesystem::exists(dataset)) {
         throw std::runtime_error("no --dataset given and " + dataset.string() +
@@ -46,11 +50,8 @@ int runCheckEstimator(const CheckEstimatorOptions& options, std::ostream& out, s
       report("mask_foresight", training::checkMaskForesight(*run, dataset));
       return 0;
     }
-    training::EstimatorCheckOptions co;
-    co.episodes = options.episodes;
-    co.states_per_region = options.states;
-    co.seed = options.seed;
-    report("estimator_check", training::checkGoalReach2dEstimator(*run, co));
+    const training::DiagnosticReport check = env.check_estimator(*run, options.episodes, options.states, options.seed);
+    write("estimator_check", check.json, check.markdown);
     return 0;
   } catch (const std::exception& e) {
     err << "cbtrl check-estimator: " << e.what() << "\n";

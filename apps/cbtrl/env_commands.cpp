@@ -10,15 +10,15 @@
 #include "cbtrl/actors/condition_map.h"
 #include "cbtrl/analysis/convergence.h"
 #include "cbtrl/btxml/xml_loader.h"
-#include "cbtrl/envs/registry.h"
 #include "cbtrl/io/bounded_file.h"
+#include "cbtrl/training/environments.h"
 #include "cbtrl/training/run_setup.h"
 
 namespace cbtrl::apps {
 
 int runEnvInfo(const std::string& env_name, bool json, std::ostream& out, std::ostream& err) {
   try {
-    const auto env = envs::makeEnvironment(env_name);
+    const auto env = training::environment(env_name).make();
     const envs::EnvSpec& s = env->spec();
     nlohmann::ordered_json j;
     j["name"] = s.name;
@@ -47,7 +47,7 @@ int runEnvInfo(const std::string& env_name, bool json, std::ostream& out, std::o
 
 int runRollout(const RolloutOptions& o, std::ostream& out, std::ostream& err) {
   try {
-    auto env = envs::makeEnvironment(o.env);
+    auto env = training::environment(o.env).make();
     const envs::EnvSpec& spec = env->spec();
     const std::string tree_path = training::resolvePath(o.tree.empty() ? "trees/" + o.env + ".xml" : o.tree, "./x").string();
     const analysis::ConvergenceAnalysis analysis(btxml::loadTreeFile(tree_path));

@@ -12,6 +12,7 @@
 #include "cbtrl/summarize_command.h"
 #include "cbtrl/train_command.h"
 #include "cbtrl/view_command.h"
+#include "cbtrl/training/registered_environments.h"
 
 namespace {
 // --serve PORT and --bind ADDR, as `cbtrl train`, `cbtrl launch` and `cbtrl view` take them.
@@ -207,6 +208,7 @@ int runCli(int argc, char** argv) {
 // An error no command caught (a refused allocation, say) is still a message and exit code 1, not std::terminate.
 int main(int argc, char** argv) {
   try {
+    cbtrl::training::registerEnvironments();
     return runCli(argc, argv);
   } catch (const std::exception& e) {
     std::cerr << "cbtrl: error: " << e.what() << std::endl;

@@ -9,7 +9,7 @@
 #include <cstdio>
 #include <iostream>
 
-#include "cbtrl/training/figures.h"
+#include "cbtrl/training/environments.h"
 #include "cbtrl/training/run_files.h"
 #include "cbtrl/training/trainer.h"
 
@@ -137,10 +137,9 @@ int runEval(const EvalCommandOptions& options, std::ostream& out, std::ostream& 
     training::writeFileAtomically(dir / (stem + ".md"), md);
     const std::filesystem::path figure = dir / "plots" / ("trajectories_" + stem + ".png");
     const std::string figure_title = r.method + (extra ? " W. PC" : "") + ": EVALUATION TRAJECTORIES";
-    if (config.env == "goal_reach_2d") training::writeTrajectories(figure, r, figure_title);
-    if (config.env == "warehouse") {
-      const std::string setup = options.setup.empty() ? config.eval_setup : options.setup;
-      training::writeWarehouseTrajectories(figure, r, setup == "task_eval", run->analysis->progressionNames(), figure_title);
+    if (const auto& draw = training::environment(config.env).evaluation_figure) {
+      draw({figure, options.setup.empty() ? config.eval_setup : options.setup, run->analysis->progressionNames(), figure_title},
+           r);
     }
     return 0;
   } catch (const std::exception& e) {

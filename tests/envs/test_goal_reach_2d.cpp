@@ -4,7 +4,6 @@
 #include <cmath>
 
 #include "cbtrl/envs/goal_reach_2d.h"
-#include "cbtrl/envs/registry.h"
 
 using namespace cbtrl::envs;
 using C = GoalReach2dConstants;
@@ -52,8 +51,6 @@ TEST(GoalReach2dSpec, SizesNamesAndActionDecoding) {
   EXPECT_EQ(C::accelY(24), 2);
   EXPECT_EQ(C::accelX(7), -1);  // 7 / 5 - 2
   EXPECT_EQ(C::accelY(7), 0);   // 7 % 5 - 2
-  EXPECT_THROW(makeEnvironment("nowhere"), std::invalid_argument);
-  EXPECT_EQ(makeEnvironment("goal_reach_2d")->spec().name, "goal_reach_2d");
 }
 
 TEST(GoalReach2dSpec, RegionsAndConditions) {

@@ -8,7 +8,6 @@
 #include <memory>
 #include <vector>
 
-#include "cbtrl/envs/registry.h"
 #include "cbtrl/envs/warehouse.h"
 #include "cbtrl/envs/distance_field.h"
 
@@ -391,7 +390,6 @@ TEST(Warehouse, TheEvaluationLayoutIsNotTheTrainingLayout) {
   Episode r("task_eval");
   EXPECT_GT(r.env.item()[0], 15) << "the item starts on the right";
   EXPECT_THROW(r.env.setSetup("bogus"), std::invalid_argument);
-  EXPECT_NE(makeEnvironment("warehouse"), nullptr);
 }
 
 TEST(Warehouse, GraspAndPlaceStartInTheirRegionsHalfAtTheTableHalfWhereMoveHandsOver) {

@@ -2,7 +2,7 @@
 // that allows every action and one that allows none.
 #include <gtest/gtest.h>
 
-#include "cbtrl/training/estimator_check.h"
+#include "cbtrl/training/goal_reach_2d/estimator_check.h"
 #include "cbtrl/training/train_config.h"
 
 using namespace cbtrl;
@@ -23,20 +23,20 @@ void setConstantQ(training::RunContext& run, int node, float value) {
   run.feasibility->load(node, s);
 }
 
-training::EstimatorCheck checkWith(float q) {
+training::goal_reach_2d::EstimatorCheck checkWith(float q) {
   const auto config = training::loadTrainConfig(std::string(CBTRL_SOURCE_DIR) + "/configs/goal_reach_2d/cbtrl.yaml");
   auto run = training::makeRunContext(config);
   setConstantQ(*run, 2, q);
-  training::EstimatorCheckOptions o;
+  training::goal_reach_2d::EstimatorCheckOptions o;
   o.episodes = 3;
   o.states_per_region = 60;
-  return training::checkGoalReach2dEstimator(*run, o);
+  return training::goal_reach_2d::checkEstimator(*run, o);
 }
 
 }  // namespace
 
 TEST(EstimatorCheck, AMaskThatAllowsEverythingAllowsEveryDoomedActionAndNeverFallsBack) {
-  const training::EstimatorCheck c = checkWith(1.0f);
+  const training::goal_reach_2d::EstimatorCheck c = checkWith(1.0f);
   ASSERT_EQ(c.rows.size(), 6u);
   EXPECT_EQ(c.rows.front().name, "visited");
   EXPECT_GT(c.rows.front().states, 0);
@@ -56,7 +56,7 @@ TEST(EstimatorCheck, AMaskThatAllowsEverythingAllowsEveryDoomedActionAndNeverFal
 }
 
 TEST(EstimatorCheck, AMaskThatAllowsNothingFallsBackEverywhere) {
-  const training::EstimatorCheck c = checkWith(-1.0f);
+  const training::goal_reach_2d::EstimatorCheck c = checkWith(-1.0f);
   for (const auto& r : c.rows) {
     EXPECT_EQ(r.allowed, 0) << r.name;
     EXPECT_EQ(r.masked_feasible, r.feasible) << r.name;

@@ -5,6 +5,7 @@
 
 #include "cbtrl/io/bounded_file.h"
 #include "cbtrl/report/tensorboard.h"
+#include "cbtrl/training/environments.h"
 
 namespace cbtrl::training {
 
@@ -227,19 +228,13 @@ TrainSummary RunRecorder::finish(RunContext& run, long env_steps) {
   writeFileAtomically(run_dir_ / "eval.md", toMarkdown(summary_.final_eval));
   const std::string title = toString(config_.method) + " seed " + std::to_string(config_.seed);
   writeLearningCurves(run_dir_ / "plots", curves_, title);
-  if (config_.env == "warehouse") {
-    writeWarehouseTrajectories(run_dir_ / "plots" / "trajectories.png", summary_.final_eval, config_.eval_setup == "task_eval",
-                               run.analysis->progressionNames(), title + ": EVALUATION EPISODES");
+  const EnvironmentEntry& env = environment(config_.env);
+  if (env.evaluation_figure) {
+    env.evaluation_figure({run_dir_ / "plots" / "trajectories.png", config_.eval_setup, run.analysis->progressionNames(),
+                           title + ": EVALUATION EPISODES"},
+                          summary_.final_eval);
   }
-  if (config_.env == "goal_reach_2d") {
-    writeTrajectories(run_dir_ / "plots" / "trajectories.png", summary_.final_eval, title + ": EVALUATION TRAJECTORIES");
-    if (run.feasibility) {
-      for (const int node : run.feasibility->constraints()) {
-        writeFeasibilityMap(run_dir_ / "plots" / ("feasibility_node" + std::to_string(node) + ".png"), run, node,
-                            title + ": LEARNED FEASIBILITY OF C_" + std::to_string(node));
-      }
-    }
-  }
+  if (env.run_figures) env.run_figures(run_dir_ / "plots", run, title);
   return summary_;
 }
 

@@ -8,9 +8,9 @@
 
 #include "cbtrl/bt/name_list.h"
 #include "cbtrl/btxml/xml_loader.h"
-#include "cbtrl/envs/registry.h"
 #include "cbtrl/feasibility/transition_log.h"
 #include "cbtrl/learner/algorithms.h"
+#include "cbtrl/training/environments.h"
 
 namespace cbtrl::training {
 
@@ -96,8 +96,7 @@ std::unique_ptr<RunContext> makeRunContext(const TrainConfig& config) {
   const auto tree_path = resolvePath(config.tree, config.source);
   ctx->config.tree = std::filesystem::absolute(tree_path).lexically_normal().string();
   ctx->analysis = std::make_unique<analysis::ConvergenceAnalysis>(btxml::loadTreeFile(tree_path));
-  const std::string env_name = config.env;
-  ctx->make_env = [env_name] { return envs::makeEnvironment(env_name); };
+  ctx->make_env = environment(config.env).make;
   ctx->spec = ctx->make_env()->spec();
   const int obs = static_cast<int>(ctx->spec.observation_names.size());
 

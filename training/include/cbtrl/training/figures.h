@@ -1,6 +1,6 @@
 #pragma once
-// The PNG figures of a run: learning curves, evaluation trajectories and, for
-// goal-reach-2d, the learned state feasibility V = max_u Q over the arena.
+// The PNG figures of any run: learning curves, and the paper's training figure
+// across methods. Each environment's own figures are its EnvironmentEntry's.
 
 #include <filesystem>
 #include <string>
@@ -25,13 +25,6 @@ struct StageCurve {
 
 /// dir/return.png, dir/success.png, dir/violations.png: per stage, over its steps.
 void writeLearningCurves(const std::filesystem::path& dir, const std::vector<StageCurve>& stages, const std::string& title);
-/// plots/trajectories.png: recorded evaluation episodes over the arena (goal-reach-2d).
-void writeTrajectories(const std::filesystem::path& path, const EvalResult& result, const std::string& title);
-/// The warehouse from above: the layout (evaluation layout or training layout),
-/// the forklift's route, and each recorded episode's path coloured by the acting
-/// node (node_names: the progression, 1-based nodes).
-void writeWarehouseTrajectories(const std::filesystem::path& path, const EvalResult& result, bool evaluation_layout,
-                                const std::vector<std::string>& node_names, const std::string& title);
 /// The paper's training figure: for each stage, the success rate of the training
 /// episodes and the cumulative violations against the controller's steps, one line
 /// per method (the mean over its runs). `runs` maps a method to its run
@@ -42,8 +35,5 @@ void writeWarehouseTrajectories(const std::filesystem::path& path, const EvalRes
 void writeMethodComparison(const std::filesystem::path& dir,
                            const std::vector<std::pair<std::string, std::vector<std::filesystem::path>>>& runs,
                            const std::vector<std::string>& stage_names);
-/// plots/feasibility.png: V_node(x, y, 0, 0) = max_u Q over the arena, and the mask
-/// at one state (goal-reach-2d).
-void writeFeasibilityMap(const std::filesystem::path& path, RunContext& run, int node, const std::string& title);
 
 }  // namespace cbtrl::training

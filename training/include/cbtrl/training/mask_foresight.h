@@ -5,7 +5,7 @@
 // allowed an action (it should close in time for an escape), beside the share of
 // its states in episodes that never left C_i at which it allowed one (it should
 // stay open), and the share at which it allowed the action taken. For any environment: no ground truth needed, unlike
-// checkGoalReach2dEstimator. The warehouse's Move mask, for one, closed 1 to 2 s
+// goal_reach_2d::checkEstimator. The warehouse's Move mask, for one, closed 1 to 2 s
 // before the forklift came near (docs/results/warehouse).
 
 #include <cstdint>

@@ -12,7 +12,7 @@
 
 #include "cbtrl/training/run_setup.h"
 
-namespace cbtrl::training {
+namespace cbtrl::training::goal_reach_2d {
 
 struct EstimatorCheckOptions {
   int episodes = 300;            ///< greedy evaluation episodes whose Goal states are checked
@@ -40,8 +40,8 @@ struct EstimatorCheck {
 };
 
 /// Throws std::runtime_error for a run that is not a goal-reach-2d CBTRL run with Q_Goal.
-EstimatorCheck checkGoalReach2dEstimator(RunContext& run, const EstimatorCheckOptions& options);
+EstimatorCheck checkEstimator(RunContext& run, const EstimatorCheckOptions& options);
 nlohmann::ordered_json toJson(const EstimatorCheck& check);
 std::string toMarkdown(const EstimatorCheck& check);
 
-}  // namespace cbtrl::training
+}  // namespace cbtrl::training::goal_reach_2d

@@ -1,4 +1,4 @@
-#include "cbtrl/training/estimator_check.h"
+#include "cbtrl/training/goal_reach_2d/estimator_check.h"
 
 #include <cstdio>
 #include <random>
@@ -8,7 +8,7 @@
 #include "cbtrl/envs/goal_reach_2d_feasibility.h"
 #include "cbtrl/training/evaluation.h"
 
-namespace cbtrl::training {
+namespace cbtrl::training::goal_reach_2d {
 
 namespace {
 using C = envs::GoalReach2dConstants;
@@ -82,7 +82,7 @@ std::string percent(long part, long whole) {
 }
 }  // namespace
 
-EstimatorCheck checkGoalReach2dEstimator(RunContext& run, const EstimatorCheckOptions& options) {
+EstimatorCheck checkEstimator(RunContext& run, const EstimatorCheckOptions& options) {
   if (run.config.env != "goal_reach_2d")
     throw std::runtime_error("the estimator check knows the true feasibility of goal_reach_2d only, not " + run.config.env);
   const std::set<int> nodes = nodesOf(*run.analysis, "Goal");
@@ -168,4 +168,4 @@ std::string toMarkdown(const EstimatorCheck& check) {
   return out;
 }
 
-}  // namespace cbtrl::training
+}  // namespace cbtrl::training::goal_reach_2d
