@@ -2,18 +2,114 @@
 // project's environments (tests/support/registered_environments.cpp does, as the
 // programs' mains do), and what it refuses.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
+#include <filesystem>
+#include <fstream>
 #include <stdexcept>
 #include <string>
 
 #include "cbtrl/training/environments.h"
+#include "cbtrl/training/evaluation.h"
 #include "cbtrl/training/registered_environments.h"
+#include "cbtrl/training/trainer.h"
 
 using namespace cbtrl;
 
+namespace {
+
+// A new environment, defined here and nowhere in the project: a walk on a line
+// from 0 to 5 (action 0, 1, 2: a step back, none, forward), AtGoal at 5.
+class LineWalk final : public envs::Environment {
+ public:
+  LineWalk() {
+    spec_.name = "line_walk";
+    spec_.observation_names = {"x"};
+    spec_.observation_offset = {0};
+    spec_.observation_scale = {5};
+    spec_.actions = 3;
+    spec_.conditions = {"AtGoal"};
+    spec_.reward_channels = {"Walk", "Standard"};
+    spec_.setups = {"task"};
+    spec_.max_episode_steps = 30;
+  }
+  const envs::EnvSpec& spec() const override { return spec_; }
+  void setSetup(const std::string&) override {}
+  void reset(std::uint64_t, std::span<float> observation) override {
+    x_ = 0, steps_ = 0;
+    observation[0] = static_cast<float>(x_);
+  }
+  envs::StepResult step(int action, std::span<float> observation, std::span<float> rewards) override {
+    if (action < 0 || action >= 3) throw std::out_of_range("line_walk: action " + std::to_string(action));
+    x_ = std::max(0, x_ + action - 1);
+    ++steps_;
+    observation[0] = static_cast<float>(x_);
+    rewards[0] = rewards[1] = x_ >= 5 ? 1.0f : -0.01f;
+    envs::StepResult r;
+    r.terminated = r.success = x_ >= 5;
+    r.truncated = !r.terminated && steps_ >= spec_.max_episode_steps;
+    return r;
+  }
+  bt::Valuation conditions() const override { return x_ >= 5 ? 1 : 0; }
+  void logState(std::span<double>) const override {}
+  int elapsedSteps() const override { return steps_; }
+
+ private:
+  envs::EnvSpec spec_;
+  int x_ = 0, steps_ = 0;
+};
+
+}  // namespace
+
+TEST(Environments, ANewEnvironmentTrainsOnceRegisteredAndItsEvaluationFigureIsDrawn) {
+  // One registration, no shared file edited: `cbtrl train`'s Trainer runs it, and
+  // its hook draws the final evaluation.
+  int figures = 0;
+  long figure_episodes = 0;
+  training::EnvironmentEntry entry;
+  entry.name = "line_walk";
+  entry.make = [] { return std::make_unique<LineWalk>(); };
+  entry.evaluation_figure = [&](const training::EvaluationFigure& f, const training::EvalResult& r) {
+    ++figures;
+    figure_episodes = r.episodes;
+    EXPECT_EQ(f.path.filename(), "trajectories.png");
+    EXPECT_EQ(f.progression_names, (std::vector<std::string>{"Walk"}));
+  };
+  training::registerEnvironment(entry);
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("cbtrl-line-walk-" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "line_walk.xml") << R"(<root BTCPP_format="4" main_tree_to_execute="Walk">
+  <BehaviorTree ID="Walk"><Action ID="Walk" _successIf="AtGoal"/></BehaviorTree>
+  <TreeNodesModel><Condition ID="AtGoal"/><Action ID="Walk"/></TreeNodesModel>
+</root>
+)";
+  const training::TrainConfig config = training::parseTrainConfig(R"(
+method: btrl
+env: line_walk
+tree: line_walk.xml
+num_envs: 4
+rollout_steps: 64
+stages:
+  - {controller: Walk, steps: 4096}
+ppo: {batch_transitions: 256, minibatch_size: 64, epochs: 4, hidden: [16, 16]}
+evaluation: {episodes: 5, every: 100000, final_episodes: 20}
+)",
+                                                                  (dir / "config.yaml").string());
+  const training::TrainSummary summary = training::Trainer(config, dir / "run").run();
+  EXPECT_EQ(summary.final_eval.episodes, 20);
+  EXPECT_GE(summary.final_eval.success_rate, 0.9) << "five steps forward";
+  EXPECT_EQ(figures, 1);
+  EXPECT_EQ(figure_episodes, 20);
+  EXPECT_TRUE(std::filesystem::exists(dir / "run" / "eval.json"));
+  std::filesystem::remove_all(dir);
+}
+
 TEST(Environments, EachRegisteredEnvironmentIsBuiltByItsNameWithItsHooks) {
   training::registerEnvironments();  // a second call (after the static one) adds nothing
-  EXPECT_EQ(training::environmentNames(), (std::vector<std::string>{"goal_reach_2d", "warehouse"}));
+  const std::vector<std::string> names = training::environmentNames();
+  ASSERT_GE(names.size(), 2u);
+  EXPECT_EQ(std::vector<std::string>(names.begin(), names.begin() + 2), (std::vector<std::string>{"goal_reach_2d", "warehouse"}));
   const training::EnvironmentEntry& goal_reach = training::environment("goal_reach_2d");
   EXPECT_EQ(goal_reach.make()->spec().name, "goal_reach_2d");
   EXPECT_TRUE(goal_reach.evaluation_figure && goal_reach.run_figures && goal_reach.check_estimator);
@@ -28,12 +124,13 @@ TEST(Environments, AnUnknownNameListsTheKnownAndANameIsRegisteredOnce) {
     training::environment("nowhere");
     FAIL() << "no error";
   } catch (const std::invalid_argument& e) {
-    EXPECT_STREQ(e.what(), "unknown environment 'nowhere' (known: goal_reach_2d, warehouse)");
+    EXPECT_EQ(std::string(e.what()).rfind("unknown environment 'nowhere' (known: goal_reach_2d, warehouse", 0), 0u) << e.what();
   }
+  const std::vector<std::string> names_before = training::environmentNames();
   training::EnvironmentEntry twice = training::environment("warehouse");
   EXPECT_THROW(training::registerEnvironment(twice), std::logic_error);
   training::EnvironmentEntry nameless;
   nameless.make = twice.make;
   EXPECT_THROW(training::registerEnvironment(nameless), std::logic_error);
-  EXPECT_EQ(training::environmentNames().size(), 2u);
+  EXPECT_EQ(training::environmentNames(), names_before);
 }

@@ -36,8 +36,8 @@ const EnvironmentEntry& environment(const std::string& name) {
   }
   std::vector<std::string> known;
   for (const auto& e : r.entries) known.push_back(e->name);
-  throw std::invalid_argument("unknown environment '" + name + "' (known: " +
-                              (known.empty() ? std::string("none registered") : bt::nameList(known)) + ")");
+  throw std::invalid_argument("unknown environment '" + name +
+                              "' (known: " + (known.empty() ? std::string("none registered") : bt::nameList(known)) + ")");
 }
 
 std::vector<std::string> environmentNames() {

@@ -44,7 +44,7 @@ void drawLayout(Canvas& c, const report::Frame& f, const envs::WarehouseLayout& 
 }  // namespace
 
 void writeTrajectories(const std::filesystem::path& path, const EvalResult& result, bool evaluation_layout,
-                                const std::vector<std::string>& node_names, const std::string& title) {
+                       const std::vector<std::string>& node_names, const std::string& title) {
   constexpr int kColumns = 18;  // Warehouse::logState: base x, y, yaw, arm (3), grasp, item (3), forklift x, y, yaw, 5 conditions
   Canvas c(1040, 720);
   const report::Frame f{60, 50, 1000, 614, 0, envs::WarehouseLayout::kFloorX, 0, envs::WarehouseLayout::kFloorY};

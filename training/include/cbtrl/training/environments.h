@@ -23,9 +23,9 @@ struct RunContext;
 
 /// What an evaluation figure is drawn for.
 struct EvaluationFigure {
-  std::filesystem::path path;                 ///< the PNG to write
-  std::string setup;                          ///< the evaluation's start distribution ("task_eval", ...)
-  std::vector<std::string> progression_names; ///< the tree's nodes, 1-based in the recorded episodes
+  std::filesystem::path path;                  ///< the PNG to write
+  std::string setup;                           ///< the evaluation's start distribution ("task_eval", ...)
+  std::vector<std::string> progression_names;  ///< the tree's nodes, 1-based in the recorded episodes
   std::string title;
 };
 
