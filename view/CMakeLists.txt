@@ -20,6 +20,6 @@ add_custom_command(
 cbtrl_add_library(cbtrl_view
   SOURCES src/run_view.cpp src/live_server.cpp ${web_cpp}
   PUBLIC_DEPS nlohmann_json::nlohmann_json
-  PRIVATE_DEPS cbtrl::training cbtrl::io cbtrl::env_goal_reach_2d PkgConfig::CPP_HTTPLIB)
+  PRIVATE_DEPS cbtrl::training cbtrl::io PkgConfig::CPP_HTTPLIB)
 target_include_directories(cbtrl_view PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 add_library(cbtrl::view ALIAS cbtrl_view)

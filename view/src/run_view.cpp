@@ -6,9 +6,8 @@
 #include <sstream>
 
 #include "cbtrl/analysis/convergence.h"
-#include "cbtrl/envs/goal_reach_2d.h"
 #include "cbtrl/io/bounded_file.h"
-#include "cbtrl/rl/feasibility_mask.h"
+#include "cbtrl/training/environments.h"
 #include "cbtrl/training/run_files.h"
 #include "cbtrl/training/run_setup.h"
 #include "cbtrl/training/train_config.h"
@@ -19,7 +18,6 @@ namespace {
 
 using Json = nlohmann::ordered_json;
 namespace fs = std::filesystem;
-using GR = envs::GoalReach2dConstants;
 
 constexpr std::uintmax_t kMaxJsonBytes = 64u << 20;      // a run's summaries and live status
 constexpr std::uintmax_t kMaxMetricsBytes = 512u << 20;  // metrics.csv of a long run
@@ -49,14 +47,6 @@ Json csvValue(const std::string& field) {
   if (ec == std::errc() && end == field.data() + field.size()) return std::isfinite(v) ? Json(v) : Json(nullptr);
   return field;
 }
-
-// A goal-reach-2d state as the networks see it: (raw - offset) / scale.
-void normalise(const envs::EnvSpec& spec, const double raw[4], float* out) {
-  for (int i = 0; i < 4; ++i) out[i] = static_cast<float>((raw[i] - spec.observation_offset[i]) / spec.observation_scale[i]);
-}
-
-// Four decimals are what a map or a mask cell shows; the JSON stays small.
-double rounded(float v) { return std::round(static_cast<double>(v) * 1e4) / 1e4; }
 
 fs::file_time_type modified(const fs::path& p) {
   std::error_code ec;
@@ -220,8 +210,9 @@ Json RunView::processes() {
 }
 
 void RunView::loadNewestEstimator(Loaded& l, int node) {
-  if (l.config.env != "goal_reach_2d") {
-    throw RequestError("the feasibility map and mask are drawn for goal_reach_2d; this run is " + l.config.env);
+  const training::EnvironmentEntry& env = training::environment(l.config.env);
+  if (!env.feasibility_map || !env.feasibility_mask) {
+    throw RequestError("the view draws no feasibility map or mask for " + l.config.env + " (its environment has none)");
   }
   if (!l.run->feasibility || !l.run->feasibility->hasEstimator(node)) {
     throw RequestError("node " + std::to_string(node) + " has no feasibility estimator in this run");
@@ -253,22 +244,7 @@ Json RunView::feasibility(int node, int columns, int rows) {
   std::lock_guard lock(mutex_);
   Loaded& l = loaded();
   loadNewestEstimator(l, node);
-  const auto& est = l.run->feasibility->estimator(node);
-  const envs::EnvSpec& spec = l.run->spec;
-  // Every cell centre in one batch (obs x cells, row-major over the grid): one
-  // matrix product a layer instead of a forward pass a cell.
-  nn::Matrix obs(4, columns * rows), q;
-  for (int r = 0; r < rows; ++r) {
-    for (int c = 0; c < columns; ++c) {
-      const double raw[4] = {(c + 0.5) / columns * GR::kWidth, (r + 0.5) / rows * GR::kHeight, 0, 0};
-      normalise(spec, raw, obs.col(r * columns + c).data());
-    }
-  }
-  est.qValues(obs, q);
-  const Eigen::RowVectorXf v = q.colwise().maxCoeff();
-  Json values = Json::array();
-  for (Eigen::Index k = 0; k < v.size(); ++k) values.push_back(rounded(v[k]));
-  const float lowest = v.minCoeff(), highest = v.maxCoeff();
+  Json grid = training::environment(l.config.env).feasibility_map(*l.run, node, columns, rows);
   const Loaded::EstimatorFile& f = l.estimators.at(node);
   Json j;
   j["node"] = node;
@@ -277,56 +253,26 @@ Json RunView::feasibility(int node, int columns, int rows) {
   j["threshold"] = training::maskThresholdOf(*l.run, node);
   j["columns"] = columns;
   j["rows"] = rows;
-  j["x"] = {0.0, GR::kWidth};
-  j["y"] = {0.0, GR::kHeight};
-  j["velocity"] = {0.0, 0.0};
-  j["min"] = rounded(lowest);
-  j["max"] = rounded(highest);
-  j["values"] = std::move(values);
-  j["regions"] = {{{"name", "U (lava)"}, {"x", {GR::kUnsafeX0, GR::kUnsafeX1}}, {"y", {GR::kUnsafeY0, GR::kUnsafeY1}}},
-                  {{"name", "L (slope)"}, {"x", {GR::kSlopeX0, GR::kSlopeX1}}, {"y", {GR::kSlopeY0, GR::kSlopeY1}}}};
-  j["goal"] = {{"x", GR::kGoalX}, {"y", GR::kGoalY}, {"radius", GR::kGoalRadius}};
+  for (auto& [key, value] : grid.items()) j[key] = std::move(value);
   return j;
 }
 
 Json RunView::mask(int node, std::span<const double> state) {
-  if (state.size() != 4)
-    throw RequestError("a goal_reach_2d state is x, y, vx, vy: 4 numbers, not " + std::to_string(state.size()));
-  for (const double v : state) {
-    if (!std::isfinite(v)) throw RequestError("a state value is not finite");
-  }
-  if (state[0] < 0 || state[0] > GR::kWidth || state[1] < 0 || state[1] > GR::kHeight) {
-    throw RequestError("the state is off the arena (0..20 x 0..10 m)");
-  }
-  if (std::abs(state[2]) > GR::kMaxSpeed || std::abs(state[3]) > GR::kMaxSpeed) {
-    throw RequestError("a velocity beyond the task's 1.5 m/s");
-  }
   std::lock_guard lock(mutex_);
   Loaded& l = loaded();
   loadNewestEstimator(l, node);
-  const envs::EnvSpec& spec = l.run->spec;
-  std::vector<float> obs(4), q(static_cast<std::size_t>(spec.actions));
-  normalise(spec, state.data(), obs.data());
-  l.run->feasibility->estimator(node).qValues(obs, q);
-  std::vector<std::uint64_t> bits((q.size() + 63) / 64);
-  const float threshold = training::maskThresholdOf(*l.run, node);
-  const rl::MaskOutcome outcome = rl::feasibilityMask(q, threshold, bits);
-  Json actions = Json::array();
-  for (std::size_t a = 0; a < q.size(); ++a) {
-    actions.push_back({{"action", a},
-                       {"ax", static_cast<int>(GR::accelX(static_cast<int>(a)))},
-                       {"ay", static_cast<int>(GR::accelY(static_cast<int>(a)))},
-                       {"q", rounded(q[a])},
-                       {"allowed", ((bits[a / 64] >> (a % 64)) & 1U) != 0}});
+  Json at;
+  try {
+    at = training::environment(l.config.env).feasibility_mask(*l.run, node, state);
+  } catch (const std::invalid_argument& e) {
+    throw RequestError(e.what());  // the state asked for, not the run
   }
   Json j;
   j["node"] = node;
   j["version"] = l.estimators.at(node).version;
   j["state"] = std::vector<double>(state.begin(), state.end());
-  j["threshold"] = threshold;
-  j["allowed"] = outcome.allowed;
-  j["fallback"] = outcome.fallback;  // nothing reached the threshold: the actor allows the largest Q
-  j["actions"] = std::move(actions);
+  j["threshold"] = training::maskThresholdOf(*l.run, node);
+  for (auto& [key, value] : at.items()) j[key] = std::move(value);
   return j;
 }
 

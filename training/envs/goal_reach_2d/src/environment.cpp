@@ -3,6 +3,7 @@
 #include "cbtrl/envs/goal_reach_2d.h"
 #include "cbtrl/training/evaluation.h"
 #include "cbtrl/training/goal_reach_2d/estimator_check.h"
+#include "cbtrl/training/goal_reach_2d/feasibility_view.h"
 #include "cbtrl/training/goal_reach_2d/figures.h"
 #include "cbtrl/training/run_setup.h"
 
@@ -28,6 +29,8 @@ EnvironmentEntry environmentEntry() {
     const EstimatorCheck check = checkEstimator(run, o);
     return DiagnosticReport{toJson(check), toMarkdown(check)};
   };
+  e.feasibility_map = feasibilityMap;
+  e.feasibility_mask = feasibilityMask;
   return e;
 }
 

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <functional>
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -47,6 +48,13 @@ struct EnvironmentEntry {
   /// (`cbtrl check-estimator RUN` without --dataset), over `episodes` episodes
   /// from `seed` and `states` uniform states a region.
   std::function<DiagnosticReport(RunContext&, int episodes, int states, std::uint64_t seed)> check_estimator;
+  /// Optional, for the live view: a node's learned feasibility V = max_u Q over a
+  /// columns x rows grid of the environment's layout ("values", row-major, with
+  /// what to draw beside them), and its mask at one raw state ("actions", each with
+  /// "q" and "allowed"; "allowed", "fallback"). A request they cannot answer (a state
+  /// off the layout) throws std::invalid_argument naming what is wrong.
+  std::function<nlohmann::ordered_json(RunContext&, int node, int columns, int rows)> feasibility_map;
+  std::function<nlohmann::ordered_json(RunContext&, int node, std::span<const double> state)> feasibility_mask;
 };
 
 /// Adds an environment; a second one of the same name is refused (std::logic_error).
