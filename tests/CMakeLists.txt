@@ -29,7 +29,7 @@ add_executable(test_abi nn/test_abi.cpp)
 target_link_libraries(test_abi PRIVATE cbtrl::nn GTest::gtest_main)
 gtest_discover_tests(test_abi DISCOVERY_TIMEOUT 60)
 cbtrl_add_test(test_rl
-  SOURCES rl/test_masked_categorical.cpp rl/test_policy_head.cpp rl/test_ppo.cpp rl/test_dqn.cpp rl/test_feasibility.cpp rl/test_exploration.cpp
+  SOURCES rl/test_masked_categorical.cpp rl/test_transition_batch.cpp rl/test_policy_head.cpp rl/test_ppo.cpp rl/test_dqn.cpp rl/test_feasibility.cpp rl/test_exploration.cpp
   DEPS cbtrl::rl)
 cbtrl_add_test(test_envs SOURCES envs/test_goal_reach_2d.cpp envs/test_goal_reach_2d_feasibility.cpp envs/test_warehouse.cpp
   DEPS cbtrl::env_goal_reach_2d cbtrl::env_warehouse)

@@ -143,22 +143,12 @@ std::vector<std::uint8_t> encode(const std::string& actor, std::uint64_t sequenc
   w.put(stage);
   w.put<std::int32_t>(b.observations);
   w.put<std::int32_t>(b.mask_words);
-  w.array(b.env);
-  w.array(b.episode);
-  w.array(b.node);
-  w.array(b.obs);
-  w.array(b.next_obs);
-  w.array(b.action);
-  w.array(b.reward);
-  w.array(b.flags);
-  w.masks(b.mask, b.mask_words);
-  w.masks(b.next_mask, b.mask_words);
-  w.array(b.log_prob);
-  w.array(b.value);
-  w.array(b.conditions);
-  w.array(b.next_conditions);
-  w.array(b.policy_version);
-  w.array(b.estimator_version);
+  rl::forEachArray(b, [&](const char*, const auto& array, rl::ArrayWidth width) {
+    if constexpr (std::is_same_v<std::decay_t<decltype(array)>, std::vector<std::uint64_t>>) {
+      if (width == rl::ArrayWidth::Mask) return w.masks(array, b.mask_words);
+    }
+    w.array(array);
+  });
   return std::move(w.bytes);
 }
 
@@ -171,27 +161,12 @@ LoggedBatch decode(const std::uint8_t* data, std::size_t size, std::uint32_t ver
   rl::TransitionBatch& b = r.batch;
   b.observations = in.get<std::int32_t>();
   b.mask_words = in.get<std::int32_t>();
-  in.array(b.env);
-  in.array(b.episode);
-  in.array(b.node);
-  in.array(b.obs);
-  in.array(b.next_obs);
-  in.array(b.action);
-  in.array(b.reward);
-  in.array(b.flags);
-  if (version == 1) {
-    in.array(b.mask);
-    in.array(b.next_mask);
-  } else {
-    in.masks(b.mask, b.mask_words);
-    in.masks(b.next_mask, b.mask_words);
-  }
-  in.array(b.log_prob);
-  in.array(b.value);
-  in.array(b.conditions);
-  in.array(b.next_conditions);
-  in.array(b.policy_version);
-  in.array(b.estimator_version);
+  rl::forEachArray(b, [&](const char*, auto& array, rl::ArrayWidth width) {
+    if constexpr (std::is_same_v<std::decay_t<decltype(array)>, std::vector<std::uint64_t>>) {
+      if (width == rl::ArrayWidth::Mask && version > 1) return in.masks(array, b.mask_words);  // version 1: plain words
+    }
+    in.array(array);
+  });
   if (!in.done()) in.fail("bytes left over after the last field");
   return r;
 }

@@ -297,6 +297,113 @@ void requirePrintableScalars(const YAML::Node& root, const std::string& source) 
   }
 }
 
+// One list of fields for each section of the config: the parser reads each field
+// with its range, the emitter writes it (toYaml), in this order. A new setting is
+// one line here and its member in train_config.h. f(key, member) or f(key, member,
+// range) for a number or a list of numbers.
+template <class Ppo, class F>
+void ppoFields(Ppo& p, F&& f) {
+  f("learning_rate", p.ppo.learning_rate, kLearningRate);
+  f("gamma", p.ppo.gamma, kDiscount);
+  f("gae_lambda", p.ppo.gae_lambda, kProbability);
+  f("clip_coef", p.ppo.clip_coef, Range{0, 10, true, false});
+  f("clip_value_loss", p.ppo.clip_value_loss);
+  f("entropy_coef", p.ppo.entropy_coef, Range{0, 100});
+  f("value_coef", p.ppo.value_coef, Range{0, 100});
+  f("max_grad_norm", p.ppo.max_grad_norm, kNonNegative);
+  f("epochs", p.ppo.epochs, Range{1, 10000});
+  f("minibatch_size", p.ppo.minibatch_size, Range{1, 1e7});
+  f("normalise_advantages", p.ppo.normalise_advantages);
+  f("target_kl", p.ppo.target_kl, Range{0, 100});
+  f("hidden", p.hidden, kLayerWidth);
+  f("head", p.head);
+  f("batch_transitions", p.batch_transitions, Range{1, 1e7});
+  f("anneal_learning_rate", p.anneal_learning_rate);
+  f("max_policy_lag", p.max_policy_lag, Range{0, 1e6});
+  f("normalise_rewards", p.normalise_rewards);
+  f("exploration_initial", p.exploration_initial, kProbability);
+  f("exploration_final", p.exploration_final, kProbability);
+  f("exploration_fraction", p.exploration_fraction, kProbability);
+}
+
+template <class Dqn, class F>
+void dqnFields(Dqn& d, F&& f) {
+  f("hidden", d.dqn.hidden, kLayerWidth);
+  f("learning_rate", d.dqn.learning_rate, kLearningRate);
+  f("gamma", d.dqn.gamma, kDiscount);
+  f("batch_size", d.dqn.batch_size, Range{1, 1e6});
+  f("buffer_size", d.dqn.buffer_size, Range{1, 1e8});
+  f("learning_starts", d.dqn.learning_starts, kNonNegative);
+  f("train_frequency", d.dqn.train_frequency, Range{1, 1e9});
+  f("target_update_interval", d.dqn.target_update_interval, Range{1, 1e9});
+  f("tau", d.dqn.tau, Range{0, 1, true, false});
+  f("exploration_fraction", d.dqn.exploration_fraction, kProbability);
+  f("exploration_initial", d.dqn.exploration_initial, kProbability);
+  f("exploration_final", d.dqn.exploration_final, kProbability);
+  f("max_grad_norm", d.dqn.max_grad_norm, kNonNegative);
+  f("double_q", d.dqn.double_q);
+  f("huber_loss", d.dqn.huber_loss);
+}
+
+// The feasibility section up to its threshold; node_thresholds (a map) follows it.
+template <class Feasibility, class F>
+void feasibilityFields(Feasibility& c, F&& f) {
+  f("hidden", c.estimator.hidden, kLayerWidth);
+  f("learning_rate", c.estimator.learning_rate, kLearningRate);
+  f("batch_size", c.estimator.batch_size, Range{1, 1e6});
+  f("gamma_start", c.estimator.gamma_start, Range{0, 1, true, true});
+  f("gamma_end", c.estimator.gamma_end, Range{0, 1, true, true});
+  f("anneal_updates", c.estimator.anneal_updates, Range{0, 1e9});
+  f("target_update_interval", c.estimator.target_update_interval, Range{1, 1e9});
+  f("max_grad_norm", c.estimator.max_grad_norm, kNonNegative);
+  f("boundary_fraction", c.estimator.boundary_fraction, kProbability);
+  f("double_q", c.estimator.double_q);
+  f("action_factors", c.estimator.action_factors, Range{2, 1e6});
+  f("condition_on_last_factor", c.estimator.condition_on_last_factor);
+  f("concurrent", c.concurrent);
+  f("expectile", c.estimator.expectile, Range{0, 1, true, true});
+  f("clamp_bootstrap", c.estimator.clamp_bootstrap);
+  f("hard_fraction", c.estimator.hard_fraction, kProbability);
+  f("operating_fraction", c.estimator.operating_fraction, kProbability);
+  f("finishing_fraction", c.estimator.finishing_fraction, kProbability);
+  f("ensemble", c.estimator.ensemble, Range{1, 64});
+  f("pretrain_updates", c.pretrain_updates, Range{0, 1e9});
+  f("updates_per_collect", c.updates_per_collect, Range{0, 1e7});
+  f("threshold", c.threshold, Range{-1e6, 1e6});
+}
+
+template <class Feasibility, class F>
+void datasetFields(Feasibility& c, F&& f) {
+  f("save_dataset", c.save_dataset);
+  f("prior_dataset", c.prior_dataset);
+}
+
+template <class Config, class F>
+void evaluationFields(Config& c, F&& f) {
+  f("episodes", c.eval_episodes, Range{1, 1e8});
+  f("setup", c.eval_setup);
+  f("every", c.eval_every, kCount);
+  f("final_episodes", c.final_eval_episodes, Range{1, 1e8});
+  f("envs", c.eval_envs, kEnvironments);
+  f("setup_episodes", c.setup_eval_episodes, Range{0, 1e8});
+  f("success_target", c.success_target, kProbability);
+  f("stop_at_target", c.stop_at_target);
+  f("keep_best", c.keep_best);
+  f("deterministic", c.eval_deterministic);
+}
+
+// The parser's and the emitter's use of a field list.
+auto readInto(MapReader& reader) {
+  return [&reader](const char* key, auto& value, const auto&... range) { reader.get(key, value, range...); };
+}
+auto writeTo(YAML::Emitter& out) {
+  return [&out](const char* key, const auto& value, const auto&...) {
+    out << YAML::Key << key << YAML::Value;
+    if constexpr (requires { value.begin(); } && !std::is_same_v<std::decay_t<decltype(value)>, std::string>) out << YAML::Flow;
+    out << value;
+  };
+}
+
 }  // namespace
 
 TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& source, const std::vector<std::string>& overrides) {
@@ -387,75 +494,20 @@ TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& so
   }
 
   MapReader ppo = r.child("ppo");
-  ppo.get("learning_rate", c.ppo.ppo.learning_rate, kLearningRate);
-  ppo.get("gamma", c.ppo.ppo.gamma, kDiscount);
-  ppo.get("gae_lambda", c.ppo.ppo.gae_lambda, kProbability);
-  ppo.get("clip_coef", c.ppo.ppo.clip_coef, Range{0, 10, true, false});
-  ppo.get("clip_value_loss", c.ppo.ppo.clip_value_loss);
-  ppo.get("entropy_coef", c.ppo.ppo.entropy_coef, Range{0, 100});
-  ppo.get("value_coef", c.ppo.ppo.value_coef, Range{0, 100});
-  ppo.get("max_grad_norm", c.ppo.ppo.max_grad_norm, kNonNegative);
-  ppo.get("epochs", c.ppo.ppo.epochs, Range{1, 10000});
-  ppo.get("minibatch_size", c.ppo.ppo.minibatch_size, Range{1, 1e7});
-  ppo.get("normalise_advantages", c.ppo.ppo.normalise_advantages);
-  ppo.get("target_kl", c.ppo.ppo.target_kl, Range{0, 100});
-  ppo.get("hidden", c.ppo.hidden, kLayerWidth);
-  ppo.get("head", c.ppo.head);
+  ppoFields(c.ppo, readInto(ppo));
   if (c.ppo.head != "flat" && c.ppo.head != "factored") {
     throw std::runtime_error(source + ": ppo.head '" + c.ppo.head + "' is not one of flat, factored");
   }
-  ppo.get("batch_transitions", c.ppo.batch_transitions, Range{1, 1e7});
-  ppo.get("anneal_learning_rate", c.ppo.anneal_learning_rate);
-  ppo.get("max_policy_lag", c.ppo.max_policy_lag, Range{0, 1e6});
-  ppo.get("normalise_rewards", c.ppo.normalise_rewards);
-  ppo.get("exploration_initial", c.ppo.exploration_initial, kProbability);
-  ppo.get("exploration_final", c.ppo.exploration_final, kProbability);
-  ppo.get("exploration_fraction", c.ppo.exploration_fraction, kProbability);
   ppo.finish();
   requirePositive(ppo, "batch_transitions", c.ppo.batch_transitions);
   requirePositive(ppo, "minibatch_size", c.ppo.ppo.minibatch_size);
 
   MapReader dqn = r.child("dqn");
-  dqn.get("hidden", c.dqn.dqn.hidden, kLayerWidth);
-  dqn.get("learning_rate", c.dqn.dqn.learning_rate, kLearningRate);
-  dqn.get("gamma", c.dqn.dqn.gamma, kDiscount);
-  dqn.get("batch_size", c.dqn.dqn.batch_size, Range{1, 1e6});
-  dqn.get("buffer_size", c.dqn.dqn.buffer_size, Range{1, 1e8});
-  dqn.get("learning_starts", c.dqn.dqn.learning_starts, kNonNegative);
-  dqn.get("train_frequency", c.dqn.dqn.train_frequency, Range{1, 1e9});
-  dqn.get("target_update_interval", c.dqn.dqn.target_update_interval, Range{1, 1e9});
-  dqn.get("tau", c.dqn.dqn.tau, Range{0, 1, true, false});
-  dqn.get("exploration_fraction", c.dqn.dqn.exploration_fraction, kProbability);
-  dqn.get("exploration_initial", c.dqn.dqn.exploration_initial, kProbability);
-  dqn.get("exploration_final", c.dqn.dqn.exploration_final, kProbability);
-  dqn.get("max_grad_norm", c.dqn.dqn.max_grad_norm, kNonNegative);
-  dqn.get("double_q", c.dqn.dqn.double_q);
-  dqn.get("huber_loss", c.dqn.dqn.huber_loss);
+  dqnFields(c.dqn, readInto(dqn));
   dqn.finish();
 
   MapReader f = r.child("feasibility");
-  f.get("hidden", c.feasibility.estimator.hidden, kLayerWidth);
-  f.get("learning_rate", c.feasibility.estimator.learning_rate, kLearningRate);
-  f.get("batch_size", c.feasibility.estimator.batch_size, Range{1, 1e6});
-  f.get("gamma_start", c.feasibility.estimator.gamma_start, Range{0, 1, true, true});
-  f.get("gamma_end", c.feasibility.estimator.gamma_end, Range{0, 1, true, true});
-  f.get("anneal_updates", c.feasibility.estimator.anneal_updates, Range{0, 1e9});
-  f.get("target_update_interval", c.feasibility.estimator.target_update_interval, Range{1, 1e9});
-  f.get("max_grad_norm", c.feasibility.estimator.max_grad_norm, kNonNegative);
-  f.get("boundary_fraction", c.feasibility.estimator.boundary_fraction, kProbability);
-  f.get("double_q", c.feasibility.estimator.double_q);
-  f.get("action_factors", c.feasibility.estimator.action_factors, Range{2, 1e6});
-  f.get("condition_on_last_factor", c.feasibility.estimator.condition_on_last_factor);
-  f.get("concurrent", c.feasibility.concurrent);
-  f.get("expectile", c.feasibility.estimator.expectile, Range{0, 1, true, true});
-  f.get("clamp_bootstrap", c.feasibility.estimator.clamp_bootstrap);
-  f.get("hard_fraction", c.feasibility.estimator.hard_fraction, kProbability);
-  f.get("operating_fraction", c.feasibility.estimator.operating_fraction, kProbability);
-  f.get("finishing_fraction", c.feasibility.estimator.finishing_fraction, kProbability);
-  f.get("ensemble", c.feasibility.estimator.ensemble, Range{1, 64});
-  f.get("pretrain_updates", c.feasibility.pretrain_updates, Range{0, 1e9});
-  f.get("updates_per_collect", c.feasibility.updates_per_collect, Range{0, 1e7});
-  f.get("threshold", c.feasibility.threshold, Range{-1e6, 1e6});
+  feasibilityFields(c.feasibility, readInto(f));
   if (const YAML::Node nodes = f.raw("node_thresholds"); nodes && !nodes.IsNull()) {
     MapReader per_node(nodes, "feasibility.node_thresholds", f.source(), f.overrides());  // a map, each node once
     for (const auto& kv : nodes) {
@@ -465,8 +517,7 @@ TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& so
       c.feasibility.node_thresholds[node] = value;
     }
   }
-  f.get("save_dataset", c.feasibility.save_dataset);
-  f.get("prior_dataset", c.feasibility.prior_dataset);
+  datasetFields(c.feasibility, readInto(f));
   f.finish();
   if (!(c.feasibility.estimator.gamma_start > 0 && c.feasibility.estimator.gamma_end < 1 &&
         c.feasibility.estimator.gamma_start <= c.feasibility.estimator.gamma_end)) {
@@ -477,16 +528,7 @@ TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& so
   }
 
   MapReader e = r.child("evaluation");
-  e.get("episodes", c.eval_episodes, Range{1, 1e8});
-  e.get("setup", c.eval_setup);
-  e.get("every", c.eval_every, kCount);
-  e.get("final_episodes", c.final_eval_episodes, Range{1, 1e8});
-  e.get("envs", c.eval_envs, kEnvironments);
-  e.get("setup_episodes", c.setup_eval_episodes, Range{0, 1e8});
-  e.get("success_target", c.success_target, kProbability);
-  e.get("stop_at_target", c.stop_at_target);
-  e.get("keep_best", c.keep_best);
-  e.get("deterministic", c.eval_deterministic);
+  evaluationFields(c, readInto(e));
   e.finish();
   requirePositive(e, "episodes", c.eval_episodes);
   requirePositive(e, "every", c.eval_every);
@@ -555,59 +597,22 @@ std::string toYaml(const TrainConfig& c) {
     for (const auto& [id, action] : c.scripted) out << YAML::Key << id << YAML::Value << action;
     out << YAML::EndMap;
   }
-  const auto& p = c.ppo;
-  out << YAML::Key << "ppo" << YAML::Value << YAML::BeginMap << YAML::Key << "learning_rate" << YAML::Value << p.ppo.learning_rate
-      << YAML::Key << "gamma" << YAML::Value << p.ppo.gamma << YAML::Key << "gae_lambda" << YAML::Value << p.ppo.gae_lambda
-      << YAML::Key << "clip_coef" << YAML::Value << p.ppo.clip_coef << YAML::Key << "clip_value_loss" << YAML::Value
-      << p.ppo.clip_value_loss << YAML::Key << "entropy_coef" << YAML::Value << p.ppo.entropy_coef << YAML::Key << "value_coef"
-      << YAML::Value << p.ppo.value_coef << YAML::Key << "max_grad_norm" << YAML::Value << p.ppo.max_grad_norm << YAML::Key
-      << "epochs" << YAML::Value << p.ppo.epochs << YAML::Key << "minibatch_size" << YAML::Value << p.ppo.minibatch_size
-      << YAML::Key << "normalise_advantages" << YAML::Value << p.ppo.normalise_advantages << YAML::Key << "target_kl"
-      << YAML::Value << p.ppo.target_kl << YAML::Key << "hidden" << YAML::Value << YAML::Flow << p.hidden << YAML::Key << "head"
-      << YAML::Value << p.head << YAML::Key << "batch_transitions" << YAML::Value << p.batch_transitions << YAML::Key
-      << "anneal_learning_rate" << YAML::Value << p.anneal_learning_rate << YAML::Key << "max_policy_lag" << YAML::Value
-      << p.max_policy_lag << YAML::Key << "normalise_rewards" << YAML::Value << p.normalise_rewards << YAML::Key
-      << "exploration_initial" << YAML::Value << p.exploration_initial << YAML::Key << "exploration_final" << YAML::Value
-      << p.exploration_final << YAML::Key << "exploration_fraction" << YAML::Value << p.exploration_fraction << YAML::EndMap;
-  const auto& d = c.dqn.dqn;
-  out << YAML::Key << "dqn" << YAML::Value << YAML::BeginMap << YAML::Key << "hidden" << YAML::Value << YAML::Flow << d.hidden
-      << YAML::Key << "learning_rate" << YAML::Value << d.learning_rate << YAML::Key << "gamma" << YAML::Value << d.gamma
-      << YAML::Key << "batch_size" << YAML::Value << d.batch_size << YAML::Key << "buffer_size" << YAML::Value << d.buffer_size
-      << YAML::Key << "learning_starts" << YAML::Value << d.learning_starts << YAML::Key << "train_frequency" << YAML::Value
-      << d.train_frequency << YAML::Key << "target_update_interval" << YAML::Value << d.target_update_interval << YAML::Key
-      << "tau" << YAML::Value << d.tau << YAML::Key << "exploration_fraction" << YAML::Value << d.exploration_fraction
-      << YAML::Key << "exploration_initial" << YAML::Value << d.exploration_initial << YAML::Key << "exploration_final"
-      << YAML::Value << d.exploration_final << YAML::Key << "max_grad_norm" << YAML::Value << d.max_grad_norm << YAML::Key
-      << "double_q" << YAML::Value << d.double_q << YAML::Key << "huber_loss" << YAML::Value << d.huber_loss << YAML::EndMap;
+  out << YAML::Key << "ppo" << YAML::Value << YAML::BeginMap;
+  ppoFields(c.ppo, writeTo(out));
+  out << YAML::EndMap << YAML::Key << "dqn" << YAML::Value << YAML::BeginMap;
+  dqnFields(c.dqn, writeTo(out));
+  out << YAML::EndMap << YAML::Key << "feasibility" << YAML::Value << YAML::BeginMap;
   const auto& f = c.feasibility;
-  out << YAML::Key << "feasibility" << YAML::Value << YAML::BeginMap << YAML::Key << "hidden" << YAML::Value << YAML::Flow
-      << f.estimator.hidden << YAML::Key << "learning_rate" << YAML::Value << f.estimator.learning_rate << YAML::Key
-      << "batch_size" << YAML::Value << f.estimator.batch_size << YAML::Key << "gamma_start" << YAML::Value
-      << f.estimator.gamma_start << YAML::Key << "gamma_end" << YAML::Value << f.estimator.gamma_end << YAML::Key
-      << "anneal_updates" << YAML::Value << f.estimator.anneal_updates << YAML::Key << "target_update_interval" << YAML::Value
-      << f.estimator.target_update_interval << YAML::Key << "max_grad_norm" << YAML::Value << f.estimator.max_grad_norm
-      << YAML::Key << "boundary_fraction" << YAML::Value << f.estimator.boundary_fraction << YAML::Key << "double_q"
-      << YAML::Value << f.estimator.double_q << YAML::Key << "action_factors" << YAML::Value << YAML::Flow
-      << f.estimator.action_factors << YAML::Key << "condition_on_last_factor" << YAML::Value
-      << f.estimator.condition_on_last_factor << YAML::Key << "expectile" << YAML::Value << f.estimator.expectile << YAML::Key
-      << "clamp_bootstrap" << YAML::Value << f.estimator.clamp_bootstrap << YAML::Key << "hard_fraction" << YAML::Value
-      << f.estimator.hard_fraction << YAML::Key << "operating_fraction" << YAML::Value << f.estimator.operating_fraction
-      << YAML::Key << "finishing_fraction" << YAML::Value << f.estimator.finishing_fraction << YAML::Key << "ensemble"
-      << YAML::Value << f.estimator.ensemble << YAML::Key << "pretrain_updates" << YAML::Value << f.pretrain_updates << YAML::Key
-      << "updates_per_collect" << YAML::Value << f.updates_per_collect << YAML::Key << "threshold" << YAML::Value << f.threshold;
+  feasibilityFields(f, writeTo(out));
   if (!f.node_thresholds.empty()) {
     out << YAML::Key << "node_thresholds" << YAML::Value << YAML::BeginMap;
     for (const auto& [node, value] : f.node_thresholds) out << YAML::Key << node << YAML::Value << value;
     out << YAML::EndMap;
   }
-  out << YAML::Key << "save_dataset" << YAML::Value << f.save_dataset << YAML::Key << "prior_dataset" << YAML::Value
-      << f.prior_dataset << YAML::Key << "concurrent" << YAML::Value << f.concurrent << YAML::EndMap;
-  out << YAML::Key << "evaluation" << YAML::Value << YAML::BeginMap << YAML::Key << "episodes" << YAML::Value << c.eval_episodes
-      << YAML::Key << "setup" << YAML::Value << c.eval_setup << YAML::Key << "every" << YAML::Value << c.eval_every << YAML::Key
-      << "final_episodes" << YAML::Value << c.final_eval_episodes << YAML::Key << "envs" << YAML::Value << c.eval_envs
-      << YAML::Key << "setup_episodes" << YAML::Value << c.setup_eval_episodes << YAML::Key << "success_target" << YAML::Value
-      << c.success_target << YAML::Key << "stop_at_target" << YAML::Value << c.stop_at_target << YAML::Key << "keep_best"
-      << YAML::Value << c.keep_best << YAML::Key << "deterministic" << YAML::Value << c.eval_deterministic << YAML::EndMap;
+  datasetFields(f, writeTo(out));
+  out << YAML::EndMap << YAML::Key << "evaluation" << YAML::Value << YAML::BeginMap;
+  evaluationFields(c, writeTo(out));
+  out << YAML::EndMap;
   out << YAML::EndMap;
   return std::string(out.c_str()) + "\n";
 }

@@ -326,6 +326,29 @@ struct WaitingReader {
 
 namespace {
 
+// Each array of a batch beside the message's, in rl::forEachArray's order: f(batch
+// array, message array). The IDL sequences are std::vectors of the same element
+// types; the one difference in name is `value`, the IDL's `state_value`.
+template <class Batch, class F>
+void forEachArrayOf(Batch& b, msg::TransitionBatch& m, F&& f) {
+  f(b.env, m.env());
+  f(b.episode, m.episode());
+  f(b.node, m.node());
+  f(b.obs, m.obs());
+  f(b.next_obs, m.next_obs());
+  f(b.action, m.action());
+  f(b.reward, m.reward());
+  f(b.flags, m.flags());
+  f(b.mask, m.mask());
+  f(b.next_mask, m.next_mask());
+  f(b.log_prob, m.log_prob());
+  f(b.value, m.state_value());
+  f(b.conditions, m.conditions());
+  f(b.next_conditions, m.next_conditions());
+  f(b.policy_version, m.policy_version());
+  f(b.estimator_version, m.estimator_version());
+}
+
 void toMessage(const rl::TransitionBatch& b, const std::string& actor, std::uint64_t sequence, std::uint32_t stage,
                msg::TransitionBatch& m) {
   m.actor(actor);
@@ -333,43 +356,12 @@ void toMessage(const rl::TransitionBatch& b, const std::string& actor, std::uint
   m.stage(stage);
   m.observations(static_cast<std::uint32_t>(b.observations));
   m.mask_words(static_cast<std::uint32_t>(b.mask_words));
-  copyIn(m.env(), b.env);
-  copyIn(m.episode(), b.episode);
-  copyIn(m.node(), b.node);
-  copyIn(m.obs(), b.obs);
-  copyIn(m.next_obs(), b.next_obs);
-  copyIn(m.action(), b.action);
-  copyIn(m.reward(), b.reward);
-  copyIn(m.flags(), b.flags);
-  copyIn(m.mask(), b.mask);
-  copyIn(m.next_mask(), b.next_mask);
-  copyIn(m.log_prob(), b.log_prob);
-  copyIn(m.state_value(), b.value);
-  copyIn(m.conditions(), b.conditions);
-  copyIn(m.next_conditions(), b.next_conditions);
-  copyIn(m.policy_version(), b.policy_version);
-  copyIn(m.estimator_version(), b.estimator_version);
+  forEachArrayOf(b, m, [](const auto& from, auto& to) { copyIn(to, from); });
 }
 
-// Moves the arrays out of `m` into `b` (the IDL sequences are std::vectors of the
-// same element types): nothing is copied, and `m`'s arrays are left empty.
+// Moves the arrays out of `m` into `b`: nothing is copied, and `m`'s arrays are left empty.
 void takeBuffers(msg::TransitionBatch& m, rl::TransitionBatch& b) {
-  b.env = std::move(m.env());
-  b.episode = std::move(m.episode());
-  b.node = std::move(m.node());
-  b.obs = std::move(m.obs());
-  b.next_obs = std::move(m.next_obs());
-  b.action = std::move(m.action());
-  b.reward = std::move(m.reward());
-  b.flags = std::move(m.flags());
-  b.mask = std::move(m.mask());
-  b.next_mask = std::move(m.next_mask());
-  b.log_prob = std::move(m.log_prob());
-  b.value = std::move(m.state_value());
-  b.conditions = std::move(m.conditions());
-  b.next_conditions = std::move(m.next_conditions());
-  b.policy_version = std::move(m.policy_version());
-  b.estimator_version = std::move(m.estimator_version());
+  forEachArrayOf(b, m, [](auto& to, auto& from) { to = std::move(from); });
 }
 
 ReceivedTransitions fromMessage(msg::TransitionBatch&& m) {
@@ -390,22 +382,7 @@ ReceivedTransitions fromMessage(msg::TransitionBatch&& m) {
 // batch's, so that deserialising reuses their memory instead of allocating; the
 // writer lends the batch it sends, for the write.
 void lendBuffers(rl::TransitionBatch&& b, msg::TransitionBatch& m) {
-  m.env(std::move(b.env));
-  m.episode(std::move(b.episode));
-  m.node(std::move(b.node));
-  m.obs(std::move(b.obs));
-  m.next_obs(std::move(b.next_obs));
-  m.action(std::move(b.action));
-  m.reward(std::move(b.reward));
-  m.flags(std::move(b.flags));
-  m.mask(std::move(b.mask));
-  m.next_mask(std::move(b.next_mask));
-  m.log_prob(std::move(b.log_prob));
-  m.state_value(std::move(b.value));
-  m.conditions(std::move(b.conditions));
-  m.next_conditions(std::move(b.next_conditions));
-  m.policy_version(std::move(b.policy_version));
-  m.estimator_version(std::move(b.estimator_version));
+  forEachArrayOf(b, m, [](auto& from, auto& to) { to = std::move(from); });
 }
 
 }  // namespace

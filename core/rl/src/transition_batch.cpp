@@ -12,12 +12,15 @@ std::string TransitionBatch::problem(int expected_observations, int actions, int
   }
   if (mask_words != words) return std::to_string(mask_words) + " mask words, expected " + std::to_string(words);
   const auto per = static_cast<std::size_t>(observations), per_mask = static_cast<std::size_t>(mask_words);
-  if (env.size() != n || episode.size() != n || node.size() != n || reward.size() != n || flags.size() != n ||
-      log_prob.size() != n || value.size() != n || conditions.size() != n || next_conditions.size() != n ||
-      policy_version.size() != n || estimator_version.size() != n || obs.size() != n * per || next_obs.size() != n * per ||
-      mask.size() != n * per_mask || next_mask.size() != n * per_mask) {
-    return "arrays of inconsistent lengths for " + std::to_string(n) + " transitions";
-  }
+  std::string lengths;
+  forEachArray(*this, [&](const char* name, const auto& array, ArrayWidth w) {
+    const std::size_t expected = n * valuesPerTransition(*this, w);
+    if (lengths.empty() && array.size() != expected) {
+      lengths = "arrays of inconsistent lengths for " + std::to_string(n) + " transitions: " + name + " has " +
+                std::to_string(array.size()) + " values, not " + std::to_string(expected);
+    }
+  });
+  if (!lengths.empty()) return lengths;
   for (std::size_t i = 0; i < obs.size(); ++i) {
     if (!std::isfinite(obs[i]) || !std::isfinite(next_obs[i])) {
       return "transition " + std::to_string(i / per) + " has a non-finite observation value";
@@ -43,18 +46,13 @@ std::string TransitionBatch::problem(int expected_observations, int actions, int
 }
 
 void TransitionBatch::clear() {
-  env.clear(), episode.clear(), node.clear(), obs.clear(), next_obs.clear(), action.clear(), reward.clear();
-  flags.clear(), mask.clear(), next_mask.clear(), log_prob.clear(), value.clear();
-  conditions.clear(), next_conditions.clear(), policy_version.clear(), estimator_version.clear();
+  forEachArray(*this, [](const char*, auto& array, ArrayWidth) { array.clear(); });
 }
 
 void TransitionBatch::reserve(int n) {
-  const auto u = static_cast<std::size_t>(n);
-  env.reserve(u), episode.reserve(u), node.reserve(u), action.reserve(u), reward.reserve(u), flags.reserve(u);
-  obs.reserve(u * observations), next_obs.reserve(u * observations);
-  mask.reserve(u * mask_words), next_mask.reserve(u * mask_words);
-  log_prob.reserve(u), value.reserve(u), conditions.reserve(u), next_conditions.reserve(u);
-  policy_version.reserve(u), estimator_version.reserve(u);
+  forEachArray(*this, [&](const char*, auto& array, ArrayWidth w) {
+    array.reserve(static_cast<std::size_t>(n) * valuesPerTransition(*this, w));
+  });
 }
 
 }  // namespace cbtrl::rl

@@ -63,4 +63,38 @@ struct TransitionBatch {
   void reserve(int n);
 };
 
+/// How many values an array of a TransitionBatch holds per transition.
+enum class ArrayWidth { One, Observation, Mask };
+
+/// Calls f(name, array, width) for each per-transition array of `b` (a batch or a
+/// const batch), in the order of the struct, of the transition log and of the IDL.
+/// The one list of the arrays: clear(), reserve(), problem()'s length check and the
+/// transition log walk it; a new field is added here and in the IDL.
+template <class Batch, class F>
+void forEachArray(Batch& b, F&& f) {
+  f("env", b.env, ArrayWidth::One);
+  f("episode", b.episode, ArrayWidth::One);
+  f("node", b.node, ArrayWidth::One);
+  f("obs", b.obs, ArrayWidth::Observation);
+  f("next_obs", b.next_obs, ArrayWidth::Observation);
+  f("action", b.action, ArrayWidth::One);
+  f("reward", b.reward, ArrayWidth::One);
+  f("flags", b.flags, ArrayWidth::One);
+  f("mask", b.mask, ArrayWidth::Mask);
+  f("next_mask", b.next_mask, ArrayWidth::Mask);
+  f("log_prob", b.log_prob, ArrayWidth::One);
+  f("value", b.value, ArrayWidth::One);
+  f("conditions", b.conditions, ArrayWidth::One);
+  f("next_conditions", b.next_conditions, ArrayWidth::One);
+  f("policy_version", b.policy_version, ArrayWidth::One);
+  f("estimator_version", b.estimator_version, ArrayWidth::One);
+}
+
+/// Values per transition of an array of that width in `b`.
+inline std::size_t valuesPerTransition(const TransitionBatch& b, ArrayWidth w) {
+  return w == ArrayWidth::Observation ? static_cast<std::size_t>(b.observations)
+         : w == ArrayWidth::Mask      ? static_cast<std::size_t>(b.mask_words)
+                                      : 1;
+}
+
 }  // namespace cbtrl::rl
