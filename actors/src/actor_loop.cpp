@@ -355,7 +355,7 @@ rl::TransitionBatch ActorLoop::collect(int steps_per_env) {
   return batch;
 }
 
-std::vector<EpisodeRecord> ActorLoop::runEpisodes(int episodes) {
+std::vector<EpisodeRecord> ActorLoop::runEpisodes(int episodes, const std::function<bool()>& stop) {
   finished_.clear();
   seed_by_episode_ = true;
   run_episodes_ = std::max(0, episodes);
@@ -374,6 +374,15 @@ std::vector<EpisodeRecord> ActorLoop::runEpisodes(int episodes) {
       if (!s->idle) active.push_back(s);
     }
     if (active.empty()) break;
+    if (stop && stop()) {
+      // Collecting again afterwards starts afresh, as at the end of a run of episodes.
+      finished_.clear();
+      seed_by_episode_ = false;
+      run_episodes_ = -1;
+      for (auto& s : slots_) startEpisode(*s, episodes_started_++);
+      throw EpisodesStopped("stopped after " + std::to_string(next_run_episode_) + " of " + std::to_string(episodes) +
+                            " episodes had begun");
+    }
     stepSlots(active, nullptr);
   }
   std::vector<EpisodeRecord> done = std::move(finished_);

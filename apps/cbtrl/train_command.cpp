@@ -26,6 +26,13 @@ class ProgressLine {
  public:
   explicit ProgressLine(std::ostream& err, bool quiet) : err_(err), quiet_(quiet), tty_(::isatty(STDERR_FILENO)) {}
   void operator()(const training::Progress& p) {
+    if (p.final_evaluation_episodes > 0) {  // a long wait otherwise silent (the warehouse's 1000 episodes: 95 s)
+      if (!quiet_)
+        err_ << (tty_ && !controller_.empty() ? "\n" : "") << "final evaluation: " << p.final_evaluation_episodes << " episodes"
+             << std::endl;
+      controller_.clear();
+      return;
+    }
     const auto now = std::chrono::steady_clock::now();
     const double since = std::chrono::duration<double>(now - last_).count();
     const bool stage_changed = p.controller != controller_;
@@ -80,6 +87,11 @@ int runTrain(const TrainOptions& options, std::ostream& out, std::ostream& err) 
     if (s.interrupted) {
       err << "cbtrl train: interrupted in " << s.interrupted->describe() << "; the checkpoints in " << dir
           << " hold that stage's partial policy (interrupted.json), no final evaluation\n";
+      return 130;
+    }
+    if (s.final_evaluation_stopped) {
+      err << "cbtrl train: interrupted in the final evaluation; every stage is done and its checkpoints are in " << dir
+          << " (cbtrl eval " << dir << " evaluates them), no final evaluation\n";
       return 130;
     }
     out << training::toMarkdown(s.final_eval) << "\n";

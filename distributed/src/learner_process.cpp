@@ -253,7 +253,15 @@ int runLearner(const ProcessOptions& o) {
   // a stage ran lag the actors (statistics come every 500 ms) and miss what they
   // collected beyond the budget, which the environment still went through.
   for (std::size_t s = 0; s < si; ++s) recorder.raiseStageViolations(s, roster.stageViolations(s));
-  const training::TrainSummary summary = recorder.finish(run, total_env_steps);
+  training::TrainSummary summary;
+  try {
+    summary = recorder.finish(run, total_env_steps, [] { return stopRequested(); });
+  } catch (const actors::EpisodesStopped&) {
+    std::cerr << "learner: stopped by a signal in the final evaluation; every stage is done and saved, and "
+                 "cbtrl launch --resume evaluates it"
+              << std::endl;
+    return 130;
+  }
   stats.finished = true;
   stats.eval_success = summary.final_eval.success_rate;
   stats_out.publish(stats);

@@ -445,14 +445,15 @@ TEST(CliEnvInfo, DescribesGoalReach2d) {
   EXPECT_EQ(runCommand(kCli + " env-info nowhere").exit_code, 1);
 }
 
-TEST_F(CliTraining, CtrlCEndsATrainingAfterTheBatchInHandAndItsCheckpointsSayTheyArePartial) {
-  const fs::path run = dir / "interrupted";
-  const fs::path pid_file = dir / "train.pid", log = dir / "train.log";
-  fs::create_directories(dir);
-  // A Goal stage far longer than the test waits; exec keeps the pid written.
-  const std::string cmd = "sh -c 'echo $$ > " + pid_file.string() + "; exec " + kCli + " train " +
-                          tinyConfig(dir, "cbtrl").string() + " --set stages[1].steps=100000000 --out " + run.string() + "' > " +
-                          log.string() + " 2>&1";
+namespace {
+// `cbtrl train CONFIG ARGS --out RUN`, interrupted with SIGINT once its log (`log`)
+// shows `marker`. Returns its exit code, or -2 if the marker never came within 2 minutes.
+int trainAndInterruptAt(const fs::path& config, const std::string& args, const fs::path& run, const fs::path& log,
+                        const std::string& marker) {
+  const fs::path pid_file = log.string() + ".pid";
+  // exec keeps the pid written.
+  const std::string cmd = "sh -c 'echo $$ > " + pid_file.string() + "; exec " + kCli + " train " + config.string() + " " + args +
+                          " --out " + run.string() + "' > " + log.string() + " 2>&1";
   int code = -1;
   std::thread trainer([&] {
     const int status = std::system(cmd.c_str());
@@ -461,12 +462,39 @@ TEST_F(CliTraining, CtrlCEndsATrainingAfterTheBatchInHandAndItsCheckpointsSayThe
   bool interrupted = false;
   for (int i = 0; i < 600 && !interrupted; ++i) {  // up to 2 minutes
     std::this_thread::sleep_for(std::chrono::milliseconds(200));
-    if (slurp(log).find("[Goal] steps") == std::string::npos) continue;
+    if (slurp(log).find(marker) == std::string::npos) continue;
     ::kill(std::stoi(slurp(pid_file)), SIGINT);
     interrupted = true;
   }
   trainer.join();
-  ASSERT_TRUE(interrupted) << "the Goal stage never started: " << slurp(log);
+  return interrupted ? code : -2;
+}
+}  // namespace
+
+TEST_F(CliTraining, CtrlCInTheFinalEvaluationEndsItAtOnceWithEveryStageSaved) {
+  // 10^8 final episodes would take hours: the signal must end them, not wait.
+  const fs::path run = dir / "stopped-eval", log = dir / "eval.log";
+  fs::create_directories(dir);
+  const int code = trainAndInterruptAt(tinyConfig(dir, "cbtrl"), "--set evaluation.final_episodes=100000000", run, log,
+                                       "final evaluation: 100000000 episodes");
+  ASSERT_NE(code, -2) << "the final evaluation never began: " << slurp(log);
+  EXPECT_EQ(code, 130) << slurp(log);
+  EXPECT_NE(slurp(log).find("cbtrl train: interrupted in the final evaluation; every stage is done"), std::string::npos)
+      << slurp(log);
+  EXPECT_FALSE(fs::exists(run / "eval.json"));
+  EXPECT_FALSE(fs::exists(run / "train_summary.json"));
+  EXPECT_FALSE(fs::exists(run / "interrupted.json")) << "no stage was cut";
+  const auto e = runCommand(kCli + " eval " + run.string() + " --episodes 4");
+  ASSERT_EQ(e.exit_code, 0) << e.err;
+  EXPECT_EQ(json::parse(slurp(run / "eval.json"))["episodes"].get<int>(), 4);
+}
+
+TEST_F(CliTraining, CtrlCEndsATrainingAfterTheBatchInHandAndItsCheckpointsSayTheyArePartial) {
+  // A Goal stage far longer than the test waits.
+  const fs::path run = dir / "interrupted", log = dir / "train.log";
+  fs::create_directories(dir);
+  const int code = trainAndInterruptAt(tinyConfig(dir, "cbtrl"), "--set stages[1].steps=100000000", run, log, "[Goal] steps");
+  ASSERT_NE(code, -2) << "the Goal stage never started: " << slurp(log);
   EXPECT_EQ(code, 130) << slurp(log);
   EXPECT_NE(slurp(log).find("cbtrl train: interrupted in stage 1 (Goal) at "), std::string::npos) << slurp(log);
   const json at = json::parse(slurp(run / "interrupted.json"));

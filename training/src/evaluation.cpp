@@ -103,7 +103,7 @@ EvalResult evaluate(RunContext& run, const EvalOptions& options) {
     connectActor(actor, run);
   else
     connectPolicies(actor, run);  // the estimators may be training on another thread
-  const auto episodes = actor.runEpisodes(options.episodes);
+  const auto episodes = actor.runEpisodes(options.episodes, options.stop);
 
   EvalResult r;
   r.method = toString(config.method);

@@ -207,17 +207,21 @@ void RunRecorder::raiseStageViolations(std::size_t stage, long violations) {
   count = std::max(count, violations);
 }
 
-TrainSummary RunRecorder::finish(RunContext& run, long env_steps) {
+TrainSummary RunRecorder::finish(RunContext& run, long env_steps, const std::function<bool()>& stop) {
   // A controller trained again later: its earlier stages' set-ups once more, with the final policy.
   for (std::size_t i = 0; i < summary_.stages.size() && config_.setup_eval_episodes > 0; ++i) {
     const auto& stages = config_.stages;
     const bool trained_later = std::any_of(stages.begin() + static_cast<std::ptrdiff_t>(i) + 1, stages.end(),
                                            [&](const StageConfig& s) { return s.controller == stages[i].controller; });
     if (trained_later && !stages[i].under_tree) {
-      summary_.stages[i].setup_success_at_end = evaluate(run, setupEvalOptions(config_, i)).success_rate;
+      EvalOptions eo = setupEvalOptions(config_, i);
+      eo.stop = stop;
+      summary_.stages[i].setup_success_at_end = evaluate(run, eo).success_rate;
     }
   }
-  summary_.final_eval = evaluate(run, finalEvalOptions(config_));
+  EvalOptions final_options = finalEvalOptions(config_);
+  final_options.stop = stop;
+  summary_.final_eval = evaluate(run, final_options);
   tensorboard_->scalar("final_eval/success_rate", env_steps, summary_.final_eval.success_rate);
   tensorboard_->scalar("final_eval/failure_rate", env_steps, summary_.final_eval.failure_rate);
   tensorboard_->flush();

@@ -277,7 +277,20 @@ TrainSummary Trainer::run() {
   }
   settle();
   saveCheckpoints(run, run_dir_);
-  return recorder.finish(run, total_env_steps);
+  if (progress_) {
+    Progress p;
+    p.final_evaluation_episodes = config_.final_eval_episodes;
+    progress_(p);
+  }
+  try {
+    return recorder.finish(run, total_env_steps, [this] { return stop_ && stop_->load(); });
+  } catch (const actors::EpisodesStopped&) {
+    TrainSummary summary;
+    summary.wall_seconds = secondsSince(start);
+    summary.env_steps = total_env_steps;
+    summary.final_evaluation_stopped = true;
+    return summary;
+  }
 }
 
 }  // namespace cbtrl::training

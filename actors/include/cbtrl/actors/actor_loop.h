@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <stdexcept>
 #include <map>
 #include <memory>
 #include <random>
@@ -24,6 +25,11 @@
 namespace cbtrl::actors {
 
 using EnvFactory = std::function<std::unique_ptr<envs::Environment>()>;
+
+/// runEpisodes() was asked to stop (a signal): the episodes it ran are no result.
+struct EpisodesStopped : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
 
 struct ActorConfig {
   int num_envs = 8;
@@ -110,7 +116,8 @@ class ActorLoop {
   /// environments, and returns them in that order. Episode k starts from a state
   /// that depends on the seed and k only, so the same episodes are run whatever
   /// the number of environments (short episodes are not favoured: all finish).
-  std::vector<EpisodeRecord> runEpisodes(int episodes);
+  /// `stop`, asked between steps, ends the run early: EpisodesStopped.
+  std::vector<EpisodeRecord> runEpisodes(int episodes, const std::function<bool()>& stop = {});
   /// Episodes finished since the last call.
   std::vector<EpisodeRecord> takeFinishedEpisodes();
   /// Ends every running episode where it stands (the end of a stage) and returns

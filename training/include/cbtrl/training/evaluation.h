@@ -2,6 +2,7 @@
 // Evaluation of a run's controllers on the full task: the paper's table (steps to
 // complete, success / timeout / failure rates, violations per constraint).
 
+#include <functional>
 #include <map>
 #include <set>
 #include <string>
@@ -23,6 +24,8 @@ struct EvalOptions {
   /// >= 0: stage `stage`'s controller acts alone in its own set-up (the subtask's
   /// goal is success), as in its training; -1: the full task under the tree.
   int stage = -1;
+  /// Asked between steps: true ends the evaluation with actors::EpisodesStopped.
+  std::function<bool()> stop;
 };
 
 struct ViolationStat {

@@ -83,8 +83,9 @@ class RunRecorder {
   void raiseStageViolations(std::size_t stage, long violations);
 
   /// The final evaluation of the run's controllers, then train_summary.json,
-  /// eval.json, eval.md and the plots.
-  TrainSummary finish(RunContext& run, long env_steps);
+  /// eval.json, eval.md and the plots. `stop`, asked between evaluation steps, ends the evaluations early with
+  /// actors::EpisodesStopped: nothing is written then.
+  TrainSummary finish(RunContext& run, long env_steps, const std::function<bool()>& stop = {});
   /// What a restarted learner needs to go on after `stages_done` stages (the
   /// summaries of those stages, the wall time so far).
   RunProgress progress(std::size_t stages_done, long env_steps, long batches_from_an_earlier_stage,

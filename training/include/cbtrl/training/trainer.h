@@ -26,6 +26,7 @@ struct Progress {
   double success_rate = -1;  ///< last evaluation, -1 if none yet
   long violations = 0;
   double eta_seconds = 0;
+  int final_evaluation_episodes = 0;  ///< > 0: every stage is done, the final evaluation of that many episodes begins
 };
 
 struct StageSummary {
@@ -72,6 +73,9 @@ struct TrainSummary {
   PriorDataset prior;  ///< what feasibility.prior_dataset added
   /// Stopped by a request before its end: no final evaluation, interrupted.json written.
   std::optional<Interruption> interrupted;
+  /// Stopped by a request in the final evaluation: every stage is done and saved,
+  /// nothing evaluated or summarised (`cbtrl eval RUN` evaluates the checkpoints).
+  bool final_evaluation_stopped = false;
   nlohmann::ordered_json toJson(const TrainConfig& config) const;
 };
 
