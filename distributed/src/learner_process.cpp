@@ -228,16 +228,19 @@ int runLearner(const ProcessOptions& o) {
                        {"rejected", gate.toJson()},
                        {"rejected_messages", rejectedMessages(bad_weights, nullptr, &bad_stats, 0)},
                        {"superseded", roster.supersededJson(ledger)}});
-  if (stopRequested()) {
-    // The finished stages' violations as the actors last reported them, into the
-    // progress a resumed run starts from: its actors will be new, and the count the
-    // learner saw when each stage ended lags the actors' (statistics every 500 ms,
-    // collection beyond the budget).
+  // The finished stages' violations as the actors last reported them, into the
+  // progress a resumed run starts from: its actors will be new, and the count the
+  // learner saw when each stage ended lags the actors' (statistics every 500 ms,
+  // collection beyond the budget).
+  auto keepReportedViolations = [&] {
     if (std::optional<training::RunProgress> progress = training::readRunProgress(o.run_dir, run.config)) {
       for (std::size_t s = 0; s < progress->stages.size(); ++s)
         progress->stages[s].violations = std::max(progress->stages[s].violations, roster.stageViolations(s));
       training::writeRunProgress(o.run_dir, *progress);
     }
+  };
+  if (stopRequested()) {
+    keepReportedViolations();
     if (interrupted) {
       std::cerr << "learner: stopped by a signal in " << interrupted->describe()
                 << "; its checkpoints hold that stage's partial policy (interrupted.json), no final evaluation" << std::endl;
@@ -257,6 +260,7 @@ int runLearner(const ProcessOptions& o) {
   try {
     summary = recorder.finish(run, total_env_steps, [] { return stopRequested(); });
   } catch (const actors::EpisodesStopped&) {
+    keepReportedViolations();
     std::cerr << "learner: stopped by a signal in the final evaluation; every stage is done and saved, and "
                  "cbtrl launch --resume evaluates it"
               << std::endl;
