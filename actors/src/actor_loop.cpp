@@ -368,6 +368,7 @@ std::vector<EpisodeRecord> ActorLoop::runEpisodes(int episodes, const std::funct
     }
   }
   std::vector<Slot*> active;
+  bool stopped = false;
   for (;;) {
     active.clear();
     for (Slot* s : all_slots_) {
@@ -375,23 +376,22 @@ std::vector<EpisodeRecord> ActorLoop::runEpisodes(int episodes, const std::funct
     }
     if (active.empty()) break;
     if (stop && stop()) {
-      // Collecting again afterwards starts afresh, as at the end of a run of episodes.
-      finished_.clear();
-      seed_by_episode_ = false;
-      run_episodes_ = -1;
-      for (auto& s : slots_) startEpisode(*s, episodes_started_++);
-      throw EpisodesStopped("stopped after " + std::to_string(next_run_episode_) + " of " + std::to_string(episodes) +
-                            " episodes had begun");
+      stopped = true;
+      break;
     }
     stepSlots(active, nullptr);
   }
   std::vector<EpisodeRecord> done = std::move(finished_);
   finished_.clear();
   std::sort(done.begin(), done.end(), [](const EpisodeRecord& a, const EpisodeRecord& b) { return a.id < b.id; });
-  // Back to collecting: fresh episodes, seeded by environment as before.
+  // Back to collecting: fresh episodes, seeded by environment as before (after a stop too).
   seed_by_episode_ = false;
   run_episodes_ = -1;
   for (auto& s : slots_) startEpisode(*s, episodes_started_++);
+  if (stopped) {
+    throw EpisodesStopped("stopped after " + std::to_string(next_run_episode_) + " of " + std::to_string(episodes) +
+                          " episodes had begun");
+  }
   return done;
 }
 

@@ -468,7 +468,7 @@ int launch(const LaunchOptions& options) {
     return 1;
   }
   if (g_interrupted) {
-    // A signal in the final evaluation does not stop it (the stages are done): the run is complete.
+    // A signal after the learner's final evaluation had ended: the run is complete.
     if (std::filesystem::exists(std::filesystem::path(o.run_dir) / "train_summary.json") &&
         !std::filesystem::exists(std::filesystem::path(o.run_dir) / "interrupted.json")) {
       std::cerr << "cbtrl launch: interrupted after the learner finished; the run is complete (train_summary.json)" << std::endl;

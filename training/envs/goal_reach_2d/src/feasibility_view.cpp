@@ -16,11 +16,6 @@ namespace {
 using Json = nlohmann::ordered_json;
 using GR = envs::GoalReach2dConstants;
 
-// A state as the networks see it: (raw - offset) / scale.
-void normalise(const envs::EnvSpec& spec, const double raw[4], float* out) {
-  for (int i = 0; i < 4; ++i) out[i] = static_cast<float>((raw[i] - spec.observation_offset[i]) / spec.observation_scale[i]);
-}
-
 // Four decimals are what a map or a mask cell shows; the JSON stays small.
 double rounded(float v) { return std::round(static_cast<double>(v) * 1e4) / 1e4; }
 }  // namespace
@@ -32,8 +27,9 @@ Json feasibilityMap(RunContext& run, int node, int columns, int rows) {
   nn::Matrix obs(4, columns * rows), q;
   for (int r = 0; r < rows; ++r) {
     for (int c = 0; c < columns; ++c) {
-      const double raw[4] = {(c + 0.5) / columns * GR::kWidth, (r + 0.5) / rows * GR::kHeight, 0, 0};
-      normalise(run.spec, raw, obs.col(r * columns + c).data());
+      const float raw[4] = {static_cast<float>((c + 0.5) / columns * GR::kWidth),
+                            static_cast<float>((r + 0.5) / rows * GR::kHeight), 0, 0};
+      envs::normaliseObservation(run.spec, raw, {obs.col(r * columns + c).data(), 4});
     }
   }
   est.qValues(obs, q);
@@ -67,7 +63,9 @@ Json feasibilityMask(RunContext& run, int node, std::span<const double> state) {
   }
   const envs::EnvSpec& spec = run.spec;
   std::vector<float> obs(4), q(static_cast<std::size_t>(spec.actions));
-  normalise(spec, state.data(), obs.data());
+  const float raw[4] = {static_cast<float>(state[0]), static_cast<float>(state[1]), static_cast<float>(state[2]),
+                        static_cast<float>(state[3])};
+  envs::normaliseObservation(spec, raw, obs);
   run.feasibility->estimator(node).qValues(obs, q);
   std::vector<std::uint64_t> bits((q.size() + 63) / 64);
   const rl::MaskOutcome outcome = rl::feasibilityMask(q, maskThresholdOf(run, node), bits);

@@ -70,8 +70,8 @@ void writeFeasibilityMap(const std::filesystem::path& path, RunContext& run, int
   const report::Frame f{60, 40, 820, 420, 0, GR::kWidth, 0, GR::kHeight};
   std::vector<float> obs(4), q(spec.actions);
   const auto normalise = [&](double x, double y, double vx, double vy) {
-    const double raw[4] = {x, y, vx, vy};
-    for (int i = 0; i < 4; ++i) obs[i] = static_cast<float>((raw[i] - spec.observation_offset[i]) / spec.observation_scale[i]);
+    const float raw[4] = {static_cast<float>(x), static_cast<float>(y), static_cast<float>(vx), static_cast<float>(vy)};
+    envs::normaliseObservation(spec, raw, obs);
   };
   for (int py = f.top; py <= f.bottom; ++py) {
     for (int px = f.left; px <= f.right; ++px) {
