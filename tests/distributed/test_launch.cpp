@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iostream>
 #include <map>
 #include <random>
@@ -97,19 +98,51 @@ long metricsRows(const fs::path& dir) {
   return rows;
 }
 
-// Waits until the launch in `dir` has written `rows` lines of metrics.csv, then
-// kills its process `name` with SIGKILL. Returns launch.json as it was then, or
-// null if that never happened within `limit`.
-nlohmann::json killOnceMetricsHave(const fs::path& dir, int rows, const std::string& name, std::chrono::seconds limit) {
-  for (const auto deadline = std::chrono::steady_clock::now() + limit; std::chrono::steady_clock::now() < deadline;) {
-    std::this_thread::sleep_for(100ms);
-    if (!fs::exists(dir / "launch.json") || !fs::exists(dir / "metrics.csv")) continue;
-    if (metricsRows(dir) < rows) continue;
-    nlohmann::json launch = readJson(dir / "launch.json");
-    ::kill(launch["processes"][name]["pid"].get<pid_t>(), SIGKILL);
-    return launch;
+// Runs the launch `cmd` (its output in `log`) and, every `every` for at most
+// `limit`, asks `act` whether the moment it waits for has come; `act` signals or
+// kills what the test needs then and returns true, or returns false to wait on.
+// Returns the launch's exit code and whether `act` ever acted.
+struct LaunchOutcome {
+  int code = -1;
+  bool acted = false;
+};
+LaunchOutcome launchActingOnce(const std::string& cmd, const fs::path& log, std::chrono::milliseconds every,
+                               std::chrono::seconds limit, const std::function<bool()>& act) {
+  LaunchOutcome outcome;
+  std::thread launcher([&] { outcome.code = run(cmd, log); });
+  for (const auto deadline = std::chrono::steady_clock::now() + limit;
+       std::chrono::steady_clock::now() < deadline && !outcome.acted;) {
+    std::this_thread::sleep_for(every);
+    outcome.acted = act();
   }
-  return nullptr;
+  launcher.join();
+  return outcome;
+}
+
+// The pid of the launch's process `name`, as its launch.json says now.
+pid_t launchedPid(const fs::path& dir, const std::string& name) {
+  return readJson(dir / "launch.json")["processes"][name]["pid"].get<pid_t>();
+}
+
+// An `act` for launchActingOnce: once the launch in `dir` has written `rows` lines
+// of metrics.csv, kills its process `name` with SIGKILL and keeps launch.json as
+// it was then in `launch`.
+std::function<bool()> killOnceMetricsHave(const fs::path& dir, int rows, const std::string& name, nlohmann::json& launch) {
+  return [&dir, rows, name, &launch] {
+    if (!fs::exists(dir / "launch.json") || !fs::exists(dir / "metrics.csv") || metricsRows(dir) < rows) return false;
+    launch = readJson(dir / "launch.json");
+    ::kill(launch["processes"][name]["pid"].get<pid_t>(), SIGKILL);
+    return true;
+  };
+}
+
+// An `act` that sends SIGINT to the launcher whose pid `pid_file` holds once `ready()`.
+std::function<bool()> interruptWhen(const fs::path& pid_file, std::function<bool()> ready) {
+  return [&pid_file, ready = std::move(ready)] {
+    if (!fs::exists(pid_file) || !ready()) return false;
+    ::kill(std::stoi(slurp(pid_file)), SIGINT);
+    return true;
+  };
 }
 
 }  // namespace
@@ -256,13 +289,10 @@ TEST(Launch, AProcessThatDiesIsNamedAndEveryOtherIsStoppedAndNothingIsLeftBehind
                           "/configs/goal_reach_2d/cbtrl.yaml --actors 2 --domain " + std::to_string(domain) + " --out " +
                           dir.string();
   const fs::path log = dir.string() + ".log";
-  int code = -1;
-  std::thread launcher([&] { code = run(cmd, log); });
-  // Once actor-1 is publishing, kill it.
-  const nlohmann::json launch = killOnceMetricsHave(dir, 5, "actor-1", 60s);
-  launcher.join();
-  ASSERT_FALSE(launch.is_null()) << "the run never started: " << slurp(log);
-  EXPECT_EQ(code, 1) << slurp(log);
+  nlohmann::json launch;  // once actor-1 is publishing, it is killed
+  const LaunchOutcome o = launchActingOnce(cmd, log, 100ms, 60s, killOnceMetricsHave(dir, 5, "actor-1", launch));
+  ASSERT_TRUE(o.acted) << "the run never started: " << slurp(log);
+  EXPECT_EQ(o.code, 1) << slurp(log);
   const std::string out = slurp(log);
   EXPECT_NE(out.find("actor-1 (cbtrl-actor, pid"), std::string::npos) << out;
   EXPECT_NE(out.find("killed by signal 9"), std::string::npos) << out;
@@ -286,20 +316,14 @@ TEST(Launch, CtrlCInAStageStopsEveryProcessAndTheRunSaysItsCheckpointsArePartial
       " --set stages[0].steps=4096 --set stages[1].steps=10000000 --set feasibility.pretrain_updates=50 --out " + dir.string() +
       "'";
   const fs::path log = dir.string() + ".log";
-  int code = -1;
-  std::thread launcher([&] { code = run(cmd, log); });
-  bool interrupted = false;
-  for (const auto deadline = std::chrono::steady_clock::now() + 120s;
-       std::chrono::steady_clock::now() < deadline && !interrupted;) {
-    std::this_thread::sleep_for(200ms);
-    if (slurp(dir / "logs" / "learner.log").find("stage 1 (Goal") == std::string::npos) continue;
-    std::this_thread::sleep_for(1s);  // into the stage
-    ::kill(std::stoi(slurp(pid_file)), SIGINT);
-    interrupted = true;
-  }
-  launcher.join();
-  ASSERT_TRUE(interrupted) << "the Goal stage never started: " << slurp(log);
-  EXPECT_EQ(code, 130) << slurp(log);
+  const LaunchOutcome o = launchActingOnce(cmd, log, 200ms, 120s, interruptWhen(pid_file, [&] {
+                                             if (slurp(dir / "logs" / "learner.log").find("stage 1 (Goal") == std::string::npos)
+                                               return false;
+                                             std::this_thread::sleep_for(1s);  // into the stage
+                                             return true;
+                                           }));
+  ASSERT_TRUE(o.acted) << "the Goal stage never started: " << slurp(log);
+  EXPECT_EQ(o.code, 130) << slurp(log);
   const std::string out = slurp(log);
   EXPECT_NE(
       out.find("cbtrl launch: interrupted; every process stopped; the checkpoints hold the partial policy of stage 1 (Goal)"),
@@ -330,12 +354,10 @@ TEST(Launch, AnActorThatDiesComesBackUnderANewIdAndTheRunFinishesWithEveryDelive
                           "/tests/data/cbtrl_short.yaml --actors 2 --domain " + std::to_string(domain) + " --actor-restarts 1" +
                           kLittleLearning + " --out " + dir.string();
   const fs::path log = dir.string() + ".log";
-  int code = -1;
-  std::thread launcher([&] { code = run(cmd, log); });
-  const bool killed = !killOnceMetricsHave(dir, 3, "actor-1", 120s).is_null();
-  launcher.join();
-  ASSERT_TRUE(killed) << "the run never started: " << slurp(log);
-  ASSERT_EQ(code, 0) << slurp(log);
+  nlohmann::json launch;
+  const LaunchOutcome o = launchActingOnce(cmd, log, 100ms, 120s, killOnceMetricsHave(dir, 3, "actor-1", launch));
+  ASSERT_TRUE(o.acted) << "the run never started: " << slurp(log);
+  ASSERT_EQ(o.code, 0) << slurp(log);
   EXPECT_NE(slurp(log).find("cbtrl launch: actor-1 comes back as actor-1.r1"), std::string::npos) << slurp(log);
   const auto replacement = readJson(dir / "actors" / "actor-1.r1.json");
   const long replacement_published = replacement["batches_published"].get<long>();
@@ -368,24 +390,20 @@ TEST(Launch, ALearnerKilledInAStageIsRestartedFromTheLastFinishedStageAndTheRunF
                           "/tests/data/cbtrl_short.yaml --actors 2 --domain " + std::to_string(domain) + " --learner-restarts 1" +
                           kLittleLearning + " --set stages[1].steps=32000 --out " + dir.string();
   const fs::path log = dir.string() + ".log";
-  int code = -1;
-  std::thread launcher([&] { code = run(cmd, log); });
   // Kill it as soon as it has finished stage 0 (a stage-1 row may be there or not):
   // the whole of stage 1 is the margin before it would publish the run's stop.
   pid_t killed = -1;
   long stage0_rows = 0;
-  for (const auto deadline = std::chrono::steady_clock::now() + 120s;
-       std::chrono::steady_clock::now() < deadline && killed < 0;) {
-    std::this_thread::sleep_for(10ms);
-    if (!fs::exists(dir / "progress.json")) continue;
+  const LaunchOutcome o = launchActingOnce(cmd, log, 10ms, 120s, [&] {
+    if (!fs::exists(dir / "progress.json")) return false;
     std::ifstream metrics(dir / "metrics.csv");
     for (std::string line; std::getline(metrics, line);) stage0_rows += line.starts_with("0,");
-    killed = readJson(dir / "launch.json")["processes"]["learner"]["pid"].get<pid_t>();
+    killed = launchedPid(dir, "learner");
     ::kill(killed, SIGKILL);
-  }
-  launcher.join();
-  ASSERT_GT(killed, 0) << "the learner never reached stage 1: " << slurp(log);
-  ASSERT_EQ(code, 0) << slurp(log);
+    return true;
+  });
+  ASSERT_TRUE(o.acted) << "the learner never reached stage 1: " << slurp(log);
+  ASSERT_EQ(o.code, 0) << slurp(log);
   EXPECT_NE(slurp(log).find("learner (pid " + std::to_string(killed) + ") died: killed by signal 9 (SIGKILL); restarting it"),
             std::string::npos)
       << slurp(log);
@@ -472,26 +490,16 @@ TEST(Launch, AResumedRunKeepsTheViolationsOfTheStagesItsFirstLaunchFinished) {
                           " {controller: Safety, setup: Safety, under_tree: false, steps: 64000}]\" --out " +
                           dir.string() + "'";
   const fs::path log = dir.string() + ".log";
-  int code = -1;
-  std::thread launcher([&] { code = run(cmd, log); });
   auto stage1Rows = [&] {
     std::ifstream metrics(dir / "metrics.csv");
     long rows = 0;
     for (std::string line; std::getline(metrics, line);) rows += line.starts_with("1,");
     return rows;
   };
-  bool interrupted = false;
   // A few rows into stage 1: the actors' statistics since they left stage 0 have arrived.
-  for (const auto deadline = std::chrono::steady_clock::now() + 120s;
-       std::chrono::steady_clock::now() < deadline && !interrupted;) {
-    std::this_thread::sleep_for(10ms);
-    if (!fs::exists(pid_file) || stage1Rows() < 8) continue;
-    ::kill(std::stoi(slurp(pid_file)), SIGINT);
-    interrupted = true;
-  }
-  launcher.join();
-  ASSERT_TRUE(interrupted) << "stage 1 never began: " << slurp(log);
-  ASSERT_EQ(code, 130) << slurp(log);
+  const LaunchOutcome o = launchActingOnce(cmd, log, 10ms, 120s, interruptWhen(pid_file, [&] { return stage1Rows() >= 8; }));
+  ASSERT_TRUE(o.acted) << "stage 1 never began: " << slurp(log);
+  ASSERT_EQ(o.code, 130) << slurp(log);
   ASSERT_EQ(
       run(std::string(CBTRL_CLI) + " launch --resume " + dir.string() + " --actors 2 --domain " + std::to_string(domain), log), 0)
       << slurp(log);
@@ -524,20 +532,14 @@ TEST(Launch, ARunWhoseLearnerDiedInTheFinalEvaluationIsFinishedByResume) {
                           "/tests/data/cbtrl_short.yaml --actors 2 --domain " + std::to_string(domain) + kLittleLearning +
                           " --set evaluation.final_episodes=10000 --out " + dir.string();
   const fs::path log = dir.string() + ".log";
-  int code = -1;
-  std::thread launcher([&] { code = run(cmd, log); });
-  pid_t killed = -1;
-  for (const auto deadline = std::chrono::steady_clock::now() + 120s;
-       std::chrono::steady_clock::now() < deadline && killed < 0;) {
-    std::this_thread::sleep_for(10ms);
+  const LaunchOutcome o = launchActingOnce(cmd, log, 10ms, 120s, [&] {
     // The learner writes its delivery report once every actor finished, then evaluates.
-    if (!fs::exists(dir / "delivery" / "learner.json")) continue;
-    killed = readJson(dir / "launch.json")["processes"]["learner"]["pid"].get<pid_t>();
-    ::kill(killed, SIGKILL);
-  }
-  launcher.join();
-  ASSERT_GT(killed, 0) << "the actors never finished: " << slurp(log);
-  ASSERT_EQ(code, 1) << "the learner finished before it was killed: " << slurp(log);
+    if (!fs::exists(dir / "delivery" / "learner.json")) return false;
+    ::kill(launchedPid(dir, "learner"), SIGKILL);
+    return true;
+  });
+  ASSERT_TRUE(o.acted) << "the actors never finished: " << slurp(log);
+  ASSERT_EQ(o.code, 1) << "the learner finished before it was killed: " << slurp(log);
   ASSERT_EQ(readJson(dir / "progress.json")["stages_done"].get<long>(), 2);
 
   ASSERT_EQ(
@@ -569,19 +571,11 @@ TEST(Launch, ARunStoppedByCtrlCIsResumedAndFinishesWithEveryBatchLoggedOnceAndAF
                           "/tests/data/cbtrl_short.yaml --actors 2 --domain " + std::to_string(domain) + kLittleLearning +
                           " --set stages[1].steps=32000 --out " + dir.string() + "'";
   const fs::path log = dir.string() + ".log";
-  int code = -1;
-  std::thread launcher([&] { code = run(cmd, log); });
-  bool interrupted = false;
-  for (const auto deadline = std::chrono::steady_clock::now() + 120s;
-       std::chrono::steady_clock::now() < deadline && !interrupted;) {
-    std::this_thread::sleep_for(10ms);
-    if (!fs::exists(dir / "progress.json") || !fs::exists(pid_file)) continue;
-    ::kill(std::stoi(slurp(pid_file)), SIGINT);  // stage 0 is done, stage 1 is far from it
-    interrupted = true;
-  }
-  launcher.join();
-  ASSERT_TRUE(interrupted) << "stage 0 never finished: " << slurp(log);
-  ASSERT_EQ(code, 130) << slurp(log);
+  // Interrupted once stage 0 is done, with stage 1 far from it.
+  const LaunchOutcome o =
+      launchActingOnce(cmd, log, 10ms, 120s, interruptWhen(pid_file, [&] { return fs::exists(dir / "progress.json"); }));
+  ASSERT_TRUE(o.acted) << "stage 0 never finished: " << slurp(log);
+  ASSERT_EQ(o.code, 130) << slurp(log);
   ASSERT_TRUE(fs::exists(dir / "interrupted.json"));
 
   const std::string resume =
@@ -694,29 +688,25 @@ TEST(Launch, AFeasibilityTrainerKilledInAStageIsRestartedAndGoesOnWithoutLosingA
                           "/tests/data/cbtrl_short.yaml --actors 2 --feasibility-restarts 1 --domain " + std::to_string(domain) +
                           " --out " + dir.string();
   const fs::path log = dir.string() + ".log";
-  int code = -1;
-  std::thread launcher([&] { code = run(cmd, log); });
   // Kill it once it has checkpointed its estimator for the Goal stage (stage 1).
   // The stage cannot end while no trainer runs: CBTRL actors stop two batches
   // after the newest estimator.
   pid_t killed = -1;
   long version_at_kill = -1;
-  const auto deadline = std::chrono::steady_clock::now() + 120s;
-  while (std::chrono::steady_clock::now() < deadline && killed < 0) {
-    std::this_thread::sleep_for(100ms);
+  const LaunchOutcome o = launchActingOnce(cmd, log, 100ms, 120s, [&] {
     try {
       const auto state = readJson(dir / "feasibility" / "state.json");
-      if (state["checkpoint_stage"].get<long>() != 1) continue;
+      if (state["checkpoint_stage"].get<long>() != 1) return false;
       version_at_kill = state["versions"]["2"].get<long>();
-      killed = readJson(dir / "launch.json")["processes"]["feasibility"]["pid"].get<pid_t>();
+      killed = launchedPid(dir, "feasibility");
     } catch (const std::exception&) {
-      continue;  // not written yet
+      return false;  // not written yet
     }
     ::kill(killed, SIGKILL);
-  }
-  launcher.join();
-  ASSERT_GT(killed, 0) << "the Goal stage's estimator was never checkpointed: " << slurp(log);
-  ASSERT_EQ(code, 0) << slurp(log);
+    return true;
+  });
+  ASSERT_TRUE(o.acted) << "the Goal stage's estimator was never checkpointed: " << slurp(log);
+  ASSERT_EQ(o.code, 0) << slurp(log);
   const std::string out = slurp(log);
   EXPECT_NE(out.find("feasibility (pid " + std::to_string(killed) + ") died: killed by signal 9 (SIGKILL); restarting it"),
             std::string::npos)
