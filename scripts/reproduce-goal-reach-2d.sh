@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
 # Reproduces docs/results/goal_reach_2d: every method, 5 seeds, plus the "w. pc"
 # evaluations of BTRL and BT-Penalty. Two runs at a time (2 cores).
-# Usage: bash scripts/reproduce-goal-reach-2d.sh [OUT=runs/results]
+# Usage: bash scripts/reproduce-goal-reach-2d.sh [OUT=runs/results]   (CBTRL_CLI=path/to/cbtrl)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-runs/results}
-cli=./build/apps/cbtrl
+cli=${CBTRL_CLI:-./build/apps/cbtrl}  # a copy, so that build/ can be rebuilt meanwhile
 [[ -x $cli ]] || { cmake -S . -B build -G Ninja >/dev/null && cmake --build build --target cbtrl; }
 jobs=()
 for method in cbtrl btrl bt_penalty standard; do

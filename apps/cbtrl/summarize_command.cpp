@@ -57,7 +57,7 @@ json readJson(const fs::path& p) {
 
 struct Row {
   int seeds = 0;
-  Stat success, timeout, failure, steps, viol_count, viol_pct, train_viol, reach, wall;
+  Stat success, timeout, failure, steps, viol_count, viol_pct, train_viol, reach, reach_seconds, wall;
   std::vector<std::string> reach_list, train_viol_list;
   int robust = 0;  ///< seeds whose final evaluation met the target with no violation in pi_2's training
 };
@@ -301,6 +301,9 @@ int runSummarize(const std::string& dir, std::ostream& out, std::ostream& err, c
           r.train_viol_list.push_back(std::to_string(c.at("violations").get<long>()));
           const long reach = c.at("steps_to_target").get<long>();
           r.reach_list.push_back(reach < 0 ? "never" : std::to_string(reach));
+          // Summaries written before the field have no figure: left out, not counted as never.
+          if (reach >= 0 && c.value("run_seconds_to_target", -1.0) >= 0)
+            r.reach_seconds.add(c.at("run_seconds_to_target").get<double>());
           r.robust += eval.at("success_rate").get<double>() >= summary.at("success_target").get<double>() &&
                       c.at("violations").get<long>() == 0;
         }
@@ -315,8 +318,8 @@ int runSummarize(const std::string& dir, std::ostream& out, std::ostream& err, c
     }
     out << "| method | seeds | success % | timeout % | failure % | steps to complete | eval violations / episode | "
            "episodes with a violation % | violations in pi_2 training (per seed) | pi_2 steps to 95% (per seed) | "
-           "seeds at the target, 0 pi_2 violations | wall s |\n";
-    out << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+           "run s to 95% (seeds that reached it) | seeds at the target, 0 pi_2 violations | wall s |\n";
+    out << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const auto& name : order) {
       const Row& r = rows.at(name);
       std::string reach;
@@ -330,7 +333,7 @@ int runSummarize(const std::string& dir, std::ostream& out, std::ostream& err, c
       }
       out << "| " << name << " | " << r.seeds << " | " << r.success.str(100) << " | " << r.timeout.str(100) << " | "
           << r.failure.str(100) << " | " << r.steps.str() << " | " << r.viol_count.str(1, 2) << " | " << r.viol_pct.str() << " | "
-          << train_viol << " | " << (reach.empty() ? "-" : reach) << " | "
+          << train_viol << " | " << (reach.empty() ? "-" : reach) << " | " << r.reach_seconds.str() << " | "
           << (r.train_viol_list.empty() ? "-" : std::to_string(r.robust) + "/" + std::to_string(r.seeds)) << " | " << r.wall.str()
           << " |\n";
     }

@@ -202,6 +202,16 @@ TEST_F(CliTraining, TrainWritesACompleteRunDirectoryAndEvalReproducesIt) {
   const auto table = runCommand(kCli + " summarize " + (dir / "table").string());
   ASSERT_EQ(table.exit_code, 0) << table.err;
   EXPECT_NE(table.out.find("| cbtrl | 2 | "), std::string::npos) << table.out;
+  EXPECT_NE(table.out.find(" | run s to 95% (seeds that reached it) | "), std::string::npos) << table.out;
+  // The run's wall clock when pi_2 first met the target, from the run's start: within the run, or -1 if never.
+  const auto& goal = summary["controllers"]["Goal"];
+  const double to_target = goal["run_seconds_to_target"].get<double>();
+  if (goal["steps_to_target"].get<long>() >= 0) {
+    EXPECT_GT(to_target, summary["controllers"]["Safety"]["wall_seconds"].get<double>()) << "stage 0 came before it";
+    EXPECT_LE(to_target, summary["wall_seconds"].get<double>());
+  } else {
+    EXPECT_EQ(to_target, -1.0);
+  }
   // How many seeds met the target with no violation in pi_2's training: both or neither (the same run twice).
   const bool robust =
       json::parse(slurp(run / "eval.json"))["success_rate"].get<double>() >= summary["success_target"].get<double>() &&

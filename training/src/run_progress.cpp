@@ -13,10 +13,18 @@ namespace cbtrl::training {
 namespace {
 
 nlohmann::ordered_json toJson(const StageSummary& s) {
-  return {{"controller", s.controller},       {"controller_steps", s.controller_steps}, {"env_steps", s.env_steps},
-          {"violations", s.violations},       {"steps_to_target", s.steps_to_target},   {"final_success", s.final_success},
-          {"wall_seconds", s.wall_seconds},   {"kept_success", s.kept_success},         {"kept_at_steps", s.kept_at_steps},
-          {"setup_success", s.setup_success}, {"setup_episodes", s.setup_episodes}};
+  return {{"controller", s.controller},
+          {"controller_steps", s.controller_steps},
+          {"env_steps", s.env_steps},
+          {"violations", s.violations},
+          {"steps_to_target", s.steps_to_target},
+          {"final_success", s.final_success},
+          {"run_seconds_to_target", s.run_seconds_to_target},
+          {"wall_seconds", s.wall_seconds},
+          {"kept_success", s.kept_success},
+          {"kept_at_steps", s.kept_at_steps},
+          {"setup_success", s.setup_success},
+          {"setup_episodes", s.setup_episodes}};
 }
 
 StageSummary stageFromJson(const nlohmann::json& j) {
@@ -26,6 +34,7 @@ StageSummary stageFromJson(const nlohmann::json& j) {
   s.env_steps = j.at("env_steps").get<long>();
   s.violations = j.at("violations").get<long>();
   s.steps_to_target = j.at("steps_to_target").get<long>();
+  s.run_seconds_to_target = j.value("run_seconds_to_target", -1.0);  // absent in progress files written before it
   s.final_success = j.at("final_success").get<double>();
   s.wall_seconds = j.at("wall_seconds").get<double>();
   s.kept_success = j.at("kept_success").get<double>();

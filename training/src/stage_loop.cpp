@@ -62,8 +62,10 @@ void StageLoop::record(const learner::LearnerStats& stats, long run_env_steps) {
     next_eval_ += run_.config.eval_every;
     if (hooks_.before_estimators_read) hooks_.before_estimators_read();
     last_eval_ = step.eval_success = evaluate(run_, periodicEvalOptions(run_.config)).success_rate;
-    if (last_eval_ >= run_.config.success_target && summary_.steps_to_target < 0)
+    if (last_eval_ >= run_.config.success_target && summary_.steps_to_target < 0) {
       summary_.steps_to_target = summary_.controller_steps;
+      summary_.run_seconds_to_target = recorder_.elapsedSeconds();
+    }
     if (run_.config.keep_best) best_.offer(learner_, run_.feasibility.get(), constrained_, last_eval_, summary_.controller_steps);
   }
   step.policy_version = learner_.version();

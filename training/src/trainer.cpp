@@ -47,6 +47,7 @@ nlohmann::ordered_json TrainSummary::toJson(const TrainConfig& config) const {
                                          {"env_steps", s.env_steps},
                                          {"violations", s.violations},
                                          {"steps_to_target", s.steps_to_target},
+                                         {"run_seconds_to_target", s.run_seconds_to_target},
                                          {"final_eval_success", s.final_success},
                                          {"wall_seconds", s.wall_seconds}};
     if (s.setup_success >= 0) {

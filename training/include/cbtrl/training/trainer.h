@@ -35,6 +35,9 @@ struct StageSummary {
   long env_steps = 0;
   long violations = 0;        ///< of its convergence sets, during its training
   long steps_to_target = -1;  ///< controller steps when the evaluation first reached the target
+  /// The run's wall seconds then (from its start: earlier stages and this stage's
+  /// estimator pretraining included); -1 if never.
+  double run_seconds_to_target = -1;
   double final_success = -1;
   double wall_seconds = 0;
   /// With evaluation.keep_best: the periodic evaluation of the policy the stage
