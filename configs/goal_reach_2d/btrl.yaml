@@ -27,6 +27,8 @@ ppo:
 feasibility:
   hidden: [128, 128]
   ensemble: 2                  # Q is the minimum of two estimators: 3 violations over 16 seeds, against 4 on 3 seeds for one
+  batch_size: 128              # with the plain max below: half the pretraining time, 17 of seeds 1-20 at the target against 16 (docs/results/goal_reach_2d)
+  double_q: false              # the plain max is optimistic, which the expectile 0.95 offsets; with double-Q at batch 128, 10 of 20
   pretrain_updates: 20000      # the whole gamma anneal happens before pi_2 starts
   updates_per_collect: 10       # refinement while pi_2 trains: 50 a collect gave 3-8 violations a seed, 10 gives 0-1
   gamma_start: 0.9
@@ -36,7 +38,7 @@ feasibility:
   threshold: 0.5               # a margin: the estimator is smooth at the sharp edge of U
   boundary_fraction: 0.25      # oversample label-changing transitions (docs/learning.md)
   hard_fraction: 0.25          # ... and the rows seen to look feasible against their own target
-  expectile: 0.93              # err on the infeasible side where the fit cannot follow C's sharp edge (docs/learning.md)
+  expectile: 0.95              # err on the infeasible side where the fit cannot follow C's sharp edge (docs/learning.md)
 evaluation:
   episodes: 50
   every: 10000
