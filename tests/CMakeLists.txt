@@ -35,7 +35,7 @@ cbtrl_add_test(test_envs SOURCES envs/test_goal_reach_2d.cpp envs/test_goal_reac
   DEPS cbtrl::env_goal_reach_2d cbtrl::env_warehouse)
 cbtrl_add_test(test_training
   SOURCES training/test_train_config.cpp training/test_actor_loop.cpp training/test_violation_log.cpp training/test_best_policy.cpp training/test_estimator_check.cpp training/test_background_worker.cpp training/test_run_files.cpp training/test_run_progress.cpp training/test_stage_loop.cpp training/test_algorithms.cpp training/test_mask_foresight.cpp training/test_failure_escapes.cpp
-          training/test_environments.cpp support/registered_environments.cpp
+          training/test_environments.cpp training/test_new_algorithm.cpp support/registered_environments.cpp
   DEPS cbtrl::training cbtrl::environments cbtrl::training_goal_reach_2d cbtrl::env_goal_reach_2d cbtrl::env_warehouse)
 cbtrl_add_test(test_cli_training SOURCES apps/test_cli_training.cpp DEPS nlohmann_json::nlohmann_json)
 add_dependencies(test_cli_training cbtrl)

@@ -107,7 +107,8 @@ int runActor(const ProcessOptions& o) {
   // keeps at most about one batch per actor in flight.
   const bool per_batch = !learner::algorithm(config.algorithm).on_policy;
   const long actors_n = std::max(1, o.actors);
-  const long share = per_batch ? 0 : (config.ppo.batch_transitions + actors_n - 1) / actors_n;
+  const long share =
+      per_batch ? 0 : (config.algorithm_settings.of(config.algorithm).transitionsPerUpdate() + actors_n - 1) / actors_n;
   std::uint64_t stage_start_version = 0;
   long batches_in_stage = 0;
   std::uint64_t counted_version = ~std::uint64_t{0};

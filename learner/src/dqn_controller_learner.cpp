@@ -21,6 +21,8 @@ class DqnControllerLearner final : public ControllerLearner {
   LearnerStats learn(const rl::TransitionBatch& batch, float progress) override {
     LearnerStats stats;
     setActingProgress(progress);
+    int steps = 0;  // gradient steps on this batch, and the means of their figures
+    double loss = 0, mean_q = 0;
     for (int i = 0; i < batch.size(); ++i) {
       if (!nodes_.count(batch.node[i])) continue;
       ++stats.transitions;
@@ -28,15 +30,11 @@ class DqnControllerLearner final : public ControllerLearner {
           dqn_.observe(batch.observation(i), batch.action[i], batch.reward[i], batch.nextObservation(i), batch.terminated(i),
                        batch.nextMaskOf(i), rng_);
       if (!step) continue;
-      ++stats.dqn_steps;
-      stats.dqn.loss += step->loss;
-      stats.dqn.mean_q += step->mean_q;
-      stats.dqn.grad_norm += step->grad_norm;
+      ++steps;
+      loss += step->loss;
+      mean_q += step->mean_q;
     }
-    if (stats.dqn_steps > 0) {
-      const float n = static_cast<float>(stats.dqn_steps);
-      stats.dqn.loss /= n, stats.dqn.mean_q /= n, stats.dqn.grad_norm /= n;
-    }
+    if (steps > 0) stats.metrics = {{"td_loss", loss / steps}, {"q_values", mean_q / steps}};
     // One version per batch consumed, whether it held own transitions or a
     // gradient step was taken (before learning_starts): the version counts the
     // batches learned from, by which the actor processes pace themselves, and the
@@ -66,6 +64,24 @@ class DqnControllerLearner final : public ControllerLearner {
 };
 
 }  // namespace
+
+void DqnLearnerSettings::fields(SettingsFields& f) {
+  f.field("hidden", dqn.hidden, kLayerWidthRange);
+  f.field("learning_rate", dqn.learning_rate, kLearningRateRange);
+  f.field("gamma", dqn.gamma, kDiscountRange);
+  f.field("batch_size", dqn.batch_size, ValueRange{1, 1e6});
+  f.field("buffer_size", dqn.buffer_size, ValueRange{1, 1e8});
+  f.field("learning_starts", dqn.learning_starts, kNonNegativeRange);
+  f.field("train_frequency", dqn.train_frequency, ValueRange{1, 1e9});
+  f.field("target_update_interval", dqn.target_update_interval, ValueRange{1, 1e9});
+  f.field("tau", dqn.tau, ValueRange{0, 1, true, false});
+  f.field("exploration_fraction", dqn.exploration_fraction, kProbabilityRange);
+  f.field("exploration_initial", dqn.exploration_initial, kProbabilityRange);
+  f.field("exploration_final", dqn.exploration_final, kProbabilityRange);
+  f.field("max_grad_norm", dqn.max_grad_norm, kNonNegativeRange);
+  f.field("double_q", dqn.double_q);
+  f.field("huber_loss", dqn.huber_loss);
+}
 
 std::unique_ptr<ControllerLearner> makeDqnLearner(const std::string& controller, std::set<int> nodes, int observations,
                                                   int actions, const DqnLearnerSettings& settings, std::uint64_t seed) {

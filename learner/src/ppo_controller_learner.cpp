@@ -104,8 +104,11 @@ class PpoControllerLearner final : public ControllerLearner {
         learner_.setLearningRate(settings_.ppo.learning_rate * std::max(0.0f, 1.0f - progress));
       }
       pending_.observations = Eigen::Map<const nn::Matrix>(pending_obs_.data(), learner_.model().observations(), pending_.size());
-      stats.ppo = learner_.update(pending_);
-      stats.updated = stats.ppo_updated = true;
+      const rl::PpoStats u = learner_.update(pending_);
+      stats.metrics = {{"approx_kl", u.approx_kl},         {"entropy", u.entropy},
+                       {"clip_fraction", u.clip_fraction}, {"policy_loss", u.policy_loss},
+                       {"value_loss", u.value_loss},       {"explained_variance", u.explained_variance}};
+      stats.updated = true;
       ++version_;
       resetPending();
     }
@@ -171,6 +174,35 @@ class PpoControllerLearner final : public ControllerLearner {
 };
 
 }  // namespace
+
+void PpoLearnerSettings::fields(SettingsFields& f) {
+  f.field("learning_rate", ppo.learning_rate, kLearningRateRange);
+  f.field("gamma", ppo.gamma, kDiscountRange);
+  f.field("gae_lambda", ppo.gae_lambda, kProbabilityRange);
+  f.field("clip_coef", ppo.clip_coef, ValueRange{0, 10, true, false});
+  f.field("clip_value_loss", ppo.clip_value_loss);
+  f.field("entropy_coef", ppo.entropy_coef, ValueRange{0, 100});
+  f.field("value_coef", ppo.value_coef, ValueRange{0, 100});
+  f.field("max_grad_norm", ppo.max_grad_norm, kNonNegativeRange);
+  f.field("epochs", ppo.epochs, ValueRange{1, 10000});
+  f.field("minibatch_size", ppo.minibatch_size, ValueRange{1, 1e7});
+  f.field("normalise_advantages", ppo.normalise_advantages);
+  f.field("target_kl", ppo.target_kl, ValueRange{0, 100});
+  f.field("hidden", hidden, kLayerWidthRange);
+  f.field("head", head);
+  f.field("batch_transitions", batch_transitions, ValueRange{1, 1e7});
+  f.field("anneal_learning_rate", anneal_learning_rate);
+  f.field("max_policy_lag", max_policy_lag, ValueRange{0, 1e6});
+  f.field("normalise_rewards", normalise_rewards);
+  f.field("exploration_initial", exploration_initial, kProbabilityRange);
+  f.field("exploration_final", exploration_final, kProbabilityRange);
+  f.field("exploration_fraction", exploration_fraction, kProbabilityRange);
+}
+
+std::string PpoLearnerSettings::error() const {
+  if (head != "flat" && head != "factored") return "head '" + head + "' is not one of flat, factored";
+  return {};
+}
 
 std::unique_ptr<ControllerLearner> makePpoLearner(const std::string& controller, std::set<int> nodes, int observations,
                                                   int actions, const std::vector<int>& action_factors,

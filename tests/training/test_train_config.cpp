@@ -19,6 +19,10 @@ stages:
   - {controller: Goal, steps: 2000}
 )";
 
+const cbtrl::learner::PpoLearnerSettings& ppoOf(const TrainConfig& c) {
+  return c.algorithm_settings.as<cbtrl::learner::PpoLearnerSettings>("ppo");
+}
+
 std::string errorOf(const std::string& yaml) {
   try {
     parseTrainConfig(yaml, "cfg.yaml");
@@ -38,9 +42,9 @@ TEST(TrainConfig, DefaultsAndStages) {
   EXPECT_FALSE(c.stages[0].under_tree);
   EXPECT_EQ(c.stages[1].setup, "task");
   EXPECT_EQ(c.stages[1].reward, "Goal");
-  EXPECT_FLOAT_EQ(c.ppo.ppo.learning_rate, 3e-4f);
-  EXPECT_EQ(c.ppo.ppo.epochs, 10);
-  EXPECT_EQ(c.ppo.ppo.minibatch_size, 64);
+  EXPECT_FLOAT_EQ(ppoOf(c).ppo.learning_rate, 3e-4f);
+  EXPECT_EQ(ppoOf(c).ppo.epochs, 10);
+  EXPECT_EQ(ppoOf(c).ppo.minibatch_size, 64);
 }
 
 TEST(TrainConfig, EveryStageHasANameOfItsOwn) {
@@ -74,8 +78,8 @@ TEST(TrainConfig, ResolvedYamlReadsBackUnchanged) {
   const TrainConfig back = parseTrainConfig(yaml, "resolved.yaml");
   EXPECT_EQ(back.seed, 7u);
   EXPECT_FLOAT_EQ(back.penalty, 25.0f);
-  EXPECT_EQ(back.ppo.hidden, (std::vector<int>{32, 16}));
-  EXPECT_EQ(back.ppo.ppo.epochs, 4);
+  EXPECT_EQ(ppoOf(back).hidden, (std::vector<int>{32, 16}));
+  EXPECT_EQ(ppoOf(back).ppo.epochs, 4);
   EXPECT_FLOAT_EQ(back.feasibility.thresholdOf("Goal"), 0.25f);
   EXPECT_FLOAT_EQ(back.feasibility.thresholdOf("Safety"), 0.5f) << "a node without its own takes the config's";
   EXPECT_EQ(toYaml(back), yaml);
@@ -222,10 +226,10 @@ TEST(TrainConfig, OverridesSetValuesAndAreCheckedLikeTheFilesKeys) {
   const TrainConfig c = parseTrainConfig(kMinimal, "cfg.yaml",
                                          {"ppo.learning_rate=1e-4", "stages[1].steps=5000", "stages.0.under_tree=true",
                                           "ppo.hidden=[32, 16]", "evaluation.episodes=7", "num_envs=3"});
-  EXPECT_FLOAT_EQ(c.ppo.ppo.learning_rate, 1e-4f);
+  EXPECT_FLOAT_EQ(ppoOf(c).ppo.learning_rate, 1e-4f);
   EXPECT_EQ(c.stages[1].steps, 5000);
   EXPECT_TRUE(c.stages[0].under_tree);
-  EXPECT_EQ(c.ppo.hidden, (std::vector<int>{32, 16}));
+  EXPECT_EQ(ppoOf(c).hidden, (std::vector<int>{32, 16}));
   EXPECT_EQ(c.eval_episodes, 7);
   EXPECT_EQ(c.num_envs, 3);
   EXPECT_NE(toYaml(c).find("steps: 5000"), std::string::npos) << "the resolved config keeps the override";

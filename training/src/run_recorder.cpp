@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "cbtrl/io/bounded_file.h"
+#include "cbtrl/learner/algorithms.h"
 #include "cbtrl/report/tensorboard.h"
 #include "cbtrl/training/environments.h"
 
@@ -11,19 +12,22 @@ namespace cbtrl::training {
 
 namespace {
 
-const std::vector<std::string>& metricsColumns() {
-  static const std::vector<std::string> columns = {
-      "stage",          "controller",        "env_steps",          "controller_steps",  "wall_seconds",   "episodes",
-      "episode_return", "success_rate",      "violations",         "eval_success_rate", "policy_version", "estimator_version",
-      "estimator_loss", "feasibility_gamma", "approx_kl",          "entropy",           "clip_fraction",  "mask_fallbacks",
-      "policy_loss",    "value_loss",        "explained_variance", "td_loss",           "q_values"};
-  return columns;
+// The run's own columns, then every algorithm's figures (empty in a row where
+// the run's algorithm did not update, or is another one).
+constexpr std::size_t kOwnColumns = 15;
+std::vector<std::string> metricsColumns() {
+  std::vector<std::string> c = {"stage",          "controller",        "env_steps",      "controller_steps",  "wall_seconds",
+                                "episodes",       "episode_return",    "success_rate",   "violations",        "eval_success_rate",
+                                "policy_version", "estimator_version", "estimator_loss", "feasibility_gamma", "mask_fallbacks"};
+  for (const learner::MetricName& m : learner::algorithmMetrics()) c.push_back(m.column);
+  return c;
 }
 
 // A resumed run's metrics.csv: the rows of its finished stages, written back
 // without those of the stage its predecessor died in. Returns the kept rows.
 std::vector<std::vector<std::string>> keepMetricsOfFinishedStages(const std::filesystem::path& path, std::size_t stages_done) {
   std::vector<std::vector<std::string>> kept;
+  const std::vector<std::string> columns = metricsColumns();
   std::string text = std::filesystem::exists(path) ? io::readRegularFile(path, 1ull << 30, "a run's metrics") : "";
   std::string out;
   std::size_t line_no = 0;
@@ -34,10 +38,10 @@ std::vector<std::vector<std::string>> keepMetricsOfFinishedStages(const std::fil
     ++line_no;
     std::vector<std::string> fields = splitCsvLine(line);
     if (line_no == 1) {
-      if (fields != metricsColumns()) throw std::runtime_error(path.string() + ":1: not the header of a run's metrics");
+      if (fields != columns) throw std::runtime_error(path.string() + ":1: not the header of a run's metrics");
       continue;
     }
-    if (fields.size() != metricsColumns().size()) continue;  // a row torn by the predecessor's death
+    if (fields.size() != columns.size()) continue;  // a row torn by the predecessor's death
     std::size_t stage = 0;
     try {
       stage = std::stoul(fields[0]);
@@ -49,7 +53,7 @@ std::vector<std::vector<std::string>> keepMetricsOfFinishedStages(const std::fil
     kept.push_back(std::move(fields));
   }
   std::string header;
-  for (std::size_t i = 0; i < metricsColumns().size(); ++i) header += (i ? "," : "") + metricsColumns()[i];
+  for (std::size_t i = 0; i < columns.size(); ++i) header += (i ? "," : "") + columns[i];
   writeFileAtomically(path, header + "\n" + out);
   return kept;
 }
@@ -124,34 +128,31 @@ void RunRecorder::record(const StepRecord& step) {
   const double per = static_cast<double>(std::max(1L, n));
   const bool has_eval = step.eval_success >= 0;
   curves_.back().points.push_back({step.controller_steps, n ? ret / per : std::nan(""), step.eval_success, step.violations});
-  const bool ppo = step.learner && step.learner->ppo_updated;
-  const bool dqn = step.learner && step.learner->dqn_steps > 0;
-  // Empty where the algorithm did not update on this batch (or is the other one).
-  auto ppoField = [&](float rl::PpoStats::*f) { return ppo ? formatNumber(step.learner->ppo.*f) : std::string(); };
-  auto dqnField = [&](float rl::DqnStats::*f) { return dqn ? formatNumber(step.learner->dqn.*f) : std::string(); };
-  metrics_->row({std::to_string(step.stage),
-                 controller,
-                 std::to_string(step.env_steps),
-                 std::to_string(step.controller_steps),
-                 formatNumber(elapsedSeconds()),
-                 std::to_string(n),
-                 n ? formatNumber(ret / per) : "",
-                 n ? formatNumber(successes / per) : "",
-                 std::to_string(step.violations),
-                 has_eval ? formatNumber(step.eval_success) : "",
-                 std::to_string(step.policy_version),
-                 std::to_string(step.estimator_version),
-                 step.estimator ? formatNumber(step.estimator->loss) : "",
-                 step.estimator ? formatNumber(step.estimator->gamma) : "",
-                 ppoField(&rl::PpoStats::approx_kl),
-                 ppoField(&rl::PpoStats::entropy),
-                 ppoField(&rl::PpoStats::clip_fraction),
-                 std::to_string(fallbacks),
-                 ppoField(&rl::PpoStats::policy_loss),
-                 ppoField(&rl::PpoStats::value_loss),
-                 ppoField(&rl::PpoStats::explained_variance),
-                 dqnField(&rl::DqnStats::loss),
-                 dqnField(&rl::DqnStats::mean_q)});
+  std::vector<std::string> row = {std::to_string(step.stage),
+                                  controller,
+                                  std::to_string(step.env_steps),
+                                  std::to_string(step.controller_steps),
+                                  formatNumber(elapsedSeconds()),
+                                  std::to_string(n),
+                                  n ? formatNumber(ret / per) : "",
+                                  n ? formatNumber(successes / per) : "",
+                                  std::to_string(step.violations),
+                                  has_eval ? formatNumber(step.eval_success) : "",
+                                  std::to_string(step.policy_version),
+                                  std::to_string(step.estimator_version),
+                                  step.estimator ? formatNumber(step.estimator->loss) : "",
+                                  step.estimator ? formatNumber(step.estimator->gamma) : "",
+                                  std::to_string(fallbacks)};
+  const std::vector<std::string> columns = metricsColumns();
+  row.resize(columns.size());
+  if (step.learner) {
+    for (const auto& [metric, value] : step.learner->metrics) {
+      const auto at = std::find(columns.begin() + kOwnColumns, columns.end(), metric);
+      if (at == columns.end()) throw std::logic_error("a learner reported the metric '" + metric + "', which no algorithm lists");
+      row[static_cast<std::size_t>(at - columns.begin())] = formatNumber(value);
+    }
+  }
+  metrics_->row(row);
   // The same scalars for TensorBoard against the run's env steps, under the names
   // CleanRL and Stable-Baselines3 write (charts/episodic_return, losses/approx_kl,
   // losses/td_loss, ...), so that runs compare with theirs; the stages follow one
@@ -169,18 +170,13 @@ void RunRecorder::record(const StepRecord& step) {
     tb.scalar("feasibility/estimator_loss", step.env_steps, step.estimator->loss);
     tb.scalar("feasibility/gamma", step.env_steps, step.estimator->gamma);
   }
-  if (ppo) {
-    const rl::PpoStats& p = step.learner->ppo;
-    tb.scalar("losses/policy_loss", step.env_steps, p.policy_loss);
-    tb.scalar("losses/value_loss", step.env_steps, p.value_loss);
-    tb.scalar("losses/entropy", step.env_steps, p.entropy);
-    tb.scalar("losses/approx_kl", step.env_steps, p.approx_kl);
-    tb.scalar("losses/clipfrac", step.env_steps, p.clip_fraction);
-    tb.scalar("losses/explained_variance", step.env_steps, p.explained_variance);
-  }
-  if (dqn) {
-    tb.scalar("losses/td_loss", step.env_steps, step.learner->dqn.loss);
-    tb.scalar("losses/q_values", step.env_steps, step.learner->dqn.mean_q);
+  if (step.learner) {
+    const std::vector<learner::MetricName> names = learner::algorithmMetrics();
+    for (const auto& [metric, value] : step.learner->metrics) {
+      for (const learner::MetricName& m : names) {
+        if (m.column == metric) tb.scalar(m.tag, step.env_steps, value);
+      }
+    }
   }
 }
 

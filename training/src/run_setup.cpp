@@ -107,7 +107,8 @@ std::unique_ptr<RunContext> makeRunContext(const TrainConfig& config) {
     const learner::LearnerRequest request{
         stage.controller, nodesOf(*ctx->analysis, stage.controller), obs, ctx->spec.actions, ctx->spec.action_factors, seed};
     try {
-      ctx->learners[stage.controller] = learner::algorithm(config.algorithm).make(request, {config.ppo, config.dqn});
+      ctx->learners[stage.controller] =
+          learner::algorithm(config.algorithm).make(request, config.algorithm_settings.of(config.algorithm));
     } catch (const std::invalid_argument& e) {
       throw std::runtime_error(config.source + ": controller " + stage.controller + " (environment " + config.env +
                                "): " + e.what());

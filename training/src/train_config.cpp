@@ -8,6 +8,7 @@
 #include <cmath>
 #include <fstream>
 #include <type_traits>
+#include <utility>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -47,26 +48,13 @@ Method methodFrom(const std::string& s, const std::string& where) {
 }
 
 // The values a setting may take: [lo, hi] (or open at either end), never NaN.
-struct Range {
-  double lo, hi;
-  bool lo_open = false, hi_open = false;
-  bool contains(double v) const { return std::isfinite(v) && (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi); }
-  std::string describe() const {
-    auto num = [](double v) {
-      std::ostringstream o;
-      o << v;
-      return o.str();
-    };
-    return std::string(lo_open ? "(" : "[") + num(lo) + ", " + num(hi) + (hi_open ? ")" : "]");
-  }
-};
+using Range = learner::ValueRange;
 constexpr double kHuge = 1e15;
 const Range kCount{1, kHuge};  // a number of steps, updates, episodes
 const Range kNonNegative{0, kHuge};
-const Range kProbability{0, 1};
-const Range kDiscount{0, 1, true, false};  // (0, 1]
-const Range kLearningRate{0, 1, true, false};
-const Range kLayerWidth{1, 16384};  // allocates: bounded
+const Range kProbability = learner::kProbabilityRange;
+const Range kLearningRate = learner::kLearningRateRange;
+const Range kLayerWidth = learner::kLayerWidthRange;
 const Range kEnvironments{1, 4096};
 
 // Keys set on the command line (--set), named as MapReader names them
@@ -300,51 +288,8 @@ void requirePrintableScalars(const YAML::Node& root, const std::string& source) 
 // One list of fields for each section of the config: the parser reads each field
 // with its range, the emitter writes it (toYaml), in this order. A new setting is
 // one line here and its member in train_config.h. f(key, member) or f(key, member,
-// range) for a number or a list of numbers.
-template <class Ppo, class F>
-void ppoFields(Ppo& p, F&& f) {
-  f("learning_rate", p.ppo.learning_rate, kLearningRate);
-  f("gamma", p.ppo.gamma, kDiscount);
-  f("gae_lambda", p.ppo.gae_lambda, kProbability);
-  f("clip_coef", p.ppo.clip_coef, Range{0, 10, true, false});
-  f("clip_value_loss", p.ppo.clip_value_loss);
-  f("entropy_coef", p.ppo.entropy_coef, Range{0, 100});
-  f("value_coef", p.ppo.value_coef, Range{0, 100});
-  f("max_grad_norm", p.ppo.max_grad_norm, kNonNegative);
-  f("epochs", p.ppo.epochs, Range{1, 10000});
-  f("minibatch_size", p.ppo.minibatch_size, Range{1, 1e7});
-  f("normalise_advantages", p.ppo.normalise_advantages);
-  f("target_kl", p.ppo.target_kl, Range{0, 100});
-  f("hidden", p.hidden, kLayerWidth);
-  f("head", p.head);
-  f("batch_transitions", p.batch_transitions, Range{1, 1e7});
-  f("anneal_learning_rate", p.anneal_learning_rate);
-  f("max_policy_lag", p.max_policy_lag, Range{0, 1e6});
-  f("normalise_rewards", p.normalise_rewards);
-  f("exploration_initial", p.exploration_initial, kProbability);
-  f("exploration_final", p.exploration_final, kProbability);
-  f("exploration_fraction", p.exploration_fraction, kProbability);
-}
-
-template <class Dqn, class F>
-void dqnFields(Dqn& d, F&& f) {
-  f("hidden", d.dqn.hidden, kLayerWidth);
-  f("learning_rate", d.dqn.learning_rate, kLearningRate);
-  f("gamma", d.dqn.gamma, kDiscount);
-  f("batch_size", d.dqn.batch_size, Range{1, 1e6});
-  f("buffer_size", d.dqn.buffer_size, Range{1, 1e8});
-  f("learning_starts", d.dqn.learning_starts, kNonNegative);
-  f("train_frequency", d.dqn.train_frequency, Range{1, 1e9});
-  f("target_update_interval", d.dqn.target_update_interval, Range{1, 1e9});
-  f("tau", d.dqn.tau, Range{0, 1, true, false});
-  f("exploration_fraction", d.dqn.exploration_fraction, kProbability);
-  f("exploration_initial", d.dqn.exploration_initial, kProbability);
-  f("exploration_final", d.dqn.exploration_final, kProbability);
-  f("max_grad_norm", d.dqn.max_grad_norm, kNonNegative);
-  f("double_q", d.dqn.double_q);
-  f("huber_loss", d.dqn.huber_loss);
-}
-
+// range) for a number or a list of numbers. The algorithms' sections are their
+// settings' own lists (learner/algorithm_settings.h).
 // The feasibility section up to its threshold; node_thresholds (a map) follows it.
 template <class Feasibility, class F>
 void feasibilityFields(Feasibility& c, F&& f) {
@@ -403,6 +348,33 @@ auto writeTo(YAML::Emitter& out) {
     out << value;
   };
 }
+
+// The two uses above, for an algorithm's field list.
+class ReadFields final : public learner::SettingsFields {
+ public:
+  explicit ReadFields(MapReader& reader) : reader_(reader) {}
+  void field(const char* key, float& v, Range range) override { reader_.get(key, v, range); }
+  void field(const char* key, int& v, Range range) override { reader_.get(key, v, range); }
+  void field(const char* key, std::vector<int>& v, Range range) override { reader_.get(key, v, range); }
+  void field(const char* key, bool& v) override { reader_.get(key, v); }
+  void field(const char* key, std::string& v) override { reader_.get(key, v); }
+
+ private:
+  MapReader& reader_;
+};
+
+class WriteFields final : public learner::SettingsFields {
+ public:
+  explicit WriteFields(YAML::Emitter& out) : write_(writeTo(out)) {}
+  void field(const char* key, float& v, Range) override { write_(key, v); }
+  void field(const char* key, int& v, Range) override { write_(key, v); }
+  void field(const char* key, std::vector<int>& v, Range) override { write_(key, v); }
+  void field(const char* key, bool& v) override { write_(key, v); }
+  void field(const char* key, std::string& v) override { write_(key, v); }
+
+ private:
+  decltype(writeTo(std::declval<YAML::Emitter&>())) write_;
+};
 
 }  // namespace
 
@@ -493,18 +465,14 @@ TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& so
     }
   }
 
-  MapReader ppo = r.child("ppo");
-  ppoFields(c.ppo, readInto(ppo));
-  if (c.ppo.head != "flat" && c.ppo.head != "factored") {
-    throw std::runtime_error(source + ": ppo.head '" + c.ppo.head + "' is not one of flat, factored");
+  for (const std::string& name : c.algorithm_settings.names()) {
+    MapReader section = r.child(name.c_str());
+    learner::AlgorithmSettings& settings = c.algorithm_settings.of(name);
+    ReadFields read(section);
+    settings.fields(read);
+    section.finish();
+    if (const std::string error = settings.error(); !error.empty()) throw std::runtime_error(source + ": " + name + "." + error);
   }
-  ppo.finish();
-  requirePositive(ppo, "batch_transitions", c.ppo.batch_transitions);
-  requirePositive(ppo, "minibatch_size", c.ppo.ppo.minibatch_size);
-
-  MapReader dqn = r.child("dqn");
-  dqnFields(c.dqn, readInto(dqn));
-  dqn.finish();
 
   MapReader f = r.child("feasibility");
   feasibilityFields(c.feasibility, readInto(f));
@@ -597,11 +565,13 @@ std::string toYaml(const TrainConfig& c) {
     for (const auto& [id, action] : c.scripted) out << YAML::Key << id << YAML::Value << action;
     out << YAML::EndMap;
   }
-  out << YAML::Key << "ppo" << YAML::Value << YAML::BeginMap;
-  ppoFields(c.ppo, writeTo(out));
-  out << YAML::EndMap << YAML::Key << "dqn" << YAML::Value << YAML::BeginMap;
-  dqnFields(c.dqn, writeTo(out));
-  out << YAML::EndMap << YAML::Key << "feasibility" << YAML::Value << YAML::BeginMap;
+  for (const std::string& name : c.algorithm_settings.names()) {
+    out << YAML::Key << name << YAML::Value << YAML::BeginMap;
+    WriteFields write(out);
+    c.algorithm_settings.of(name).clone()->fields(write);  // a copy: fields() hands out its members
+    out << YAML::EndMap;
+  }
+  out << YAML::Key << "feasibility" << YAML::Value << YAML::BeginMap;
   const auto& f = c.feasibility;
   feasibilityFields(f, writeTo(out));
   if (!f.node_thresholds.empty()) {

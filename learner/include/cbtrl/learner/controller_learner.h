@@ -6,8 +6,10 @@
 #include <memory>
 #include <set>
 #include <string>
+#include <utility>
 #include <vector>
 
+#include "cbtrl/learner/algorithm_settings.h"
 #include "cbtrl/nn/parameter_snapshot.h"
 #include "cbtrl/rl/dqn.h"
 #include "cbtrl/rl/policy.h"
@@ -17,16 +19,15 @@
 namespace cbtrl::learner {
 
 struct LearnerStats {
-  int transitions = 0;       ///< of this controller in the batch
-  int dropped_stale = 0;     ///< older than max_policy_lag versions
-  bool updated = false;      ///< a new version was made
-  bool ppo_updated = false;  ///< a PPO update ran: `ppo` holds its statistics
-  rl::PpoStats ppo;
-  int dqn_steps = 0;  ///< DQN gradient steps on this batch: `dqn` holds their mean
-  rl::DqnStats dqn;
+  int transitions = 0;    ///< of this controller in the batch
+  int dropped_stale = 0;  ///< older than max_policy_lag versions
+  bool updated = false;   ///< a new version was made
+  /// The algorithm's own figures of the update(s) on this batch, by the metric
+  /// names its Algorithm entry lists (algorithms.h); empty where it did not update.
+  std::vector<std::pair<std::string, double>> metrics;
 };
 
-struct PpoLearnerSettings {
+struct PpoLearnerSettings : SettingsOf<PpoLearnerSettings> {
   rl::PpoConfig ppo;
   std::vector<int> hidden = {64, 64};
   /// The policy head: "flat" (one logit per action) or "factored" (one logit per
@@ -43,10 +44,16 @@ struct PpoLearnerSettings {
   /// from exploration_initial to exploration_final over the first
   /// exploration_fraction of the stage, as DQN's. 0: act from pi alone.
   float exploration_initial = 0, exploration_final = 0, exploration_fraction = 0.5f;
+
+  void fields(SettingsFields& f) override;
+  std::string error() const override;
+  long transitionsPerUpdate() const override { return batch_transitions; }
 };
 
-struct DqnLearnerSettings {
+struct DqnLearnerSettings : SettingsOf<DqnLearnerSettings> {
   rl::DqnConfig dqn;
+
+  void fields(SettingsFields& f) override;
 };
 
 class ControllerLearner {

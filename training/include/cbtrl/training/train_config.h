@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "cbtrl/learner/controller_learner.h"
+#include "cbtrl/learner/algorithms.h"
 #include "cbtrl/rl/feasibility.h"
 
 namespace cbtrl::training {
@@ -82,8 +82,9 @@ struct TrainConfig {
   /// Hand-written controllers of the tree: each acts with one fixed action and is
   /// never trained (the warehouse's SelectNewItem, which runs once the item is placed).
   std::map<std::string, int> scripted;
-  learner::PpoLearnerSettings ppo;
-  learner::DqnLearnerSettings dqn;
+  /// Every registered algorithm's settings, each from the config section of its
+  /// name (`ppo:`, `dqn:`); the run uses those of `algorithm`.
+  learner::LearnerSettings algorithm_settings;
   FeasibilitySettings feasibility;
   float penalty = 100.0f;           ///< BT-Penalty's P
   int eval_episodes = 50;           ///< periodic evaluations of the full task while training
