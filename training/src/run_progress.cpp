@@ -12,31 +12,22 @@ namespace cbtrl::training {
 
 namespace {
 
+// The controller, the figures train_summary.json has too, and what a resumed run
+// needs besides (train_summary.json nests these under kept_best and setup_eval).
 nlohmann::ordered_json toJson(const StageSummary& s) {
-  return {{"controller", s.controller},
-          {"controller_steps", s.controller_steps},
-          {"env_steps", s.env_steps},
-          {"violations", s.violations},
-          {"steps_to_target", s.steps_to_target},
-          {"final_success", s.final_success},
-          {"run_seconds_to_target", s.run_seconds_to_target},
-          {"wall_seconds", s.wall_seconds},
-          {"kept_success", s.kept_success},
-          {"kept_at_steps", s.kept_at_steps},
-          {"setup_success", s.setup_success},
-          {"setup_episodes", s.setup_episodes}};
+  nlohmann::ordered_json j = {{"controller", s.controller}};
+  j.update(stageFigures(s));
+  j["kept_success"] = s.kept_success;
+  j["kept_at_steps"] = s.kept_at_steps;
+  j["setup_success"] = s.setup_success;
+  j["setup_episodes"] = s.setup_episodes;
+  return j;
 }
 
 StageSummary stageFromJson(const nlohmann::json& j) {
   StageSummary s;
   s.controller = j.at("controller").get<std::string>();
-  s.controller_steps = j.at("controller_steps").get<long>();
-  s.env_steps = j.at("env_steps").get<long>();
-  s.violations = j.at("violations").get<long>();
-  s.steps_to_target = j.at("steps_to_target").get<long>();
-  s.run_seconds_to_target = j.value("run_seconds_to_target", -1.0);  // absent in progress files written before it
-  s.final_success = j.at("final_success").get<double>();
-  s.wall_seconds = j.at("wall_seconds").get<double>();
+  readStageFigures(j, s);
   s.kept_success = j.at("kept_success").get<double>();
   s.kept_at_steps = j.at("kept_at_steps").get<long>();
   s.setup_success = j.at("setup_success").get<double>();

@@ -25,6 +25,27 @@ double secondsSince(Clock::time_point t) { return std::chrono::duration<double>(
 
 }  // namespace
 
+nlohmann::ordered_json stageFigures(const StageSummary& s) {
+  return {{"controller_steps", s.controller_steps},
+          {"env_steps", s.env_steps},
+          {"violations", s.violations},
+          {"steps_to_target", s.steps_to_target},
+          {"run_seconds_to_target", s.run_seconds_to_target},
+          {"final_eval_success", s.final_success},
+          {"wall_seconds", s.wall_seconds}};
+}
+
+void readStageFigures(const nlohmann::json& j, StageSummary& s) {
+  s.controller_steps = j.at("controller_steps").get<long>();
+  s.env_steps = j.at("env_steps").get<long>();
+  s.violations = j.at("violations").get<long>();
+  s.steps_to_target = j.at("steps_to_target").get<long>();
+  s.run_seconds_to_target = j.value("run_seconds_to_target", -1.0);
+  s.final_success =
+      j.contains("final_eval_success") ? j.at("final_eval_success").get<double>() : j.at("final_success").get<double>();
+  s.wall_seconds = j.at("wall_seconds").get<double>();
+}
+
 nlohmann::ordered_json TrainSummary::toJson(const TrainConfig& config) const {
   nlohmann::ordered_json j;
   j["method"] = training::toString(config.method);
@@ -43,13 +64,7 @@ nlohmann::ordered_json TrainSummary::toJson(const TrainConfig& config) const {
   for (std::size_t i = 0; i < stages.size(); ++i) {
     const StageSummary& s = stages[i];
     // A controller trained in several stages (the warehouse's Move) gets a key per stage.
-    controllers[stageName(config, i)] = {{"controller_steps", s.controller_steps},
-                                         {"env_steps", s.env_steps},
-                                         {"violations", s.violations},
-                                         {"steps_to_target", s.steps_to_target},
-                                         {"run_seconds_to_target", s.run_seconds_to_target},
-                                         {"final_eval_success", s.final_success},
-                                         {"wall_seconds", s.wall_seconds}};
+    controllers[stageName(config, i)] = stageFigures(s);
     if (s.setup_success >= 0) {
       controllers[stageName(config, i)]["setup_eval"] = {{"success", s.setup_success}, {"episodes", s.setup_episodes}};
       if (s.setup_success_at_end >= 0) controllers[stageName(config, i)]["setup_eval"]["at_end"] = s.setup_success_at_end;

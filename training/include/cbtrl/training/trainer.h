@@ -53,6 +53,15 @@ struct StageSummary {
   double setup_success_at_end = -1;
 };
 
+/// The figures of a stage that train_summary.json (under its stage's name) and
+/// progress.json both hold, under the same keys: controller_steps, env_steps,
+/// violations, steps_to_target, run_seconds_to_target, final_eval_success,
+/// wall_seconds.
+nlohmann::ordered_json stageFigures(const StageSummary& stage);
+/// Reads those keys back into `stage` (progress.json of an earlier version wrote
+/// final_eval_success as final_success, and had no run_seconds_to_target).
+void readStageFigures(const nlohmann::json& figures, StageSummary& stage);
+
 /// Where a run stopped before its end: the checkpoints then hold the stopped
 /// stage's partial policy, which `cbtrl eval` says. RUN/interrupted.json.
 struct Interruption {
