@@ -125,7 +125,7 @@ TEST(Warehouse, AStageCanScaleTheHitPenaltiesAndNamesWhatItCannotScale) {
   EXPECT_NEAR(with_hit - without, -0.1f, 1e-4f);
   EXPECT_NEAR(halved - without, -0.05f, 1e-4f);
   const auto& terms = full.env.spec().reward_terms;
-  EXPECT_EQ(terms, (std::vector<std::string>{"static_hit", "forklift_hit", "drop"}));
+  EXPECT_EQ(terms, (std::vector<std::string>{"static_hit", "forklift_hit", "drop", "forklift_zone"}));
   EXPECT_THROW(full.env.setRewardScale("progress", 0), std::invalid_argument);
   EXPECT_THROW(full.env.setRewardScale("static_hit", -1), std::invalid_argument);
   EXPECT_THROW(full.env.setRewardScale("forklift_hit", std::nan("")), std::invalid_argument);
@@ -472,6 +472,42 @@ TEST(Warehouse, MovesDistanceIsTheFreePathAroundShelvesNotTheStraightLine) {
   const Vec2 delivery = layout.delivery_tables[0];
   EXPECT_NEAR(fields.towards(delivery, true)({delivery.x - half - 1.0, delivery.y}), 0.0, 1e-9);
   EXPECT_NEAR(fields.towards(delivery, true)({delivery.x - half - 2.5, delivery.y}), 1.0, 0.02);
+}
+
+TEST(Warehouse, AForkliftZoneCostLeadsMovesDistanceRoundTheForkliftsReach) {
+  const WarehouseLayout layout = WarehouseLayout::training();
+  constexpr double kCost = 9;                                                     // a metre in the zone counts 10
+  const Vec2 pick = layout.pick_tables[1], delivery = layout.delivery_tables[1];  // (2, 9), (28, 9)
+  const DistanceField& plain = MoveFields::training().towards(delivery, true);
+  const DistanceField& zoned = MoveFields::training(kCost).towards(delivery, true);
+  EXPECT_EQ(&MoveFields::training(kCost), &MoveFields::training(kCost)) << "made once per zone cost";
+  // The zone: within 5.3 of the route's legs (x = 15 from y 6.75 to 11.25, and
+  // into the first column's middle aisles to x = 9.5).
+  EXPECT_TRUE(inForkliftZone(layout, {12.0, 6.75}));
+  EXPECT_TRUE(inForkliftZone(layout, {15.0, 2.0}));
+  EXPECT_FALSE(inForkliftZone(layout, {15.0, 1.0}));
+  EXPECT_FALSE(inForkliftZone(layout, {15.0, 17.0}));
+  EXPECT_FALSE(inForkliftZone(layout, {3.0, 9.0}));
+  EXPECT_FALSE(inForkliftZone(layout, {21.0, 9.0}));
+  // Where no path to the goal enters the zone, nothing changes.
+  EXPECT_NEAR(zoned({25.5, 9.5}), plain({25.5, 9.5}), 1e-9);
+  // Any path out of the zone runs at least its distance to the zone's edge in it,
+  // each metre costing kCost more: from (12, 6.75), on a leg, that is 5.3 m
+  // (less a few grid cells of slack).
+  EXPECT_GE(zoned({12.0, 6.75}), plain({12.0, 6.75}) + kCost * 5.0);
+  // From the pick area the cheapest way skirts the zone along a wall: longer
+  // than the plain free path through the middle aisle, and by less than its
+  // cost through the zone would be.
+  const Vec2 start{pick.x + 1.5, pick.y};
+  EXPECT_GT(zoned(start), plain(start) + 5.0);
+  const Vec2 corridor{15.0, 1.0};  // below the zone, halfway
+  EXPECT_LT(zoned(start), plain(start) + kCost * 10.0);
+  EXPECT_NEAR(zoned(corridor), plain(corridor), 0.6) << "the corridor along the wall is outside the zone all the way";
+  // The Move reward's term: a cost per metre, 0 the plain path; checked like the others.
+  Episode r("MoveToGoal", 4);
+  EXPECT_THROW(r.env.setRewardScale("forklift_zone", -1), std::invalid_argument);
+  EXPECT_NO_THROW(r.env.setRewardScale("forklift_zone", kCost));
+  EXPECT_THROW(DistanceField(layout, delivery, 1.5, std::nan("")), std::invalid_argument);
 }
 
 TEST(Warehouse, MovesSetUpsEndAtTheirGoalWithTheArrivalBonusOrAtTheEmergencyStop) {

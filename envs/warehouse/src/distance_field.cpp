@@ -6,6 +6,9 @@
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <map>
+#include <memory>
+#include <mutex>
 #include <queue>
 #include <stdexcept>
 #include <string>
@@ -24,12 +27,25 @@ const double kStep[8] = {1, 1, 1, 1, std::sqrt(2.0), std::sqrt(2.0), std::sqrt(2
 
 }  // namespace
 
-DistanceField::DistanceField(const WarehouseLayout& layout, Vec2 target, double reach) {
+bool inForkliftZone(const WarehouseLayout& layout, Vec2 p) {
+  const auto& route = layout.forklift_route;
+  for (std::size_t i = 0; i < route.size(); ++i) {
+    const Vec2 a = route[i], b = route[(i + 1) % route.size()];
+    const double vx = b.x - a.x, vy = b.y - a.y, length2 = vx * vx + vy * vy;
+    const double t = length2 > 0 ? std::clamp(((p.x - a.x) * vx + (p.y - a.y) * vy) / length2, 0.0, 1.0) : 0.0;
+    if (std::hypot(p.x - a.x - t * vx, p.y - a.y - t * vy) < DistanceField::kForkliftZoneReach) return true;
+  }
+  return false;
+}
+
+DistanceField::DistanceField(const WarehouseLayout& layout, Vec2 target, double reach, double zone_cost) {
+  if (!std::isfinite(zone_cost) || zone_cost < 0) throw std::invalid_argument("DistanceField: zone_cost must be finite and >= 0");
   nx_ = static_cast<int>(std::lround(WarehouseLayout::kFloorX / kCell)) + 1;
   ny_ = static_cast<int>(std::lround(WarehouseLayout::kFloorY / kCell)) + 1;
   const std::size_t cells = static_cast<std::size_t>(nx_) * static_cast<std::size_t>(ny_);
   const double half_table = WarehouseLayout::kTableSize / 2;
   free_.assign(cells, 1);
+  std::vector<double> weight(cells, 1.0);  // the cost of a metre at each cell
   distance_.assign(cells, std::numeric_limits<double>::infinity());
   std::vector<double> seed(cells, std::numeric_limits<double>::infinity());
   for (int iy = 0; iy < ny_; ++iy) {
@@ -45,6 +61,7 @@ DistanceField::DistanceField(const WarehouseLayout& layout, Vec2 target, double 
         for (const Vec2 t : *tables) blocked = blocked || distanceToRectangle(p, t, 0, half_table, half_table) < kClearance;
       }
       free_[c] = blocked ? 0 : 1;
+      if (zone_cost > 0 && inForkliftZone(layout, p)) weight[c] = 1 + zone_cost;
       // Near the target the straight line is the free path.
       const double d = distanceToRectangle(p, target, 0, half_table, half_table);
       if (d <= reach + kSeedRadius) seed[c] = std::max(0.0, d - reach);
@@ -73,7 +90,8 @@ DistanceField::DistanceField(const WarehouseLayout& layout, Vec2 target, double 
         if (over_free && k >= 4) {  // a diagonal step needs both side cells free
           if (!free_[static_cast<std::size_t>(iy) * nx_ + jx] || !free_[static_cast<std::size_t>(jy) * nx_ + ix]) continue;
         }
-        const double nd = d + kStep[k] * kCell;
+        // An edge costs the mean of its two cells' weights; the way out of geometry is plain length.
+        const double nd = d + kStep[k] * kCell * (over_free ? 0.5 * (weight[c] + weight[n]) : 1.0);
         if (nd < distance_[n]) {
           distance_[n] = nd;
           heap.push({nd, n});
@@ -108,16 +126,30 @@ double DistanceField::operator()(Vec2 p) const {
 }
 
 namespace {
-MoveFields makeFields(const WarehouseLayout& layout) {
+MoveFields makeFields(const WarehouseLayout& layout, double zone_cost) {
   MoveFields f;
   for (const auto* tables : {&layout.pick_tables, &layout.delivery_tables}) {
     for (const Vec2 t : *tables) {
       f.tables.push_back(t);
-      f.to_table.emplace_back(layout, t, 0.0);
-      f.to_goal_region.emplace_back(layout, t, WarehouseConstants::kAtGoal);
+      f.to_table.emplace_back(layout, t, 0.0, zone_cost);
+      f.to_goal_region.emplace_back(layout, t, WarehouseConstants::kAtGoal, zone_cost);
     }
   }
   return f;
+}
+
+// One set of fields per layout and zone cost, made on first use (environments
+// are made on several threads).
+const MoveFields& cachedFields(bool evaluation, double zone_cost) {
+  static std::mutex mutex;
+  static std::map<std::pair<bool, double>, std::unique_ptr<const MoveFields>> made;
+  std::lock_guard lock(mutex);
+  auto& slot = made[{evaluation, zone_cost}];
+  if (!slot) {
+    slot = std::make_unique<const MoveFields>(
+        makeFields(evaluation ? WarehouseLayout::evaluation() : WarehouseLayout::training(), zone_cost));
+  }
+  return *slot;
 }
 }  // namespace
 
@@ -130,14 +162,8 @@ const DistanceField& MoveFields::towards(Vec2 table, bool goal_region) const {
   throw std::invalid_argument("MoveFields: no table at (" + std::to_string(table.x) + ", " + std::to_string(table.y) + ")");
 }
 
-const MoveFields& MoveFields::training() {
-  static const MoveFields fields = makeFields(WarehouseLayout::training());
-  return fields;
-}
+const MoveFields& MoveFields::training(double zone_cost) { return cachedFields(false, zone_cost); }
 
-const MoveFields& MoveFields::evaluation() {
-  static const MoveFields fields = makeFields(WarehouseLayout::evaluation());
-  return fields;
-}
+const MoveFields& MoveFields::evaluation(double zone_cost) { return cachedFields(true, zone_cost); }
 
 }  // namespace cbtrl::envs

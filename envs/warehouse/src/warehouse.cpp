@@ -169,7 +169,7 @@ Warehouse::Warehouse() : layout_(WarehouseLayout::training()) {
   spec_.conditions = {"Safe", "ItemPlaced", "HaveItem", "AtGoal", "NearItem"};
   spec_.reward_channels = {"Move", "Grasp", "Place", "Standard"};
   spec_.setups = {"task", "task_eval", "MoveToItem", "Grasp", "MoveToGoal", "Place"};
-  spec_.reward_terms = {"static_hit", "forklift_hit", "drop"};
+  spec_.reward_terms = {"static_hit", "forklift_hit", "drop", "forklift_zone"};
   spec_.max_episode_steps = C::kTaskSteps;
   spec_.state_columns = {"base_x", "base_y", "base_yaw", "arm_yaw",    "arm_pitch",  "arm_ext",     "grasp",
                          "item_x", "item_y", "item_z",   "forklift_x", "forklift_y", "forklift_yaw"};
@@ -202,6 +202,8 @@ void Warehouse::setRewardScale(const std::string& term, double scale) {
     forklift_hit_scale_ = scale;
   else if (term == "drop")
     drop_scale_ = scale;
+  else if (term == "forklift_zone")
+    forklift_zone_cost_ = scale;
   else
     throw std::invalid_argument("warehouse: unknown reward term '" + term + "' (" + bt::nameList(spec_.reward_terms) + ")");
 }
@@ -298,6 +300,8 @@ void Warehouse::reset(std::uint64_t seed, std::span<float> observation) {
   rng_.seed(seed);
   // Training draws which side the pick tables are on; the evaluation layout is fixed.
   layout_ = setup_ == Setup::TaskEvaluation ? WarehouseLayout::evaluation() : WarehouseLayout::training((rng_() & 1U) != 0);
+  move_fields_ =
+      setup_ == Setup::TaskEvaluation ? &MoveFields::evaluation(forklift_zone_cost_) : &MoveFields::training(forklift_zone_cost_);
   startEpisode();
   writeObservation(observation);
 }
@@ -572,7 +576,8 @@ double Warehouse::moveDistance(bool holding) const {
   // Move's target: the item's table (no item held), else the AtGoal region, by the
   // free path around the static layout (distance_field.h).
   const Pose b = base();
-  const MoveFields& f = setup_ == Setup::TaskEvaluation ? MoveFields::evaluation() : MoveFields::training();
+  if (!move_fields_) throw std::logic_error("warehouse: Move's distance before the first reset");
+  const MoveFields& f = *move_fields_;
   const auto& field =
       holding ? f.towards(target(), true) : f.towards(layout_.pick_tables[static_cast<std::size_t>(pick_table_)], false);
   return field({b.x, b.y});

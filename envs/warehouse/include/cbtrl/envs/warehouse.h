@@ -15,6 +15,8 @@
 
 namespace cbtrl::envs {
 
+struct MoveFields;
+
 struct WarehouseConstants {
   static constexpr int kObservations = 37;
   static constexpr int kActions = 6250;
@@ -157,6 +159,10 @@ class Warehouse final : public Environment {
   bool hit_forklift_ = false, hit_static_ = false, arrived_ = false;
   bool touched_forklift_ = false, touched_static_ = false;                 // contact at the previous step
   double static_hit_scale_ = 1, forklift_hit_scale_ = 1, drop_scale_ = 1;  // setRewardScale
+  /// forklift_zone: the extra cost of a metre in the forklift's zone in Move's
+  /// distance (distance_field.h); 0, the default, is the plain free path.
+  double forklift_zone_cost_ = 0;
+  const MoveFields* move_fields_ = nullptr;  ///< this episode's layout's, at forklift_zone_cost_ (set by reset)
   int steps_ = 0;
 };
 
