@@ -2,6 +2,7 @@
 
 #include "cbtrl/envs/warehouse.h"
 #include "cbtrl/training/warehouse/figures.h"
+#include "cbtrl/training/warehouse/summary_table.h"
 
 namespace cbtrl::training::warehouse {
 
@@ -12,6 +13,7 @@ EnvironmentEntry environmentEntry() {
   e.evaluation_figure = [](const EvaluationFigure& f, const EvalResult& r) {
     writeTrajectories(f.path, r, f.setup == "task_eval", f.progression_names, f.title);
   };
+  e.summary_table = writeSummaryTable;
   return e;
 }
 

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <iosfwd>
 #include <memory>
 #include <span>
 #include <string>
@@ -55,6 +56,10 @@ struct EnvironmentEntry {
   /// off the layout) throws std::invalid_argument naming what is wrong.
   std::function<nlohmann::ordered_json(RunContext&, int node, int columns, int rows)> feasibility_map;
   std::function<nlohmann::ordered_json(RunContext&, int node, std::span<const double> state)> feasibility_mask;
+  /// Optional, for `cbtrl summarize DIR` over runs of the environment
+  /// (DIR/<method>/seed*/, run_tables.h): its own Markdown table instead of the
+  /// generic one (the warehouse: the paper's Table I).
+  std::function<void(const std::filesystem::path& dir, std::ostream& out)> summary_table;
 };
 
 /// Adds an environment; a second one of the same name is refused (std::logic_error).
