@@ -337,12 +337,48 @@ void evaluationFields(Config& c, F&& f) {
   f("deterministic", c.eval_deterministic);
 }
 
+// The top level after `method` (an enum, read by name before these); stages,
+// scripted and the sections follow them.
+template <class Config, class F>
+void topFields(Config& c, F&& f) {
+  f("env", c.env);
+  f("tree", c.tree);
+  f("algorithm", c.algorithm);
+  f("seed", c.seed);
+  f("num_envs", c.num_envs, kEnvironments);
+  f("rollout_steps", c.rollout_steps, Range{1, 1e6});
+  f("penalty", c.penalty, Range{0, 1e9});
+}
+
+// A field the resolved config leaves out while it is empty (a stage's node and rehearse).
+struct OmitIfEmpty {};
+
+// One stage before its reward_scales (a map of the environment's terms).
+template <class Stage, class F>
+void stageFields(Stage& s, F&& f) {
+  f("controller", s.controller);
+  f("setup", s.setup);
+  f("under_tree", s.under_tree);
+  f("steps", s.steps, kCount);
+  f("reward", s.reward);
+  f("node", s.node, OmitIfEmpty{});
+  f("rehearse", s.rehearse, OmitIfEmpty{});
+}
+
 // The parser's and the emitter's use of a field list.
 auto readInto(MapReader& reader) {
-  return [&reader](const char* key, auto& value, const auto&... range) { reader.get(key, value, range...); };
+  return [&reader](const char* key, auto& value, const auto&... extra) {
+    if constexpr ((std::is_same_v<std::decay_t<decltype(extra)>, Range> && ...))
+      reader.get(key, value, extra...);
+    else
+      reader.get(key, value);
+  };
 }
 auto writeTo(YAML::Emitter& out) {
-  return [&out](const char* key, const auto& value, const auto&...) {
+  return [&out](const char* key, const auto& value, const auto&... extra) {
+    if constexpr ((std::is_same_v<std::decay_t<decltype(extra)>, OmitIfEmpty> || ...)) {
+      if (value.empty()) return;
+    }
     out << YAML::Key << key << YAML::Value;
     if constexpr (requires { value.begin(); } && !std::is_same_v<std::decay_t<decltype(value)>, std::string>) out << YAML::Flow;
     out << value;
@@ -398,20 +434,12 @@ TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& so
   std::string method = toString(c.method);
   r.get("method", method);
   c.method = methodFrom(method, source);
-  r.get("env", c.env);
-  r.get("tree", c.tree);
-  r.get("algorithm", c.algorithm);
+  topFields(c, readInto(r));
   try {
     learner::algorithm(c.algorithm);
   } catch (const std::invalid_argument& e) {
     throw std::runtime_error(source + ": " + e.what());
   }
-  r.get("seed", c.seed);
-  r.get("num_envs", c.num_envs, kEnvironments);
-  requirePositive(r, "num_envs", c.num_envs);
-  r.get("rollout_steps", c.rollout_steps, Range{1, 1e6});
-  requirePositive(r, "rollout_steps", c.rollout_steps);
-  r.get("penalty", c.penalty, Range{0, 1e9});
 
   const YAML::Node stages = r.raw("stages");
   if (!stages || !stages.IsSequence() || stages.size() == 0) {
@@ -420,13 +448,7 @@ TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& so
   for (std::size_t i = 0; i < stages.size(); ++i) {
     MapReader s(stages[i], "stages[" + std::to_string(i) + "]", source, &set);
     StageConfig stage;
-    s.get("controller", stage.controller);
-    s.get("setup", stage.setup);
-    s.get("under_tree", stage.under_tree);
-    s.get("steps", stage.steps, kCount);
-    s.get("reward", stage.reward);
-    s.get("node", stage.node);
-    s.get("rehearse", stage.rehearse);
+    stageFields(stage, readInto(s));
     if (const YAML::Node scales = s.raw("reward_scales"); scales && !scales.IsNull()) {
       MapReader per_term(scales, "stages[" + std::to_string(i) + "].reward_scales", source, &set);  // each term once
       for (const auto& kv : scales) {
@@ -446,7 +468,6 @@ TrainConfig parseTrainConfig(const std::string& yaml_text, const std::string& so
                                  stage.controller + "'");
       }
     }
-    requirePositive(s, "steps", stage.steps);
     if (stage.reward.empty()) stage.reward = stage.controller;
     c.stages.push_back(stage);
   }
@@ -538,20 +559,11 @@ std::string toYaml(const TrainConfig& c) {
   YAML::Emitter out;
   out << YAML::BeginMap;
   out << YAML::Key << "method" << YAML::Value << toString(c.method);
-  out << YAML::Key << "env" << YAML::Value << c.env;
-  out << YAML::Key << "tree" << YAML::Value << c.tree;
-  out << YAML::Key << "algorithm" << YAML::Value << c.algorithm;
-  out << YAML::Key << "seed" << YAML::Value << c.seed;
-  out << YAML::Key << "num_envs" << YAML::Value << c.num_envs;
-  out << YAML::Key << "rollout_steps" << YAML::Value << c.rollout_steps;
-  out << YAML::Key << "penalty" << YAML::Value << c.penalty;
+  topFields(c, writeTo(out));
   out << YAML::Key << "stages" << YAML::Value << YAML::BeginSeq;
   for (const auto& s : c.stages) {
-    out << YAML::BeginMap << YAML::Key << "controller" << YAML::Value << s.controller << YAML::Key << "setup" << YAML::Value
-        << s.setup << YAML::Key << "under_tree" << YAML::Value << s.under_tree << YAML::Key << "steps" << YAML::Value << s.steps
-        << YAML::Key << "reward" << YAML::Value << s.reward;
-    if (!s.node.empty()) out << YAML::Key << "node" << YAML::Value << s.node;
-    if (!s.rehearse.empty()) out << YAML::Key << "rehearse" << YAML::Value << YAML::Flow << s.rehearse;
+    out << YAML::BeginMap;
+    stageFields(s, writeTo(out));
     if (!s.reward_scales.empty()) {
       out << YAML::Key << "reward_scales" << YAML::Value << YAML::Flow << YAML::BeginMap;
       for (const auto& [term, scale] : s.reward_scales) out << YAML::Key << term << YAML::Value << scale;
