@@ -29,12 +29,13 @@ stamp() { echo "[$(( $(date +%s) - start )) s] $*"; }
 
 # The jobs, in the order they are started when a core is free and what they need
 # is done: every seed's BTRL first (each CBTRL needs its seed's BTRL dataset),
-# then the CBTRLs, then BT-Penalty and the "w. pc" evaluations. On two cores this
-# keeps both busy (the stages of one run are sequential): a CBTRL trains beside
-# the next seed's BTRL instead of beside two short evaluations.
+# then the CBTRLs (one at a time), then BT-Penalty and the "w. pc" evaluations. On
+# two cores this keeps both busy (the stages of one run are sequential): a CBTRL
+# trains beside the next seed's BTRL or a BT-Penalty instead of beside two short
+# evaluations.
 declare -a order=()
 declare -A needs=() task=() pid_of=() finished=()
-job() {  # name needs command...
+job() {  # name "needs..." command...
   local name=$1 need=$2
   shift 2
   order+=("$name")
@@ -58,12 +59,23 @@ eval_with_pc() {  # method seed
     { echo "evaluating $1 seed $2 failed: $out/$1/seed$2.log" >&2; exit 1; }
 }
 for seed in $seeds; do job "btrl$seed" "" train btrl "$seed" configs/warehouse/btrl.yaml; done
-for seed in $seeds; do job "cbtrl$seed" "btrl$seed" train_cbtrl "$seed"; done
+# One CBTRL at a time: with its 17.5M-transition prior one takes about 15.5 GB,
+# and two on this 24 GB machine were killed for memory (2026-12-25).
+prev=
+for seed in $seeds; do
+  job "cbtrl$seed" "btrl$seed${prev:+ cbtrl$prev}" train_cbtrl "$seed"
+  prev=$seed
+done
 for seed in $seeds; do job "bt_penalty$seed" "" train bt_penalty "$seed" configs/warehouse/bt_penalty.yaml; done
 for seed in $seeds; do
   job "btrl$seed-pc" "btrl$seed" eval_with_pc btrl "$seed"
   job "bt_penalty$seed-pc" "bt_penalty$seed" eval_with_pc bt_penalty "$seed"
 done
+
+ready() {  # name: every job it needs has finished
+  local n
+  for n in ${needs[$1]}; do [[ -n ${finished[$n]:-} ]] || return 1; done
+}
 
 cores=${JOBS:-$(nproc)}
 running=0
@@ -72,7 +84,7 @@ while ((${#finished[@]} < ${#order[@]})); do
   for name in "${order[@]}"; do
     ((running < cores)) || break
     [[ -n ${pid_of[$name]:-} ]] && continue
-    [[ -z ${needs[$name]} || -n ${finished[${needs[$name]}]:-} ]] || continue
+    ready "$name" || continue
     stamp "start $name"
     eval "${task[$name]}" &
     pid_of[$name]=$!
