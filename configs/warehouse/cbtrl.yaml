@@ -18,10 +18,14 @@ rollout_steps: 128
 # pays nothing more (BTRL's Move to item alone, seed 1: 60.5-66% -> 76.5%; CBTRL
 # 56% -> 72%; without the forklift 27-79% over seeds 1-3 at gamma 0.999, seed 2 98.5-100% without the term); a second
 # stage that brings it back undoes the gain (docs/results/warehouse, change 14).
+# forklift_zone 9: a metre within 5.3 m of the forklift's route counts 10 in Move's
+# distance, so that its potential leads round the forklift along the walls (CBTRL
+# seeds 1 / 2 under the tree: 42.1 / 38.0% -> 68.1 / 75.2%, emergency stops 53 / 58%
+# -> 25 / 22%; docs/results/warehouse, change 16).
 stages:
-  - {controller: Move, setup: MoveToItem, node: MoveToItem, under_tree: false, steps: 2000000, reward_scales: {static_hit: 0}}
+  - {controller: Move, setup: MoveToItem, node: MoveToItem, under_tree: false, steps: 2000000, reward_scales: {static_hit: 0, forklift_zone: 9}}
   - {controller: Grasp, setup: Grasp, under_tree: false, steps: 1500000}   # BTRL seed 1 alone: 77.5% at 5e5, 94.5% at 1.5e6, with the starts at NearItem's edge (docs/results/warehouse, change 12)
-  - {controller: Move, setup: MoveToGoal, node: MoveToGoal, under_tree: false, steps: 10000000, rehearse: [MoveToItem], reward_scales: {static_hit: 0}}   # BTRL seed 1 alone at 10M: 73.5%, 34.5-42% with the hit penalty (docs/results/warehouse)
+  - {controller: Move, setup: MoveToGoal, node: MoveToGoal, under_tree: false, steps: 10000000, rehearse: [MoveToItem], reward_scales: {static_hit: 0, forklift_zone: 9}}   # BTRL seed 1 alone at 10M: 73.5%, 34.5-42% with the hit penalty (docs/results/warehouse)
   - {controller: Place, setup: Place, under_tree: false, steps: 4000000}   # Place alone, seed 1: BTRL 38.5% at 1e6, 92.5% at 4e6; CBTRL 58% and 95.5% (docs/results/warehouse, change 15)
 scripted: {SelectNewItem: 1562}   # all levels 0, suction off
 ppo:
