@@ -59,7 +59,7 @@ eval_with_pc() {  # method seed
     { echo "evaluating $1 seed $2 failed: $out/$1/seed$2.log" >&2; exit 1; }
 }
 for seed in $seeds; do job "btrl$seed" "" train btrl "$seed" configs/warehouse/btrl.yaml; done
-# One CBTRL at a time: with its 17.5M-transition prior one takes about 15.5 GB,
+# One CBTRL at a time: with its 17.5M-transition prior one peaks at 15.9 GB,
 # and two on this 24 GB machine were killed for memory (2026-12-25).
 prev=
 for seed in $seeds; do
