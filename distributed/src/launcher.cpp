@@ -431,6 +431,17 @@ int launch(const LaunchOptions& options) {
         learner_done = true;
         continue;
       }
+      if (ok && !learner_done && !run_stopping) {
+        // It ended as told by the learner's stop, which this process's own control
+        // reader may not have yet: under load its match to the learner's writer can
+        // lag an actor's (a resumed launch with nothing to train stops its actors at
+        // once; one CI run under ASan failed so, 2026-12-25). The learner
+        // publishes its control again every 500 ms.
+        const auto until = Clock::now() + 5s;
+        while (!run_stopping && Clock::now() < until) {
+          for (const auto& m : control_in.take(100ms)) run_stopping = run_stopping || (m.run == run_id && m.stop);
+        }
+      }
       if (ok && (learner_done || run_stopping)) continue;
       // Actors and the trainer end only after the learner's stop: earlier is a failure, unless interrupted.
       if (failure.empty() && !g_interrupted) {

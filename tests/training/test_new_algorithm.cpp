@@ -178,6 +178,22 @@ TEST(NewAlgorithm, ItsSettingsSectionIsReadCheckedAndWrittenLikeTheBuiltIns) {
                   2.0f);
 }
 
+TEST(NewAlgorithm, ANameIsRegisteredOnceAndAnEntryNeedsItsFactories) {
+  registerOnce();
+  const std::vector<const learner::Algorithm*> before = learner::algorithms();
+  learner::Algorithm twice = learner::algorithm("bandit");
+  EXPECT_THROW(learner::registerAlgorithm(twice), std::logic_error);
+  learner::Algorithm without_settings = twice;
+  without_settings.name = "bandit2";
+  without_settings.default_settings = nullptr;
+  EXPECT_THROW(learner::registerAlgorithm(without_settings), std::logic_error);
+  learner::Algorithm nameless = twice;
+  nameless.name.clear();
+  EXPECT_THROW(learner::registerAlgorithm(nameless), std::logic_error);
+  EXPECT_EQ(learner::algorithms(), before);
+  EXPECT_EQ(learner::algorithmNames().rfind("ppo, dqn", 0), 0u) << "the built-in ones first";
+}
+
 TEST(NewAlgorithm, TrainsOnceRegisteredAndItsFigureIsInTheMetrics) {
   registerOnce();
   const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("cbtrl-bandit-" + std::to_string(::getpid()));

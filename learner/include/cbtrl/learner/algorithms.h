@@ -6,7 +6,6 @@
 // Adding an algorithm is a learner class with its settings struct in files of its
 // own, and one registration line in algorithms.cpp (docs/architecture.md).
 
-#include <map>
 #include <memory>
 #include <set>
 #include <string>
