@@ -14,11 +14,12 @@ namespace {
 
 // The run's own columns, then every algorithm's figures (empty in a row where
 // the run's algorithm did not update, or is another one).
-constexpr std::size_t kOwnColumns = 15;
+const std::vector<std::string> kOwnColumns = {"stage",          "controller",        "env_steps",      "controller_steps",
+                                              "wall_seconds",   "episodes",          "episode_return", "success_rate",
+                                              "violations",     "eval_success_rate", "policy_version", "estimator_version",
+                                              "estimator_loss", "feasibility_gamma", "mask_fallbacks"};
 std::vector<std::string> metricsColumns() {
-  std::vector<std::string> c = {"stage",          "controller",        "env_steps",      "controller_steps",  "wall_seconds",
-                                "episodes",       "episode_return",    "success_rate",   "violations",        "eval_success_rate",
-                                "policy_version", "estimator_version", "estimator_loss", "feasibility_gamma", "mask_fallbacks"};
+  std::vector<std::string> c = kOwnColumns;
   for (const learner::MetricName& m : learner::algorithmMetrics()) c.push_back(m.column);
   return c;
 }
@@ -147,7 +148,7 @@ void RunRecorder::record(const StepRecord& step) {
   row.resize(columns.size());
   if (step.learner) {
     for (const auto& [metric, value] : step.learner->metrics) {
-      const auto at = std::find(columns.begin() + kOwnColumns, columns.end(), metric);
+      const auto at = std::find(columns.begin() + static_cast<std::ptrdiff_t>(kOwnColumns.size()), columns.end(), metric);
       if (at == columns.end()) throw std::logic_error("a learner reported the metric '" + metric + "', which no algorithm lists");
       row[static_cast<std::size_t>(at - columns.begin())] = formatNumber(value);
     }
