@@ -160,6 +160,10 @@ void ActorLoop::startEpisode(Slot& s, std::uint64_t id) {
   normalise(s.raw, s.obs);
   s.valuation = treeValuation(*s.env);
   s.node = activeNode(s.valuation, nullptr);
+  if (config_.record_endpoints) {
+    s.env->logState(s.state);
+    s.episode.start_state = s.state;
+  }
 }
 
 void ActorLoop::allowAll(std::span<std::uint64_t> mask) const {
@@ -318,6 +322,10 @@ void ActorLoop::advance(Slot& s, rl::TransitionBatch* out) {
     s.episode.success = terminated && (result.success || (root_done && next_status == bt::Status::Success));
     s.episode.failure = terminated && !s.episode.success;
     s.episode.timeout = truncated;
+    if (config_.record_endpoints) {
+      s.env->logState(s.state);
+      s.episode.end_state = s.state;
+    }
     if (s.record) {
       s.env->logState(s.state);
       s.episode.trajectory.insert(s.episode.trajectory.end(), s.state.begin(), s.state.end());

@@ -107,7 +107,8 @@ int runTrain(const TrainOptions& options, std::ostream& out, std::ostream& err) 
     }
     out << "wall time " << training::formatNumber(s.wall_seconds, 3) << " s\n";
     out << "run directory: " << dir
-        << " (metrics.csv, train_summary.json, eval.json, eval.md, violations.csv if any, plots/, checkpoints/)\n";
+        << " (metrics.csv, train_summary.json, eval.json, eval.md, eval_episodes.csv, violations.csv if any, plots/, "
+           "checkpoints/)\n";
     return 0;
   } catch (const std::exception& e) {
     err << "\ncbtrl train: " << e.what() << "\n";
@@ -147,6 +148,7 @@ int runEval(const EvalCommandOptions& options, std::ostream& out, std::ostream& 
     const std::string stem = std::string(extra ? "eval_with_pc" : "eval") + (options.setup.empty() ? "" : "_" + options.setup);
     training::writeFileAtomically(dir / (stem + ".json"), json);
     training::writeFileAtomically(dir / (stem + ".md"), md);
+    training::writeFileAtomically(dir / (stem + "_episodes.csv"), training::episodesCsv(r));
     const std::filesystem::path figure = dir / "plots" / ("trajectories_" + stem + ".png");
     const std::string figure_title = r.method + (extra ? " W. PC" : "") + ": EVALUATION TRAJECTORIES";
     if (const auto& draw = training::environment(config.env).evaluation_figure) {

@@ -391,6 +391,39 @@ TEST_F(CliTraining, TheWarehousePipelineRunsItsFourStagesWithASharedMoveControll
   ASSERT_EQ(table.exit_code, 0) << table.err;
   EXPECT_NE(table.out.find("| method | node | % of steps |"), std::string::npos) << table.out;
   EXPECT_NE(table.out.find("| cbtrl | " + eval["by_node"].begin().key() + " | "), std::string::npos) << table.out;
+  // Where the episode began: its one row in eval_episodes.csv puts all of the
+  // episodes in one bin of the start's distance from the forklift's route.
+  const std::string episodes = slurp(dir / "wh" / "eval_episodes.csv");
+  EXPECT_EQ(std::count(episodes.begin(), episodes.end(), '\n'), 2) << episodes;
+  EXPECT_EQ(episodes.rfind("episode,outcome,steps,end_node,return,violations,start_base_x,start_base_y,", 0), 0u) << episodes;
+  ASSERT_NE(table.out.find("| method | start from the route | % of episodes |"), std::string::npos) << table.out;
+  int bins = 0, full = 0;
+  for (const char* bin : {"< 3.7 m", "3.7 – 5.3 m", "5.3 – 8 m", "≥ 8 m"}) {
+    const std::string head = "| cbtrl | " + std::string(bin) + " | ";
+    const std::size_t at = table.out.find(head);
+    if (at == std::string::npos) continue;
+    ++bins;
+    full += table.out.substr(at + head.size()).rfind("100.0 ± 0.0 |", 0) == 0;
+  }
+  EXPECT_EQ(bins, 4) << table.out;
+  EXPECT_EQ(full, 1) << table.out;
+  // A cell that is no number is an error naming the file, the line and the column.
+  std::istringstream rows(episodes);
+  std::string header, first;
+  std::getline(rows, header);
+  std::getline(rows, first);
+  std::vector<std::string> cells;
+  std::stringstream split(first);
+  for (std::string c; std::getline(split, c, ',');) cells.push_back(c);
+  ASSERT_GT(cells.size(), 6u);
+  cells[6] = "x";  // start_base_x
+  std::string broken = header + "\n";
+  for (std::size_t i = 0; i < cells.size(); ++i) broken += (i ? "," : "") + cells[i];
+  broken += "\n";
+  std::ofstream(dir / "table" / "cbtrl" / "seed1" / "eval_episodes.csv") << broken;
+  const auto bad_table = runCommand(kCli + " summarize " + (dir / "table").string());
+  EXPECT_EQ(bad_table.exit_code, 1);
+  EXPECT_NE(bad_table.err.find("eval_episodes.csv:2: start_base_x 'x' is not a number"), std::string::npos) << bad_table.err;
   EXPECT_TRUE(fs::exists(dir / "wh" / "checkpoints" / "Move.ckpt"));
   EXPECT_NE(slurp(dir / "wh" / "config.yaml").find("node: MoveToGoal"), std::string::npos);
   EXPECT_NE(slurp(dir / "wh" / "config.yaml").find("SelectNewItem: 1562"), std::string::npos);

@@ -487,6 +487,10 @@ TEST(Warehouse, AForkliftZoneCostLeadsMovesDistanceRoundTheForkliftsReach) {
   EXPECT_TRUE(inForkliftZone(layout, {15.0, 2.0}));
   EXPECT_FALSE(inForkliftZone(layout, {15.0, 1.0}));
   EXPECT_FALSE(inForkliftZone(layout, {15.0, 17.0}));
+  EXPECT_DOUBLE_EQ(distanceToRoute(layout, {12.0, 6.75}), 0.0);   // on a leg
+  EXPECT_DOUBLE_EQ(distanceToRoute(layout, {15.0, 2.0}), 4.75);   // below the cross-aisle's leg
+  EXPECT_DOUBLE_EQ(distanceToRoute(layout, {5.0, 11.25}), 4.5);   // beyond a leg's end at x = 9.5
+  EXPECT_DOUBLE_EQ(distanceToRoute(layout, {18.0, 15.25}), 5.0);  // from the corner (15, 11.25)
   EXPECT_FALSE(inForkliftZone(layout, {3.0, 9.0}));
   EXPECT_FALSE(inForkliftZone(layout, {21.0, 9.0}));
   // Where no path to the goal enters the zone, nothing changes.

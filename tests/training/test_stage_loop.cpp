@@ -5,6 +5,7 @@
 // in this process, no DDS.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -231,6 +232,51 @@ TEST(Evaluation, CountsTheStepsEachNodeActedAndTheNodeEachEpisodeEndedIn) {
   ASSERT_TRUE(json.contains("by_node"));
   EXPECT_EQ(json["by_node"].size(), r.by_node.size());
   EXPECT_NE(training::toMarkdown(r).find("| node acting | % of steps |"), std::string::npos);
+}
+
+// Every episode's row: its outcome and end node as the rates count them, its first
+// and last state those of its recorded trajectory; eval_episodes.csv has one
+// line each with start_ and end_ columns for every state column.
+TEST(Evaluation, ListsEveryEpisodeWithTheStatesItBeganAndEndedIn) {
+  training::EvalOptions options;
+  options.episodes = 6;
+  options.record_trajectories = 6;
+  auto run = training::makeRunContext(shortConfig());
+  const training::EvalResult r = training::evaluate(*run, options);
+  ASSERT_EQ(r.episode_outcomes.size(), 6u);
+  ASSERT_EQ(r.trajectories.size(), 6u);
+  const std::size_t columns = r.state_columns.size();
+  ASSERT_EQ(r.state_columns, (std::vector<std::string>{"x", "y", "vx", "vy"}));
+  int successes = 0;
+  for (std::size_t i = 0; i < 6; ++i) {
+    const training::EpisodeOutcome& o = r.episode_outcomes[i];
+    const actors::EpisodeRecord& e = r.trajectories[i];
+    EXPECT_EQ(o.steps, e.steps);
+    EXPECT_EQ(o.outcome, e.success ? "success" : e.timeout ? "timeout" : "failure");
+    successes += o.outcome == "success";
+    const std::size_t width = columns + 1;  // the trajectory adds the active node
+    ASSERT_EQ(e.trajectory.size(), width * static_cast<std::size_t>(e.steps + 1));
+    ASSERT_EQ(o.start_state.size(), columns);
+    ASSERT_EQ(o.end_state.size(), columns);
+    for (std::size_t k = 0; k < columns; ++k) {
+      EXPECT_EQ(o.start_state[k], e.trajectory[k]) << i << " " << r.state_columns[k];
+      EXPECT_EQ(o.end_state[k], e.trajectory[static_cast<std::size_t>(e.steps) * width + k]) << i << " " << r.state_columns[k];
+    }
+    EXPECT_NE(o.start_state, o.end_state) << i;
+  }
+  EXPECT_NEAR(r.success_rate, successes / 6.0, 1e-12);
+  std::istringstream csv(training::episodesCsv(r));
+  std::string line;
+  std::getline(csv, line);
+  EXPECT_EQ(line, "episode,outcome,steps,end_node,return,violations,start_x,start_y,start_vx,start_vy,end_x,end_y,end_vx,end_vy");
+  int lines = 0;
+  while (std::getline(csv, line)) {
+    EXPECT_EQ(std::count(line.begin(), line.end(), ','), 13) << line;
+    EXPECT_EQ(line.rfind(std::to_string(lines) + "," + r.episode_outcomes[static_cast<std::size_t>(lines)].outcome + ",", 0), 0u)
+        << line;
+    ++lines;
+  }
+  EXPECT_EQ(lines, 6);
 }
 
 // by_node's mask_fallback_pct: at a threshold no Q value reaches, every step of a

@@ -84,6 +84,7 @@ EvalResult evaluate(RunContext& run, const EvalOptions& options) {
   ac.greedy = config.eval_deterministic;
   ac.seed = options.seed;
   ac.record_trajectories = options.record_trajectories;
+  ac.record_endpoints = true;
   ac.progress_constraints = options.with_pc && run.feasibility != nullptr;
   ac.mask_threshold = config.feasibility.threshold;
   ac.node_mask_thresholds = config.feasibility.node_thresholds;
@@ -139,6 +140,21 @@ EvalResult evaluate(RunContext& run, const EvalOptions& options) {
   r.by_node = outcomesByNode(*run.analysis, episodes);
   r.env_steps = actor.envSteps();
   for (int i = 0; i < options.record_trajectories && i < r.episodes; ++i) r.trajectories.push_back(episodes[i]);
+  r.state_columns = actor.envSpec().state_columns;
+  const auto names = run.analysis->progressionNames();
+  r.episode_outcomes.reserve(episodes.size());
+  for (const auto& e : episodes) {
+    EpisodeOutcome o;
+    o.outcome = e.success ? "success" : e.timeout ? "timeout" : "failure";
+    o.steps = e.steps;
+    o.end_node = e.end_node > 0 && e.end_node <= static_cast<int>(names.size()) ? names[static_cast<std::size_t>(e.end_node) - 1]
+                                                                                : "(none)";
+    o.episode_return = e.episode_return;
+    o.violations = e.violations;
+    o.start_state = e.start_state;
+    o.end_state = e.end_state;
+    r.episode_outcomes.push_back(std::move(o));
+  }
   return r;
 }
 
@@ -210,6 +226,27 @@ std::string toMarkdown(const EvalResult& r) {
       if (r.with_pc) s << ' ' << formatNumber(n.fallback_pct, 3) << " |";
       s << '\n';
     }
+  }
+  return s.str();
+}
+
+std::string episodesCsv(const EvalResult& r) {
+  std::ostringstream s;
+  s.precision(6);
+  s << "episode,outcome,steps,end_node,return,violations";
+  for (const char* when : {"start_", "end_"})
+    for (const auto& c : r.state_columns) s << ',' << when << c;
+  s << '\n';
+  for (std::size_t i = 0; i < r.episode_outcomes.size(); ++i) {
+    const EpisodeOutcome& o = r.episode_outcomes[i];
+    s << i << ',' << o.outcome << ',' << o.steps << ',' << o.end_node << ',' << o.episode_return << ',' << o.violations;
+    for (const auto* state : {&o.start_state, &o.end_state}) {
+      for (std::size_t k = 0; k < r.state_columns.size(); ++k) {
+        s << ',';
+        if (k < state->size()) s << (*state)[k];
+      }
+    }
+    s << '\n';
   }
   return s.str();
 }

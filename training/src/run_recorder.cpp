@@ -227,6 +227,7 @@ TrainSummary RunRecorder::finish(RunContext& run, long env_steps, const std::fun
   writeFileAtomically(run_dir_ / "train_summary.json", summary_.toJson(run.config).dump(2) + "\n");
   writeFileAtomically(run_dir_ / "eval.json", toJson(summary_.final_eval).dump(2) + "\n");
   writeFileAtomically(run_dir_ / "eval.md", toMarkdown(summary_.final_eval));
+  writeFileAtomically(run_dir_ / "eval_episodes.csv", episodesCsv(summary_.final_eval));
   const std::string title = toString(config_.method) + " seed " + std::to_string(config_.seed);
   writeLearningCurves(run_dir_ / "plots", curves_, title);
   const EnvironmentEntry& env = environment(config_.env);

@@ -8,6 +8,8 @@
 #include <stdexcept>
 #include <tuple>
 
+#include "cbtrl/io/bounded_file.h"
+
 namespace cbtrl::training {
 
 namespace fs = std::filesystem;
@@ -28,13 +30,60 @@ std::string SeedStat::str(double scale, int precision) const {
 }
 
 nlohmann::ordered_json readRunJson(const fs::path& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path.string() + ": missing");
+  if (!fs::exists(path)) throw std::runtime_error(path.string() + ": missing");
+  const std::string text = io::readRegularFile(path, io::kMaxTextInputBytes, "a run's JSON file");
   try {
-    return nlohmann::ordered_json::parse(in);
+    return nlohmann::ordered_json::parse(text);
   } catch (const nlohmann::json::exception& e) {
     throw std::runtime_error(path.string() + ": " + e.what());
   }
+}
+
+std::size_t CsvTable::column(const std::string& name) const {
+  const auto it = std::find(columns.begin(), columns.end(), name);
+  if (it == columns.end()) throw std::runtime_error(path + ": no column '" + name + "'");
+  return static_cast<std::size_t>(it - columns.begin());
+}
+
+double CsvTable::number(std::size_t row, std::size_t c) const {
+  const std::string& cell = rows.at(row).at(c);
+  std::size_t used = 0;
+  double value = 0;
+  try {
+    value = std::stod(cell, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || used != cell.size()) {
+    throw std::runtime_error(path + ":" + std::to_string(row + 2) + ": " + columns.at(c) + " '" + cell + "' is not a number");
+  }
+  return value;
+}
+
+CsvTable readRunCsv(const fs::path& path) {
+  if (!fs::exists(path)) throw std::runtime_error(path.string() + ": missing");
+  std::istringstream in(io::readRegularFile(path, io::kMaxTextInputBytes, "a run's table"));
+  auto cells = [](const std::string& line) {
+    std::vector<std::string> out;
+    std::string cell;
+    std::istringstream ss(line);
+    while (std::getline(ss, cell, ',')) out.push_back(cell);
+    if (!line.empty() && line.back() == ',') out.emplace_back();
+    return out;
+  };
+  CsvTable t;
+  t.path = path.string();
+  std::string line;
+  if (!std::getline(in, line)) throw std::runtime_error(t.path + ": empty (no header)");
+  t.columns = cells(line);
+  for (int n = 2; std::getline(in, line); ++n) {
+    t.rows.push_back(cells(line));
+    if (t.rows.back().size() != t.columns.size()) {
+      throw std::runtime_error(t.path + ":" + std::to_string(n) + ": " + std::to_string(t.rows.back().size()) +
+                               " cells, the header has " + std::to_string(t.columns.size()));
+    }
+  }
+  return t;
 }
 
 std::vector<fs::path> runsOf(const fs::path& method_dir, const char* file) {

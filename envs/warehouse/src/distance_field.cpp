@@ -27,15 +27,20 @@ const double kStep[8] = {1, 1, 1, 1, std::sqrt(2.0), std::sqrt(2.0), std::sqrt(2
 
 }  // namespace
 
-bool inForkliftZone(const WarehouseLayout& layout, Vec2 p) {
+double distanceToRoute(const WarehouseLayout& layout, Vec2 p) {
   const auto& route = layout.forklift_route;
+  double nearest = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < route.size(); ++i) {
     const Vec2 a = route[i], b = route[(i + 1) % route.size()];
     const double vx = b.x - a.x, vy = b.y - a.y, length2 = vx * vx + vy * vy;
     const double t = length2 > 0 ? std::clamp(((p.x - a.x) * vx + (p.y - a.y) * vy) / length2, 0.0, 1.0) : 0.0;
-    if (std::hypot(p.x - a.x - t * vx, p.y - a.y - t * vy) < DistanceField::kForkliftZoneReach) return true;
+    nearest = std::min(nearest, std::hypot(p.x - a.x - t * vx, p.y - a.y - t * vy));
   }
-  return false;
+  return nearest;
+}
+
+bool inForkliftZone(const WarehouseLayout& layout, Vec2 p) {
+  return distanceToRoute(layout, p) < DistanceField::kForkliftZoneReach;
 }
 
 DistanceField::DistanceField(const WarehouseLayout& layout, Vec2 target, double reach, double zone_cost) {

@@ -67,6 +67,8 @@ struct ActorConfig {
   bool record_next_masks = false;  ///< fill TransitionBatch::next_mask (DQN needs it)
   std::uint64_t seed = 0;
   int record_trajectories = 0;  ///< keep the states of the first K episodes
+  /// Keep every episode's first and last state (EpisodeRecord::start_state, end_state).
+  bool record_endpoints = false;
 };
 
 /// One transition that left the acting node's convergence set.
@@ -91,6 +93,9 @@ struct EpisodeRecord {
   int mask_fallbacks = 0;
   std::vector<ViolationEvent> violation_events;  ///< one per violation, in order
   std::vector<double> trajectory;                ///< (state_columns..., active node) per state, if recorded
+  /// The environment's state_columns when the episode began and when it ended
+  /// (ActorConfig::record_endpoints; empty otherwise or for a cut episode).
+  std::vector<double> start_state, end_state;
   /// Steps each node acted, by 1-based progression index (index 0: none); sized
   /// to the progression plus one.
   std::vector<int> steps_by_node;

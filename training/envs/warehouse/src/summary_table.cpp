@@ -1,12 +1,15 @@
 #include "cbtrl/training/warehouse/summary_table.h"
 
 #include <algorithm>
+#include <array>
 #include <map>
 #include <ostream>
 #include <set>
 #include <string>
 #include <vector>
 
+#include "cbtrl/envs/distance_field.h"
+#include "cbtrl/envs/warehouse_layout.h"
 #include "cbtrl/training/evaluation.h"
 #include "cbtrl/training/run_tables.h"
 
@@ -14,6 +17,51 @@ namespace cbtrl::training::warehouse {
 
 namespace fs = std::filesystem;
 using json = nlohmann::ordered_json;
+
+namespace {
+
+// Where episodes began, by the start's distance from the forklift's route: the
+// stop's reach (3.7 m), the reach of Move's zone, 8 m, beyond.
+constexpr double kStartEdges[] = {3.7, envs::DistanceField::kForkliftZoneReach, 8.0};
+constexpr int kStartBins = 4;
+std::string startBinName(int b) {
+  switch (b) {
+    case 0:
+      return "< 3.7 m";
+    case 1:
+      return "3.7 – 5.3 m";
+    case 2:
+      return "5.3 – 8 m";
+    default:
+      return "≥ 8 m";
+  }
+}
+
+struct StartRow {
+  SeedStat share, success, failure;  // of all episodes; of the bin's episodes
+};
+
+// One evaluation's episodes (its _episodes.csv) into the bins, one value a seed.
+void addStarts(const CsvTable& t, std::array<StartRow, kStartBins>& rows) {
+  const std::size_t x = t.column("start_base_x"), y = t.column("start_base_y"), outcome = t.column("outcome");
+  const envs::WarehouseLayout layout = envs::WarehouseLayout::evaluation();
+  std::array<double, kStartBins> n{}, successes{}, failures{};
+  for (std::size_t i = 0; i < t.rows.size(); ++i) {
+    const auto& row = t.rows[i];
+    const double d = envs::distanceToRoute(layout, {t.number(i, x), t.number(i, y)});
+    const int b = static_cast<int>(std::upper_bound(std::begin(kStartEdges), std::end(kStartEdges), d) - std::begin(kStartEdges));
+    n[b] += 1;
+    successes[b] += row[outcome] == "success";
+    failures[b] += row[outcome] == "failure";
+  }
+  const double total = std::max<double>(1, static_cast<double>(t.rows.size()));
+  for (int b = 0; b < kStartBins; ++b) {
+    rows[b].share.add(n[b] / total);
+    if (n[b] > 0) rows[b].success.add(successes[b] / n[b]), rows[b].failure.add(failures[b] / n[b]);
+  }
+}
+
+}  // namespace
 
 // The paper's Table I over seeds: rows BTRL, BTRL w. pc, BT-Penalty, BT-Penalty w.
 // pc, CBTRL (mean +- sd over seeds), then each controller alone in its set-up.
@@ -36,6 +84,10 @@ void writeSummaryTable(const fs::path& dir, std::ostream& out) {
   std::map<std::string, std::map<std::string, StageRow>> stages;  // method -> stage -> stats
   std::vector<std::string> order, stage_order;
   std::set<std::string> conditions;
+  std::map<std::string, std::array<StartRow, kStartBins>> starts;  // method -> bins
+  auto addEpisodes = [&](const std::string& name, const fs::path& csv) {
+    if (fs::exists(csv)) addStarts(readRunCsv(csv), starts[name]);
+  };
   auto add = [&](const std::string& name, const json& e) {
     TableRow& r = rows[name];
     if (r.seeds++ == 0) order.push_back(name);
@@ -63,7 +115,11 @@ void writeSummaryTable(const fs::path& dir, std::ostream& out) {
   for (const std::string& method : methodsIn(dir, {"btrl", "bt_penalty", "cbtrl"})) {
     for (const auto& s : runsOf(dir / method, "eval.json")) {
       add(method, readRunJson(s / "eval.json"));
-      if (fs::exists(s / "eval_with_pc.json")) add(method + " w. pc", readRunJson(s / "eval_with_pc.json"));
+      addEpisodes(method, s / "eval_episodes.csv");
+      if (fs::exists(s / "eval_with_pc.json")) {
+        add(method + " w. pc", readRunJson(s / "eval_with_pc.json"));
+        addEpisodes(method + " w. pc", s / "eval_with_pc_episodes.csv");
+      }
       if (!fs::exists(s / "train_summary.json")) continue;
       const json summary = readRunJson(s / "train_summary.json");
       for (const auto& [stage, c] : summary.at("controllers").items()) {
@@ -118,6 +174,22 @@ void writeSummaryTable(const fs::path& dir, std::ostream& out) {
         }
         out << "| " << name << " | " << node << " | " << n.steps_pct.str(100) << " | " << n.success.str(100) << " | "
             << n.timeout.str(100) << " | " << n.failure.str(100) << " |\n";
+      }
+    }
+    out << "\n";
+  }
+  if (!starts.empty()) {
+    out << "Where the episodes began: success and failure by the start's distance from the forklift's route (the "
+           "evaluation layout's; the robot is stopped within 3.7 m of the forklift's footprint, and Move's distance "
+           "counts extra within 5.3 m of the route). From each run's eval_episodes.csv (mean ± sd over seeds).\n\n"
+           "| method | start from the route | % of episodes | success % | failure % |\n|---|---|---|---|---|\n";
+    for (const auto& name : order) {
+      const auto it = starts.find(name);
+      if (it == starts.end()) continue;
+      for (int b = 0; b < kStartBins; ++b) {
+        const StartRow& r = it->second[static_cast<std::size_t>(b)];
+        out << "| " << name << " | " << startBinName(b) << " | " << r.share.str(100) << " | " << r.success.str(100) << " | "
+            << r.failure.str(100) << " |\n";
       }
     }
     out << "\n";

@@ -42,6 +42,17 @@ struct NodeOutcome {
   double fallback_pct = 0;                        ///< % of its steps whose mask allowed no action (it took the estimator's best)
 };
 
+/// One evaluation episode, as <eval>_episodes.csv lists it: where it began, where
+/// and how it ended (the diagnosis the rates alone cannot give).
+struct EpisodeOutcome {
+  std::string outcome;  ///< "success", "timeout" or "failure"
+  int steps = 0;
+  std::string end_node;  ///< the node that acted at its last step ("(none)" if none)
+  double episode_return = 0;
+  int violations = 0;
+  std::vector<double> start_state, end_state;  ///< EvalResult::state_columns
+};
+
 struct EvalResult {
   std::string method;
   bool with_pc = false;
@@ -53,6 +64,8 @@ struct EvalResult {
   long env_steps = 0;
   std::vector<NodeOutcome> by_node;  ///< in the order of progression; nodes that never acted left out
   std::vector<actors::EpisodeRecord> trajectories;
+  std::vector<std::string> state_columns;        ///< the environment's (EnvSpec::state_columns)
+  std::vector<EpisodeOutcome> episode_outcomes;  ///< every episode, in order
 };
 
 EvalResult evaluate(RunContext& run, const EvalOptions& options);
@@ -72,5 +85,8 @@ EvalOptions setupEvalOptions(const TrainConfig& config, std::size_t stage);
 nlohmann::json toJson(const EvalResult& result);
 /// The paper-style table, as Markdown.
 std::string toMarkdown(const EvalResult& result);
+/// Every episode, one row each: episode, outcome, steps, end_node, return,
+/// violations, then start_<column> and end_<column> for each state column.
+std::string episodesCsv(const EvalResult& result);
 
 }  // namespace cbtrl::training

@@ -25,6 +25,22 @@ struct SeedStat {
 /// in training order); std::runtime_error naming the file if missing or malformed.
 nlohmann::ordered_json readRunJson(const std::filesystem::path& path);
 
+/// A comma-separated table a run wrote (eval_episodes.csv): its header's column
+/// names and its rows of cells, every row as wide as the header.
+struct CsvTable {
+  std::vector<std::string> columns;
+  std::vector<std::vector<std::string>> rows;
+  /// The index of a column; std::runtime_error naming the file and column if absent.
+  std::size_t column(const std::string& name) const;
+  /// Row `row`'s cell in `column` as a number; std::runtime_error naming the file,
+  /// line and column if it is not one.
+  double number(std::size_t row, std::size_t column) const;
+  std::string path;
+};
+/// Reads one (a regular file of at most 256 MB); std::runtime_error naming the file
+/// and line of a row whose width differs from the header's.
+CsvTable readRunCsv(const std::filesystem::path& path);
+
 /// DIR/<method>/*/ that hold `file`, seed2 before seed10.
 std::vector<std::filesystem::path> runsOf(const std::filesystem::path& method_dir, const char* file);
 

@@ -56,8 +56,9 @@ struct MoveFields {
   static const MoveFields& evaluation(double zone_cost = 0);
 };
 
-/// Whether p is in the forklift's zone: nearer than kForkliftZoneReach to a leg of
-/// the layout's route (a closed loop of its waypoints).
+/// The distance from p to the layout's forklift route (a closed loop of its waypoints).
+double distanceToRoute(const WarehouseLayout& layout, Vec2 p);
+/// Whether p is in the forklift's zone: nearer than kForkliftZoneReach to the route.
 bool inForkliftZone(const WarehouseLayout& layout, Vec2 p);
 
 }  // namespace cbtrl::envs
