@@ -12,7 +12,7 @@
 #   SEEDS="1 2 3" EPISODES=1000 JOBS=$(nproc) (environment variables); CBTRL_CLI=path runs that
 #   cbtrl binary instead of building ./build/apps/cbtrl (a copy leaves build/ free)
 # The BTRL datasets (feasibility/transitions.log, about 6.5 GB a seed) stay in OUT.
-# Two CBTRLs may train at once, each holding its prior in memory (about 7.4 GB).
+# One CBTRL trains at a time: with its prior in memory one peaks at 15.9 GB.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-runs/warehouse}
@@ -106,8 +106,8 @@ trap - EXIT
 stamp "table and figures"
 "$cli" summarize "$out" --figures "$out/figures" > "$out/summary.md"
 cat "$out/summary.md"
-# What docs/results/warehouse holds: the table and figures; eval*.json and
-# train_summary.json of every run; each CBTRL run's config and checkpoints (no
+# What docs/results/warehouse holds: the table and figures; eval*.json,
+# eval_episodes.csv and train_summary.json of every run; each CBTRL run's config and checkpoints (no
 # datasets), so that `cbtrl eval DIR` re-evaluates it; paths relative to the
 # repository, never this machine's.
 results="$out/results"
@@ -118,7 +118,8 @@ repo="$PWD/"
 for run in "$out"/*/seed*/; do
   rel=${run#"$out/"}
   mkdir -p "$results/$rel"
-  for f in eval.json eval_with_pc.json train_summary.json eval.md eval_with_pc.md; do
+  # eval*_episodes.csv: summarize's table of where the episodes began.
+  for f in eval.json eval_with_pc.json train_summary.json eval.md eval_with_pc.md eval_episodes.csv eval_with_pc_episodes.csv; do
     [[ -f "$run/$f" ]] && sed "s|$repo||g" "$run/$f" > "$results/$rel/$f"
   done
   if [[ $rel == cbtrl/* ]]; then

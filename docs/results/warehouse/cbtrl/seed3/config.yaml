@@ -13,7 +13,7 @@ stages:
     steps: 2000000
     reward: Move
     node: MoveToItem
-    reward_scales: {static_hit: 0}
+    reward_scales: {forklift_zone: 9, static_hit: 0}
   - controller: Grasp
     setup: Grasp
     under_tree: false
@@ -26,7 +26,7 @@ stages:
     reward: Move
     node: MoveToGoal
     rehearse: [MoveToItem]
-    reward_scales: {static_hit: 0}
+    reward_scales: {forklift_zone: 9, static_hit: 0}
   - controller: Place
     setup: Place
     under_tree: false
@@ -85,6 +85,7 @@ feasibility:
   double_q: true
   action_factors: [25, 5, 5, 5, 2]
   condition_on_last_factor: true
+  concurrent: true
   expectile: 0.5
   clamp_bootstrap: false
   hard_fraction: 0
@@ -97,8 +98,7 @@ feasibility:
   node_thresholds:
     Place: 0
   save_dataset: false
-  prior_dataset: runs/warehouse-17/btrl/seed3/feasibility/transitions.log
-  concurrent: true
+  prior_dataset: runs/warehouse/btrl/seed3/feasibility/transitions.log
 evaluation:
   episodes: 50
   setup: task_eval
