@@ -23,11 +23,17 @@ std::set<std::string> constraintConditions(const RunContext& run) {
   return names;
 }
 
+// A 1-based progression index's node name; "(none)" for 0 (no node acted).
+std::string nodeName(const analysis::ConvergenceAnalysis& a, int index) {
+  return index > 0 && index <= static_cast<int>(a.progression().size())
+             ? a.progression()[static_cast<std::size_t>(index) - 1].name
+             : "(none)";
+}
+
 std::vector<NodeOutcome> outcomesByNode(const analysis::ConvergenceAnalysis& a,
                                         const std::vector<actors::EpisodeRecord>& episodes) {
   std::vector<NodeOutcome> nodes(a.progression().size() + 1);
-  nodes[0].node = "(none)";
-  for (const auto& n : a.progression()) nodes[static_cast<std::size_t>(n.index)].node = n.name;
+  for (std::size_t k = 0; k < nodes.size(); ++k) nodes[k].node = nodeName(a, static_cast<int>(k));
   std::vector<long> steps(nodes.size(), 0), fallbacks(nodes.size(), 0);
   long total = 0;
   for (const auto& e : episodes) {
@@ -141,14 +147,12 @@ EvalResult evaluate(RunContext& run, const EvalOptions& options) {
   r.env_steps = actor.envSteps();
   for (int i = 0; i < options.record_trajectories && i < r.episodes; ++i) r.trajectories.push_back(episodes[i]);
   r.state_columns = actor.envSpec().state_columns;
-  const auto names = run.analysis->progressionNames();
   r.episode_outcomes.reserve(episodes.size());
   for (const auto& e : episodes) {
     EpisodeOutcome o;
     o.outcome = e.success ? "success" : e.timeout ? "timeout" : "failure";
     o.steps = e.steps;
-    o.end_node = e.end_node > 0 && e.end_node <= static_cast<int>(names.size()) ? names[static_cast<std::size_t>(e.end_node) - 1]
-                                                                                : "(none)";
+    o.end_node = nodeName(*run.analysis, e.end_node);
     o.episode_return = e.episode_return;
     o.violations = e.violations;
     o.start_state = e.start_state;

@@ -3,14 +3,17 @@
 #include <algorithm>
 #include <array>
 #include <map>
+#include <iterator>
 #include <ostream>
 #include <set>
 #include <string>
 #include <vector>
 
 #include "cbtrl/envs/distance_field.h"
+#include "cbtrl/envs/warehouse.h"
 #include "cbtrl/envs/warehouse_layout.h"
 #include "cbtrl/training/evaluation.h"
+#include "cbtrl/training/run_files.h"
 #include "cbtrl/training/run_tables.h"
 
 namespace cbtrl::training::warehouse {
@@ -21,20 +24,13 @@ using json = nlohmann::ordered_json;
 namespace {
 
 // Where episodes began, by the start's distance from the forklift's route: the
-// stop's reach (3.7 m), the reach of Move's zone, 8 m, beyond.
-constexpr double kStartEdges[] = {3.7, envs::DistanceField::kForkliftZoneReach, 8.0};
-constexpr int kStartBins = 4;
+// stop's reach (Safe's distance), the reach of Move's zone, 8 m, beyond.
+constexpr double kStartEdges[] = {envs::WarehouseConstants::kSafeDistance, envs::DistanceField::kForkliftZoneReach, 8.0};
+constexpr int kStartBins = std::size(kStartEdges) + 1;
 std::string startBinName(int b) {
-  switch (b) {
-    case 0:
-      return "< 3.7 m";
-    case 1:
-      return "3.7 – 5.3 m";
-    case 2:
-      return "5.3 – 8 m";
-    default:
-      return "≥ 8 m";
-  }
+  if (b == 0) return "< " + formatNumber(kStartEdges[0]) + " m";
+  if (b == kStartBins - 1) return "≥ " + formatNumber(kStartEdges[b - 1]) + " m";
+  return formatNumber(kStartEdges[b - 1]) + " – " + formatNumber(kStartEdges[b]) + " m";
 }
 
 struct StartRow {
