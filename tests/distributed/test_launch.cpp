@@ -15,6 +15,7 @@
 #include <functional>
 #include <iostream>
 #include <map>
+#include <optional>
 #include <random>
 #include <future>
 #include <string>
@@ -578,6 +579,25 @@ TEST(Launch, ARunStoppedByCtrlCIsResumedAndFinishesWithEveryBatchLoggedOnceAndAF
   ASSERT_EQ(o.code, 130) << slurp(log);
   ASSERT_TRUE(fs::exists(dir / "interrupted.json"));
 
+  // A record the resumed trainer must not learn from: CRC-valid, in the log's own
+  // identity, a NaN observation (as a build that did not check might have stored).
+  // The restart skips and reports it, and goes on.
+  const fs::path dataset = dir / "feasibility" / "transitions.log";
+  {
+    cbtrl::feasibility::DatasetIdentity identity;
+    std::optional<cbtrl::feasibility::LoggedBatch> first;
+    cbtrl::feasibility::readTransitionLog(
+        dataset,
+        [&](cbtrl::feasibility::LoggedBatch&& r) {
+          if (!first) first = std::move(r);
+        },
+        nullptr, {}, &identity);
+    ASSERT_TRUE(first.has_value()) << "stage 0 left no batch in the trainer's log";
+    first->actor = "stored-by-an-old-build";
+    first->batch.obs[1] = std::nanf("");
+    cbtrl::feasibility::TransitionLog(dataset, nullptr, identity).append(*first);
+  }
+
   const std::string resume =
       std::string(CBTRL_CLI) + " launch --resume " + dir.string() + " --actors 2 --domain " + std::to_string(domain);
   ASSERT_EQ(run(resume, log), 0) << slurp(log);
@@ -599,7 +619,13 @@ TEST(Launch, ARunStoppedByCtrlCIsResumedAndFinishesWithEveryBatchLoggedOnceAndAF
     resumed[actor] = readJson(dir / "actors" / (actor + ".json"));
   std::map<std::string, nlohmann::json> every = first;
   every.insert(resumed.begin(), resumed.end());
-  cbtrl::testing::expectEveryBatchLoggedOnce(readJson(dir / "delivery" / "feasibility.json"), every);
+  const auto trainer = readJson(dir / "delivery" / "feasibility.json");
+  const long published = cbtrl::testing::expectEveryBatchOnceAt(trainer, every);
+  EXPECT_EQ(trainer["log_records"].get<long>(), published + 1) << "the actors' batches once, and the bad record kept as it was";
+  EXPECT_EQ(trainer["rejected_batches"].get<long>(), 1) << trainer.dump();
+  EXPECT_EQ(trainer["rejected"]["stored-by-an-old-build"]["rejected"].get<long>(), 1) << trainer.dump();
+  const std::string trainer_log = slurp(dir / "logs" / "feasibility.log");
+  EXPECT_NE(trainer_log.find("stored-by-an-old-build"), std::string::npos) << "the skipped record is named: " << trainer_log;
   cbtrl::testing::expectEveryBatchOnceAt(readJson(dir / "delivery" / "learner.json"), resumed);
   const auto summary = readJson(dir / "train_summary.json");
   EXPECT_GE(summary["controllers"]["Safety"]["controller_steps"].get<long>(), 16000);
