@@ -125,10 +125,48 @@ TEST(Warehouse, AStageCanScaleTheHitPenaltiesAndNamesWhatItCannotScale) {
   EXPECT_NEAR(with_hit - without, -0.1f, 1e-4f);
   EXPECT_NEAR(halved - without, -0.05f, 1e-4f);
   const auto& terms = full.env.spec().reward_terms;
-  EXPECT_EQ(terms, (std::vector<std::string>{"static_hit", "forklift_hit", "drop", "forklift_zone"}));
+  EXPECT_EQ(terms, (std::vector<std::string>{"static_hit", "forklift_hit", "drop", "forklift_zone", "forklift_clearance"}));
   EXPECT_THROW(full.env.setRewardScale("progress", 0), std::invalid_argument);
   EXPECT_THROW(full.env.setRewardScale("static_hit", -1), std::invalid_argument);
   EXPECT_THROW(full.env.setRewardScale("forklift_hit", std::nan("")), std::invalid_argument);
+}
+
+// Move's reward over `steps` steps of both wheels at `level`, the base at (15, y0)
+// facing -y and a frozen forklift straight above it (its near edge `gap` away).
+struct ClearanceDrive {
+  double moved = 0;   // how far the base went in -y
+  double reward = 0;  // Move's reward, summed
+};
+ClearanceDrive driveFromForklift(double scale, double gap, int level, int steps) {
+  Episode r("MoveToGoal", 5);
+  r.env.setRewardScale("forklift_clearance", scale);
+  const double y0 = 9.0;
+  r.env.placeBase(15, y0, -kPi / 2);
+  r.env.placeForklift(15, y0 + 0.6 + gap, 0, true);  // yaw 0: its 1.2 m side faces the base
+  ClearanceDrive d;
+  for (int k = 0; k < steps; ++k) {
+    r.step(act(level, level, 0, 0, 0, true));
+    d.reward += r.rewards[Warehouse::kMoveReward];
+  }
+  d.moved = y0 - r.env.base().y;
+  return d;
+}
+
+TEST(Warehouse, TheClearancePotentialPaysForGettingOutOfTheForkliftsWayAndNothingFarFromIt) {
+  // 1.5 m beyond Safe's 3.7, inside the potential's 4 m: driving away earns
+  // 0.5 * scale * (metres gained) / 4 more than the paper's reward, to the step.
+  const ClearanceDrive plain = driveFromForklift(0, 5.2, 2, 10), shaped = driveFromForklift(2, 5.2, 2, 10);
+  ASSERT_GT(plain.moved, 0.5);
+  EXPECT_NEAR(shaped.moved, plain.moved, 1e-9) << "the term changes the reward, not the physics";
+  EXPECT_NEAR(shaped.reward - plain.reward, 0.5 * 2 * plain.moved / C::kClearanceReach, 1e-4);
+  // Towards the forklift it costs the same; beyond 3.7 + 4 m it is flat.
+  const ClearanceDrive toward0 = driveFromForklift(0, 5.2, -2, 10), toward = driveFromForklift(2, 5.2, -2, 10);
+  EXPECT_NEAR(toward.reward - toward0.reward, 0.5 * 2 * toward0.moved / C::kClearanceReach, 1e-4);
+  EXPECT_LT(toward.reward, toward0.reward);
+  const ClearanceDrive far0 = driveFromForklift(0, 8.0, 2, 10), far = driveFromForklift(2, 8.0, 2, 10);
+  EXPECT_NEAR(far.reward, far0.reward, 1e-6);
+  Episode r("MoveToGoal");
+  EXPECT_THROW(r.env.setRewardScale("forklift_clearance", -1), std::invalid_argument);
 }
 
 TEST(Warehouse, TheBaseDrivesAndTurnsAsCommandedAndWallsStopIt) {

@@ -169,7 +169,7 @@ Warehouse::Warehouse() : layout_(WarehouseLayout::training()) {
   spec_.conditions = {"Safe", "ItemPlaced", "HaveItem", "AtGoal", "NearItem"};
   spec_.reward_channels = {"Move", "Grasp", "Place", "Standard"};
   spec_.setups = {"task", "task_eval", "MoveToItem", "Grasp", "MoveToGoal", "Place"};
-  spec_.reward_terms = {"static_hit", "forklift_hit", "drop", "forklift_zone"};
+  spec_.reward_terms = {"static_hit", "forklift_hit", "drop", "forklift_zone", "forklift_clearance"};
   spec_.max_episode_steps = C::kTaskSteps;
   spec_.state_columns = {"base_x", "base_y", "base_yaw", "arm_yaw",    "arm_pitch",  "arm_ext",     "grasp",
                          "item_x", "item_y", "item_z",   "forklift_x", "forklift_y", "forklift_yaw"};
@@ -204,6 +204,8 @@ void Warehouse::setRewardScale(const std::string& term, double scale) {
     drop_scale_ = scale;
   else if (term == "forklift_zone")
     forklift_zone_cost_ = scale;
+  else if (term == "forklift_clearance")
+    forklift_clearance_scale_ = scale;
   else
     throw std::invalid_argument("warehouse: unknown reward term '" + term + "' (" + bt::nameList(spec_.reward_terms) + ")");
 }
@@ -629,12 +631,19 @@ Warehouse::StepStart Warehouse::stepStart() const {
   StepStart s;
   s.before = conditions();
   s.move_before = moveDistance(attached_);
+  s.clearance_before = forkliftClearance();
   s.ee_before = endEffector();
   s.grasp_before = norm(sub(item(), s.ee_before));
   s.place_before = placeDistance();
   s.yaw_before = base().yaw;
   s.was_attached = attached_;
   return s;
+}
+
+double Warehouse::forkliftClearance() const {
+  const Pose b = base();
+  const double beyond = forklift_->distanceTo({b.x, b.y}) - C::kSafeDistance;
+  return std::clamp(beyond / C::kClearanceReach, 0.0, 1.0);
 }
 
 double Warehouse::placeDistance() const {
@@ -761,6 +770,9 @@ void Warehouse::writeRewards(const StepStart& start, const V3& ee, bt::Valuation
   }
   // A hit is the step a contact begins: resting or sliding against geometry is
   // not hit again at every step (docs/warehouse.md).
+  // A potential on the clearance from the forklift (forklift_clearance): the stop's
+  // cost spread over the approach, where the robot can still get out of the way.
+  move += 0.5 * forklift_clearance_scale_ * (forkliftClearance() - start.clearance_before);
   if (hit_forklift_ && !touched_forklift_) move -= 0.4 * forklift_hit_scale_;
   if (hit_static_ && !touched_static_) move -= 0.1 * static_hit_scale_;
   touched_forklift_ = hit_forklift_;

@@ -30,6 +30,9 @@ struct WarehouseConstants {
   static constexpr double kItemSize = 0.3, kItemMass = 1.0;
   static constexpr double kSuctionReach = 0.05;  ///< cup to the item's surface
   static constexpr double kSafeDistance = 3.7, kNearItem = 1.95, kAtGoal = 1.5, kPlacedTolerance = 0.15;
+  /// Clearance beyond Safe's distance over which forklift_clearance's potential
+  /// rises: the 4 s a robot at 1 m/s needs to get out of a 2 m/s forklift's way.
+  static constexpr double kClearanceReach = 4.0;
   /// ItemPlaced's "rests": released at table height no faster than this, an item
   /// stops within about 6 cm (docs/warehouse.md), so the release itself places it.
   static constexpr double kPlacedSpeed = 0.5;
@@ -63,7 +66,9 @@ class Warehouse final : public Environment {
   void logState(std::span<double> values) const override;
   int elapsedSteps() const override { return steps_; }
   /// "static_hit" (Move's -0.1 on hitting static geometry), "forklift_hit" (its -0.4)
-  /// or "drop" (Place's -0.25 for letting the item go away from the placing point).
+  /// or "drop" (Place's -0.25 for letting the item go away from the placing point);
+  /// "forklift_zone" and "forklift_clearance" are shaping terms of Move's that are
+  /// off (0) by default (docs/warehouse.md).
   void setRewardScale(const std::string& term, double scale) override;
 
   // The state, in the warehouse frame (for tests and plots).
@@ -116,6 +121,7 @@ class Warehouse final : public Environment {
   struct StepStart {
     bt::Valuation before = 0;
     double move_before = 0, grasp_before = 0, place_before = 0;
+    double clearance_before = 0;  ///< forkliftClearance() as the step began
     std::array<double, 3> ee_before{};
     double yaw_before = 0;
     bool was_attached = false;
@@ -163,6 +169,12 @@ class Warehouse final : public Environment {
   /// distance (distance_field.h); 0, the default, is the plain free path.
   double forklift_zone_cost_ = 0;
   const MoveFields* move_fields_ = nullptr;  ///< this episode's layout's, at forklift_zone_cost_ (set by reset)
+  /// forklift_clearance: the scale of Move's potential on the base's clearance from
+  /// the forklift (forkliftClearance); 0, the default, is the paper's reward.
+  double forklift_clearance_scale_ = 0;
+  /// The base's distance from the forklift's footprint beyond Safe's 3.7, capped
+  /// at kClearanceReach and divided by it: 0 at the emergency stop, 1 far away.
+  double forkliftClearance() const;
   int steps_ = 0;
 };
 
