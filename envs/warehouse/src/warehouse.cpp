@@ -768,11 +768,11 @@ void Warehouse::writeRewards(const StepStart& start, const V3& ee, bt::Valuation
     arrived_ = true;
     move += 0.5;
   }
-  // A hit is the step a contact begins: resting or sliding against geometry is
-  // not hit again at every step (docs/warehouse.md).
   // A potential on the clearance from the forklift (forklift_clearance): the stop's
   // cost spread over the approach, where the robot can still get out of the way.
   move += 0.5 * forklift_clearance_scale_ * (forkliftClearance() - start.clearance_before);
+  // A hit is the step a contact begins: resting or sliding against geometry is
+  // not hit again at every step (docs/warehouse.md).
   if (hit_forklift_ && !touched_forklift_) move -= 0.4 * forklift_hit_scale_;
   if (hit_static_ && !touched_static_) move -= 0.1 * static_hit_scale_;
   touched_forklift_ = hit_forklift_;
